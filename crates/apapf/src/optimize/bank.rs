@@ -1,0 +1,1 @@
+//! Prior-path bank (paper section IV).

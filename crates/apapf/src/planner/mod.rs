@@ -1,0 +1,37 @@
+//! Planners, shaped like OMPL's: `solve(termination)` is resumable, `best()` gives
+//! the best plan so far, `progress()` named progress values.
+//!
+//! - [`rollout`]: one APF rollout through the transfer function (paper section II).
+//! - [`naive`]: naive APF (eq. 2).
+//! - [`rrt`]: RRT with elliptic sampling limits, RRT*, Informed RRT*, shortcutting.
+//! - [`apa_apf`]: the anytime APA-APF planner (sections III-IV).
+
+pub mod rrt;
+
+mod plan;
+mod status;
+mod termination;
+
+pub use plan::Plan;
+pub use status::Status;
+pub use termination::{StopFlag, Termination, TerminationState};
+
+use std::collections::BTreeMap;
+
+/// Named progress values (OMPL's "progress properties"), e.g. `best cost`,
+/// `generations`, `evaluations`, `collision checks`.
+pub type Progress = BTreeMap<String, f64>;
+
+/// The interface every planner implements.
+pub trait Planner: Send {
+    /// Short name used on the command line and in logs (`naive-apf`, `rrt`, ...).
+    fn name(&self) -> &str;
+    /// Runs until `termination` holds; calling again continues from where it stopped.
+    fn solve(&mut self, termination: &Termination) -> Status;
+    /// The best plan found so far, if any.
+    fn best(&self) -> Option<Plan>;
+    /// Forgets everything found so far (the next `solve` starts afresh).
+    fn clear(&mut self);
+    /// Current progress values.
+    fn progress(&self) -> Progress;
+}

@@ -1,0 +1,54 @@
+use super::Status;
+use crate::geometry::Pose;
+
+/// A plan: timed poses (rear-axle pose and time in seconds from the start) and the
+/// status of the planner that made it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub planner: String,
+    pub status: Status,
+    pub poses: Vec<Pose>,
+    pub times: Vec<f64>,
+}
+
+impl Plan {
+    /// Plan from poses spaced by equal time steps `dt`.
+    pub fn from_poses(planner: impl Into<String>, status: Status, poses: Vec<Pose>, dt: f64) -> Self {
+        let times = (0..poses.len()).map(|i| i as f64 * dt).collect();
+        Plan { planner: planner.into(), status, poses, times }
+    }
+
+    /// Plan from a geometric polyline (RRT family): headings along the segments,
+    /// times from arc length at `speed`.
+    pub fn from_polyline(planner: impl Into<String>, status: Status, points: &[crate::geometry::Vec2], start_theta: f64, speed: f64) -> Self {
+        let mut poses = Vec::with_capacity(points.len());
+        let mut times = Vec::with_capacity(points.len());
+        let mut t = 0.0;
+        for (i, p) in points.iter().enumerate() {
+            let theta = if i + 1 < points.len() {
+                let d = points[i + 1] - *p;
+                d.y.atan2(d.x)
+            } else if i > 0 {
+                let d = *p - points[i - 1];
+                d.y.atan2(d.x)
+            } else {
+                start_theta
+            };
+            if i > 0 {
+                t += (*p - points[i - 1]).length() / speed;
+            }
+            poses.push(Pose::new(p.x, p.y, if i == 0 { start_theta } else { theta }));
+            times.push(t);
+        }
+        Plan { planner: planner.into(), status, poses, times }
+    }
+
+    /// Poses as rows `[x, y, theta, t]`.
+    pub fn rows(&self) -> Vec<[f64; 4]> {
+        self.poses.iter().zip(&self.times).map(|(p, t)| [p.x, p.y, p.theta, *t]).collect()
+    }
+
+    pub fn positions(&self) -> Vec<crate::geometry::Vec2> {
+        self.poses.iter().map(|p| p.position()).collect()
+    }
+}

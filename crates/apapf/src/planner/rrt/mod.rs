@@ -1,0 +1,1 @@
+//! RRT family (paper section III).

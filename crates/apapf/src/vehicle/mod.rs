@@ -1,0 +1,236 @@
+//! The vehicle: footprint and kinematic single-track (bicycle) model, and the
+//! paper's *transfer function* (section II) that turns a force direction into a
+//! steering command within the steering-angle and steering-rate limits, so every
+//! rolled-out plan is drivable by construction:
+//! curvature = tan(steer) / wheelbase <= tan(max_steer) / wheelbase.
+
+use crate::error::{require_finite, require_positive, Error, Result};
+use crate::geometry::{angle_diff, wrap_angle, Footprint, Pose, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// Vehicle parameters (SI units: metres, radians, seconds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    /// Preset name or a user label.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Footprint length (m).
+    pub length: f64,
+    /// Footprint width (m).
+    pub width: f64,
+    /// Distance between the axles (m).
+    pub wheelbase: f64,
+    /// Distance from the rear bumper to the rear axle (m); the pose is the rear axle.
+    pub rear_overhang: f64,
+    /// Largest steering angle magnitude (rad).
+    pub max_steer: f64,
+    /// Largest steering rate (rad/s).
+    pub max_steer_rate: f64,
+    /// Planned speed (m/s).
+    pub speed: f64,
+    /// Planning time step (s); one step travels `speed * dt` metres.
+    pub dt: f64,
+}
+
+fn default_name() -> String {
+    "custom".to_string()
+}
+
+/// Names of the vehicle presets, for listings and error messages.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("paper-car", "5.0 x 2.5 m car as in the paper (wheelbase 2.9 m, 35 deg steering, 5 m/s, 0.5 m steps)"),
+    ("small-robot", "0.5 x 0.4 m indoor robot (wheelbase 0.35 m, 40 deg steering, 0.5 m/s, 5 cm steps)"),
+];
+
+impl Vehicle {
+    /// The paper's 2.5 x 5 m car.
+    pub fn paper_car() -> Self {
+        Vehicle {
+            name: "paper-car".into(),
+            length: 5.0,
+            width: 2.5,
+            wheelbase: 2.9,
+            rear_overhang: 1.0,
+            max_steer: 35f64.to_radians(),
+            max_steer_rate: 1.0,
+            speed: 5.0,
+            dt: 0.1,
+        }
+    }
+
+    /// A small car-like indoor robot for ROS maps.
+    pub fn small_robot() -> Self {
+        Vehicle {
+            name: "small-robot".into(),
+            length: 0.5,
+            width: 0.4,
+            wheelbase: 0.35,
+            rear_overhang: 0.075,
+            max_steer: 40f64.to_radians(),
+            max_steer_rate: 2.0,
+            speed: 0.5,
+            dt: 0.1,
+        }
+    }
+
+    /// Preset by name (`paper-car`, `small-robot`).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "paper-car" => Ok(Self::paper_car()),
+            "small-robot" => Ok(Self::small_robot()),
+            _ => Err(Error::argument(
+                "vehicle",
+                format!(
+                    "unknown vehicle preset '{name}' (known: {})",
+                    PRESETS.iter().map(|p| p.0).collect::<Vec<_>>().join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// Checks that every parameter is finite and in range.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("length", self.length)?;
+        require_positive("width", self.width)?;
+        require_positive("wheelbase", self.wheelbase)?;
+        require_finite("rear_overhang", self.rear_overhang)?;
+        if self.rear_overhang < 0.0 || self.rear_overhang >= self.length {
+            return Err(Error::argument("rear_overhang", "must be in [0, length)"));
+        }
+        require_positive("max_steer", self.max_steer)?;
+        if self.max_steer >= std::f64::consts::FRAC_PI_2 {
+            return Err(Error::argument("max_steer", "must be below pi/2"));
+        }
+        require_positive("max_steer_rate", self.max_steer_rate)?;
+        require_positive("speed", self.speed)?;
+        require_positive("dt", self.dt)?;
+        Ok(())
+    }
+
+    /// The footprint rectangle relative to the rear axle.
+    pub fn footprint(&self) -> Footprint {
+        Footprint::new(self.length, self.width, 0.5 * self.length - self.rear_overhang)
+    }
+
+    /// Distance travelled per step (m).
+    pub fn step_length(&self) -> f64 {
+        self.speed * self.dt
+    }
+
+    /// Largest curvature the vehicle can drive (1/m).
+    pub fn max_curvature(&self) -> f64 {
+        self.max_steer.tan() / self.wheelbase
+    }
+
+    /// Smallest turning radius (m).
+    pub fn min_turning_radius(&self) -> f64 {
+        1.0 / self.max_curvature()
+    }
+}
+
+/// Vehicle state during a rollout: pose and current steering angle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleState {
+    pub pose: Pose,
+    pub steer: f64,
+}
+
+impl VehicleState {
+    pub fn new(pose: Pose) -> Self {
+        VehicleState { pose, steer: 0.0 }
+    }
+}
+
+/// The paper's transfer function: turns toward the force direction like a pure
+/// pursuit controller with a lookahead of `lookahead` metres, then applies the
+/// steering-rate and steering-angle limits and integrates the single-track model
+/// exactly along a circular arc of length `speed * dt`.
+#[derive(Clone, Debug)]
+pub struct TransferFunction {
+    wheelbase: f64,
+    max_steer: f64,
+    max_steer_step: f64,
+    step: f64,
+    lookahead: f64,
+}
+
+impl TransferFunction {
+    pub fn new(v: &Vehicle) -> Self {
+        TransferFunction {
+            wheelbase: v.wheelbase,
+            max_steer: v.max_steer,
+            max_steer_step: v.max_steer_rate * v.dt,
+            step: v.step_length(),
+            lookahead: (2.0 * v.wheelbase).max(3.0 * v.step_length()),
+        }
+    }
+
+    /// Next state given the force `force` at the current state. A zero or non-finite
+    /// force keeps the current heading.
+    pub fn step(&self, s: &VehicleState, force: Vec2) -> VehicleState {
+        let desired = if force.is_finite() && force.length_squared() > 1e-300 {
+            force.y.atan2(force.x)
+        } else {
+            s.pose.theta
+        };
+        let err = angle_diff(desired, s.pose.theta);
+        let kappa_des = if err.abs() >= std::f64::consts::FRAC_PI_2 {
+            err.signum() * 1e9
+        } else {
+            2.0 * err.sin() / self.lookahead
+        };
+        let steer_des = (self.wheelbase * kappa_des).atan().clamp(-self.max_steer, self.max_steer);
+        let steer = steer_des
+            .clamp(s.steer - self.max_steer_step, s.steer + self.max_steer_step)
+            .clamp(-self.max_steer, self.max_steer);
+        VehicleState { pose: drive_arc(&s.pose, steer.tan() / self.wheelbase, self.step), steer }
+    }
+}
+
+/// Drives `distance` metres from `pose` along a constant curvature `kappa` (exact).
+pub fn drive_arc(pose: &Pose, kappa: f64, distance: f64) -> Pose {
+    let th = pose.theta;
+    if kappa.abs() < 1e-9 {
+        return Pose::new(pose.x + distance * th.cos(), pose.y + distance * th.sin(), th);
+    }
+    let th2 = th + kappa * distance;
+    Pose::new(pose.x + (th2.sin() - th.sin()) / kappa, pose.y - (th2.cos() - th.cos()) / kappa, wrap_angle(th2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        for (name, _) in PRESETS {
+            Vehicle::preset(name).unwrap().validate().unwrap();
+        }
+        assert!(Vehicle::preset("tank").unwrap_err().to_string().contains("paper-car"));
+    }
+
+    #[test]
+    fn transfer_respects_steering_limits() {
+        let v = Vehicle::paper_car();
+        let tf = TransferFunction::new(&v);
+        let mut s = VehicleState::new(Pose::new(0.0, 0.0, 0.0));
+        let mut prev = s;
+        for _ in 0..200 {
+            s = tf.step(&s, Vec2::new(-1.0, 0.1)); // force behind: full turn
+            assert!(s.steer.abs() <= v.max_steer + 1e-12);
+            assert!((s.steer - prev.steer).abs() <= v.max_steer_rate * v.dt + 1e-12);
+            let d = (s.pose.position() - prev.pose.position()).length();
+            assert!((d - v.step_length()).abs() < 1e-3, "{d}");
+            prev = s;
+        }
+        // It turned around toward -x.
+        assert!(s.pose.heading().x < 0.0);
+    }
+
+    #[test]
+    fn arc_is_exact() {
+        let p = drive_arc(&Pose::new(0.0, 0.0, 0.0), 0.5, std::f64::consts::TAU); // half circle r=2
+        assert!((p.x).abs() < 1e-12 && (p.y - 4.0).abs() < 1e-12);
+    }
+}

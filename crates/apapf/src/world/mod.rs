@@ -1,0 +1,10 @@
+//! The planning world: rectangular bounds and obstacles with stable ids, with the
+//! collision, clearance and nearest-point queries every planner and the evaluator
+//! share. A parry BVH over obstacle AABBs keeps query cost independent of the number
+//! of far-away obstacles.
+
+mod obstacle;
+mod world;
+
+pub use obstacle::{Obstacle, ObstacleId};
+pub use world::{Bounds, Proximity, World};

@@ -1,0 +1,343 @@
+use super::{Obstacle, ObstacleId};
+use crate::error::{Error, Result};
+use crate::geometry::{Footprint, Pose, Vec2};
+use parry2d_f64::bounding_volume::Aabb;
+use parry2d_f64::math::Pose as PPose;
+use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry2d_f64::query;
+use parry2d_f64::shape::SharedShape;
+use serde::{Deserialize, Serialize};
+
+/// Axis-aligned world limits in metres. Leaving them counts as a collision.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bounds {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+impl Bounds {
+    pub fn new(min_x: f64, min_y: f64, max_x: f64, max_y: f64) -> Self {
+        Bounds { min: [min_x, min_y], max: [max_x, max_y] }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [("min[0]", self.min[0]), ("min[1]", self.min[1]), ("max[0]", self.max[0]), ("max[1]", self.max[1])] {
+            crate::error::require_finite(name, v)?;
+        }
+        if self.max[0] <= self.min[0] || self.max[1] <= self.min[1] {
+            return Err(Error::argument("max", "bounds must have max > min on both axes"));
+        }
+        Ok(())
+    }
+
+    pub fn width(&self) -> f64 {
+        self.max[0] - self.min[0]
+    }
+
+    pub fn height(&self) -> f64 {
+        self.max[1] - self.min[1]
+    }
+
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.x >= self.min[0] && p.x <= self.max[0] && p.y >= self.min[1] && p.y <= self.max[1]
+    }
+
+    /// Signed distance from `p` to the boundary (positive inside).
+    pub fn inner_distance(&self, p: Vec2) -> f64 {
+        (p.x - self.min[0]).min(self.max[0] - p.x).min(p.y - self.min[1]).min(self.max[1] - p.y)
+    }
+}
+
+/// Nearest-point relation between the footprint and one obstacle.
+#[derive(Clone, Copy, Debug)]
+pub struct Proximity {
+    /// Index of the obstacle in [`World::obstacles`].
+    pub index: usize,
+    /// Signed distance (negative when overlapping, by the penetration depth).
+    pub distance: f64,
+    /// Closest point on the footprint.
+    pub on_footprint: Vec2,
+    /// Closest point on the obstacle.
+    pub on_obstacle: Vec2,
+    /// Unit vector pointing from the obstacle towards the footprint.
+    pub away: Vec2,
+}
+
+#[derive(Clone)]
+struct Collider {
+    pose: PPose,
+    shape: SharedShape,
+    aabb: Aabb,
+}
+
+/// Bounds plus obstacles, with the spatial index used by all queries.
+///
+/// Cloning is cheap (parry shapes are reference counted) so a planner can take a
+/// snapshot of the world while another thread edits its own copy.
+#[derive(Clone)]
+pub struct World {
+    bounds: Bounds,
+    obstacles: Vec<Obstacle>,
+    colliders: Vec<Collider>,
+    bvh: Bvh,
+    next_id: u64,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World").field("bounds", &self.bounds).field("obstacles", &self.obstacles.len()).finish()
+    }
+}
+
+impl World {
+    /// Builds a world, validating bounds, every shape, and id uniqueness.
+    pub fn new(bounds: Bounds, obstacles: Vec<Obstacle>) -> Result<Self> {
+        bounds.validate().map_err(|e| e.in_field("bounds"))?;
+        let mut seen = std::collections::HashSet::new();
+        let mut colliders = Vec::with_capacity(obstacles.len());
+        for (i, o) in obstacles.iter().enumerate() {
+            if !seen.insert(o.id) {
+                return Err(Error::argument(format!("obstacles[{i}].id"), format!("duplicate obstacle id {}", o.id)));
+            }
+            o.shape.validate().map_err(|e| e.in_field(&format!("obstacles[{i}]")))?;
+            colliders.push(Self::collider(o).map_err(|e| e.in_field(&format!("obstacles[{i}]")))?);
+        }
+        let next_id = obstacles.iter().map(|o| o.id.0 + 1).max().unwrap_or(0);
+        let mut w = World { bounds, obstacles, colliders, bvh: Bvh::new(), next_id };
+        w.rebuild_index();
+        Ok(w)
+    }
+
+    fn collider(o: &Obstacle) -> Result<Collider> {
+        let (pose, shape) = o.shape.to_parry()?;
+        let aabb = shape.compute_aabb(&pose);
+        Ok(Collider { pose, shape, aabb })
+    }
+
+    fn rebuild_index(&mut self) {
+        let leaves: Vec<Aabb> = self.colliders.iter().map(|c| c.aabb).collect();
+        self.bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &leaves);
+    }
+
+    pub fn bounds(&self) -> &Bounds {
+        &self.bounds
+    }
+
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// Index of the obstacle with `id`, if present.
+    pub fn index_of(&self, id: ObstacleId) -> Option<usize> {
+        self.obstacles.iter().position(|o| o.id == id)
+    }
+
+    /// An id no obstacle uses yet.
+    pub fn fresh_id(&self) -> ObstacleId {
+        ObstacleId(self.next_id)
+    }
+
+    /// Adds an obstacle (its id must be new).
+    pub fn add(&mut self, obstacle: Obstacle) -> Result<()> {
+        if self.index_of(obstacle.id).is_some() {
+            return Err(Error::argument("id", format!("obstacle id {} already exists", obstacle.id)));
+        }
+        obstacle.shape.validate()?;
+        let c = Self::collider(&obstacle)?;
+        self.next_id = self.next_id.max(obstacle.id.0 + 1);
+        self.obstacles.push(obstacle);
+        self.colliders.push(c);
+        self.rebuild_index();
+        Ok(())
+    }
+
+    /// Removes the obstacle with `id`; returns it.
+    pub fn remove(&mut self, id: ObstacleId) -> Result<Obstacle> {
+        let i = self.index_of(id).ok_or_else(|| Error::argument("id", format!("no obstacle with id {id}")))?;
+        self.colliders.remove(i);
+        let o = self.obstacles.remove(i);
+        self.rebuild_index();
+        Ok(o)
+    }
+
+    /// Replaces the shape of obstacle `id` (a move or a resize).
+    pub fn set_shape(&mut self, id: ObstacleId, shape: crate::geometry::Shape) -> Result<()> {
+        let i = self.index_of(id).ok_or_else(|| Error::argument("id", format!("no obstacle with id {id}")))?;
+        shape.validate()?;
+        let o = Obstacle { id, shape };
+        let c = Self::collider(&o)?;
+        self.obstacles[i] = o;
+        self.colliders[i] = c;
+        self.rebuild_index();
+        Ok(())
+    }
+
+    fn query_aabb(&self, fp: &Footprint, pose: &Pose, margin: f64) -> Aabb {
+        let c = fp.center(pose);
+        let r = fp.bounding_radius() + margin;
+        Aabb::new(c - Vec2::splat(r), c + Vec2::splat(r))
+    }
+
+    /// True if the footprint at `pose` overlaps an obstacle or leaves the bounds.
+    pub fn collides(&self, fp: &Footprint, pose: &Pose) -> bool {
+        if !pose.is_finite() {
+            return true;
+        }
+        if fp.corners(pose).iter().any(|&c| !self.bounds.contains(c)) {
+            return true;
+        }
+        let place = fp.placement(pose);
+        let aabb = self.query_aabb(fp, pose, 0.0);
+        let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
+            let c = &self.colliders[i as usize];
+            query::intersection_test(&place, fp.shape(), &c.pose, c.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true)
+        });
+        hit
+    }
+
+    /// True if the disc of `radius` at `p` overlaps an obstacle or leaves the bounds.
+    /// Used by prior-path planners that model the vehicle by its width.
+    pub fn disc_collides(&self, p: Vec2, radius: f64) -> bool {
+        if !(p.x.is_finite() && p.y.is_finite()) || self.bounds.inner_distance(p) < radius {
+            return true;
+        }
+        let aabb = Aabb::new(p - Vec2::splat(radius), p + Vec2::splat(radius));
+        let ball = parry2d_f64::shape::Ball::new(radius.max(1e-9));
+        let place = PPose::new(p, 0.0);
+        let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
+            let c = &self.colliders[i as usize];
+            query::intersection_test(&place, &ball, &c.pose, c.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true)
+        });
+        hit
+    }
+
+    /// True if a disc of `radius` swept along the segment `a`-`b` hits anything.
+    /// Checked as a capsule, exactly.
+    pub fn segment_collides(&self, a: Vec2, b: Vec2, radius: f64) -> bool {
+        if !(a.x.is_finite() && a.y.is_finite() && b.x.is_finite() && b.y.is_finite()) {
+            return true;
+        }
+        if self.bounds.inner_distance(a) < radius || self.bounds.inner_distance(b) < radius {
+            return true;
+        }
+        let capsule = parry2d_f64::shape::Capsule::new(a, b, radius.max(1e-9));
+        let r = Vec2::splat(radius);
+        let aabb = Aabb::new(a.min(b) - r, a.max(b) + r);
+        let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
+            let c = &self.colliders[i as usize];
+            query::intersection_test(&PPose::IDENTITY, &capsule, &c.pose, c.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true)
+        });
+        hit
+    }
+
+    /// Calls `f` for every obstacle within `radius` of the footprint at `pose`, with
+    /// the signed distance and closest points (paper eq. 2's `s_ob_i`, measured from
+    /// the footprint rather than a point).
+    pub fn for_each_near(&self, fp: &Footprint, pose: &Pose, radius: f64, mut f: impl FnMut(Proximity)) {
+        let place = fp.placement(pose);
+        let aabb = self.query_aabb(fp, pose, radius);
+        for i in self.bvh.intersect_aabb(&aabb) {
+            let c = &self.colliders[i as usize];
+            if let Ok(Some(ct)) = query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius) {
+                let away = -ct.normal1;
+                let away = if away.is_finite() && away.length_squared() > 0.0 { away } else { Vec2::new(1.0, 0.0) };
+                f(Proximity { index: i as usize, distance: ct.dist, on_footprint: ct.point1, on_obstacle: ct.point2, away });
+            }
+        }
+    }
+
+    /// Signed clearance of the footprint at `pose`: distance to the nearest obstacle or
+    /// bound edge, negative when overlapping; capped at `max_distance`.
+    pub fn clearance(&self, fp: &Footprint, pose: &Pose, max_distance: f64) -> f64 {
+        let mut best = max_distance;
+        for c in fp.corners(pose) {
+            best = best.min(self.bounds.inner_distance(c));
+        }
+        self.for_each_near(fp, pose, max_distance, |p| best = best.min(p.distance));
+        best
+    }
+
+    /// Signed distance from a point to the nearest obstacle (negative inside), capped.
+    pub fn point_clearance(&self, p: Vec2, max_distance: f64) -> f64 {
+        let mut best = max_distance.min(self.bounds.inner_distance(p));
+        let aabb = Aabb::new(p - Vec2::splat(max_distance), p + Vec2::splat(max_distance));
+        for i in self.bvh.intersect_aabb(&aabb) {
+            let c = &self.colliders[i as usize];
+            let proj = query::PointQuery::project_point(c.shape.as_ref(), &c.pose, p, true);
+            let d = (proj.point - p).length();
+            best = best.min(if proj.is_inside { -d } else { d });
+        }
+        best
+    }
+
+    /// Fraction of the bounds' area covered by obstacles (shapes may not overlap for
+    /// this to be exact; built-in scenarios guarantee that).
+    pub fn coverage(&self) -> f64 {
+        let a: f64 = self.obstacles.iter().map(|o| o.shape.area()).sum();
+        a / (self.bounds.width() * self.bounds.height())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{vec2, Shape};
+
+    fn world() -> World {
+        World::new(
+            Bounds::new(0.0, 0.0, 100.0, 100.0),
+            vec![
+                Obstacle::new(1, Shape::Rectangle { center: [50.0, 50.0], size: [10.0, 10.0], angle: 0.0 }),
+                Obstacle::new(2, Shape::Circle { center: [20.0, 80.0], radius: 3.0 }),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn collision_and_clearance_agree() {
+        let w = world();
+        let fp = Footprint::new(4.0, 2.0, 0.0);
+        let free = Pose::new(30.0, 50.0, 0.0);
+        assert!(!w.collides(&fp, &free));
+        let c = w.clearance(&fp, &free, 50.0);
+        assert!((c - (45.0 - 32.0)).abs() < 1e-6, "{c}");
+        let hit = Pose::new(44.0, 50.0, 0.0);
+        assert!(w.collides(&fp, &hit));
+        assert!(w.clearance(&fp, &hit, 50.0) < 0.0);
+        assert!(w.collides(&fp, &Pose::new(1.0, 50.0, 0.0)), "outside bounds");
+    }
+
+    #[test]
+    fn nearest_point_of_each_obstacle() {
+        let w = world();
+        let fp = Footprint::new(4.0, 2.0, 0.0);
+        let mut seen = vec![];
+        w.for_each_near(&fp, &Pose::new(30.0, 65.0, 0.0), 30.0, |p| seen.push(p));
+        assert_eq!(seen.len(), 2);
+        for p in seen {
+            assert!((p.on_footprint - p.on_obstacle).length() - p.distance.abs() < 1e-6);
+            assert!(p.away.dot(p.on_footprint - p.on_obstacle) > 0.0);
+        }
+    }
+
+    #[test]
+    fn duplicate_ids_are_rejected() {
+        let r = Shape::Circle { center: [5.0, 5.0], radius: 1.0 };
+        let e = World::new(Bounds::new(0.0, 0.0, 10.0, 10.0), vec![Obstacle::new(1, r.clone()), Obstacle::new(1, r)]);
+        assert!(e.unwrap_err().to_string().contains("duplicate obstacle id 1"));
+    }
+
+    #[test]
+    fn edits_keep_ids_stable() {
+        let mut w = world();
+        let id = w.fresh_id();
+        w.add(Obstacle::new(id.0, Shape::Circle { center: [80.0, 20.0], radius: 2.0 })).unwrap();
+        w.remove(ObstacleId(1)).unwrap();
+        assert_eq!(w.index_of(ObstacleId(2)), Some(0));
+        assert_eq!(w.index_of(id), Some(1));
+        assert!(w.disc_collides(vec2(80.0, 20.0), 0.5));
+        assert!(!w.disc_collides(vec2(50.0, 50.0), 0.5), "removed obstacle no longer collides");
+        assert!(w.segment_collides(vec2(70.0, 20.0), vec2(90.0, 20.0), 0.1));
+    }
+}
