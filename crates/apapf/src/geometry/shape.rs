@@ -25,6 +25,11 @@ pub enum Shape {
     Polygon {
         points: Vec<[f64; 2]>,
     },
+    /// One obstacle made of several non-overlapping parts (e.g. the rectangles of a
+    /// building read from an occupancy grid): one id, one repulsive weight.
+    Compound {
+        parts: Vec<Shape>,
+    },
 }
 
 impl Shape {
@@ -55,6 +60,17 @@ impl Shape {
                 let pts: Vec<Vec2> = points.iter().map(|p| vec2(p[0], p[1])).collect();
                 validate_polygon(&pts)?;
             }
+            Shape::Compound { parts } => {
+                if parts.is_empty() {
+                    return Err(Error::argument("parts", "a compound needs at least one part"));
+                }
+                for (i, p) in parts.iter().enumerate() {
+                    if matches!(p, Shape::Compound { .. }) {
+                        return Err(Error::argument(format!("parts[{i}]"), "compounds cannot be nested"));
+                    }
+                    p.validate().map_err(|e| e.in_field(&format!("parts[{i}]")))?;
+                }
+            }
         }
         Ok(())
     }
@@ -68,6 +84,7 @@ impl Shape {
                 let pts: Vec<Vec2> = points.iter().map(|p| vec2(p[0], p[1])).collect();
                 polygon_area(&pts).abs()
             }
+            Shape::Compound { parts } => parts.iter().map(Shape::area).sum(),
         }
     }
 
@@ -79,6 +96,7 @@ impl Shape {
                 Shape::Rectangle { center: [center[0] + d.x, center[1] + d.y], size: *size, angle: *angle }
             }
             Shape::Polygon { points } => Shape::Polygon { points: points.iter().map(|p| [p[0] + d.x, p[1] + d.y]).collect() },
+            Shape::Compound { parts } => Shape::Compound { parts: parts.iter().map(|p| p.translated(d)).collect() },
         }
     }
 
@@ -90,6 +108,10 @@ impl Shape {
                 let n = points.len().max(1) as f64;
                 let s = points.iter().fold(vec2(0.0, 0.0), |acc, p| acc + vec2(p[0], p[1]));
                 s / n
+            }
+            Shape::Compound { parts } => {
+                let total: f64 = parts.iter().map(Shape::area).sum::<f64>().max(1e-300);
+                parts.iter().fold(vec2(0.0, 0.0), |acc, p| acc + p.center() * (p.area() / total))
             }
         }
     }
@@ -119,6 +141,18 @@ impl Shape {
                     Ok((PPose::IDENTITY, SharedShape::compound(pieces)))
                 }
             }
+            Shape::Compound { parts } => {
+                let mut pieces = Vec::with_capacity(parts.len());
+                for p in parts {
+                    let (pose, shape) = p.to_parry()?;
+                    match shape.as_compound() {
+                        // A non-convex polygon part: flatten its convex pieces.
+                        Some(c) => pieces.extend(c.shapes().iter().map(|(lp, s)| (pose * *lp, s.clone()))),
+                        None => pieces.push((pose, shape)),
+                    }
+                }
+                Ok((PPose::IDENTITY, SharedShape::compound(pieces)))
+            }
         }
     }
 }
@@ -133,6 +167,23 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("radius"));
         let r = Shape::Rectangle { center: [f64::INFINITY, 0.0], size: [1.0, 1.0], angle: 0.0 };
         assert!(r.validate().unwrap_err().to_string().contains("center[0]"));
+    }
+
+    #[test]
+    fn compound_is_one_shape_of_many_parts() {
+        let c = Shape::Compound {
+            parts: vec![
+                Shape::Rectangle { center: [0.5, 0.5], size: [1.0, 1.0], angle: 0.0 },
+                Shape::Rectangle { center: [1.5, 0.5], size: [1.0, 1.0], angle: 0.0 },
+            ],
+        };
+        c.validate().unwrap();
+        assert!((c.area() - 2.0).abs() < 1e-12);
+        assert!((c.center() - vec2(1.0, 0.5)).length() < 1e-12);
+        let (pose, shape) = c.to_parry().unwrap();
+        assert!((shape.compute_aabb(&pose).maxs.x - 2.0).abs() < 1e-12);
+        let nested = Shape::Compound { parts: vec![c.clone()] };
+        assert!(nested.validate().unwrap_err().to_string().contains("nested"));
     }
 
     #[test]
