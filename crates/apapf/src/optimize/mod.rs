@@ -2,3 +2,6 @@
 //! and the genetic algorithm over force weights (paper section IV).
 
 pub mod bank;
+pub mod evaluator;
+
+pub use evaluator::{evaluate, evaluate_in, resample, EvaluatorConfig, Metrics};

@@ -6,6 +6,9 @@
 //! - [`rrt`]: RRT with elliptic sampling limits, RRT*, Informed RRT*, shortcutting.
 //! - [`apa_apf`]: the anytime APA-APF planner (sections III-IV).
 
+pub mod naive;
+pub mod registry;
+pub mod rollout;
 pub mod rrt;
 
 mod plan;

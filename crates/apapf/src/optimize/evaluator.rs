@@ -1,0 +1,270 @@
+//! The one evaluator: every plan, from any planner (ours or OMPL's), is scored here,
+//! on the same resampling, with the same collision model (formulas in docs/metrics.md).
+//!
+//! Resampling: consecutive poses are joined by the circular arc that leaves pose i
+//! along its heading and passes through pose i+1 (exact for our rollouts, a straight
+//! segment for polylines whose headings follow their segments; a heading more than
+//! 45 degrees off the chord is treated as a kink, i.e. a straight chord), and points
+//! are taken every `spacing` metres along it.
+
+use crate::geometry::{angle_diff, Pose, Vec2};
+use crate::scenario::Scenario;
+use crate::vehicle::drive_arc;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// Evaluator constants.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvaluatorConfig {
+    /// Resampling spacing (m); `None` = min(0.5 m, vehicle length / 10).
+    pub spacing: Option<f64>,
+    /// Clearance is measured up to this distance (m); farther counts as this.
+    pub clearance_cap: f64,
+    /// Safety term decay (1/m): safety = mean exp(-decay * clearance) (CommonRoad uses 0.2).
+    pub safety_decay: f64,
+    /// Weights of the length, safety and smoothness terms in `cost`.
+    pub cost_weights: [f64; 3],
+}
+
+impl Default for EvaluatorConfig {
+    fn default() -> Self {
+        EvaluatorConfig { spacing: None, clearance_cap: 20.0, safety_decay: 0.2, cost_weights: [1.0, 1.0, 1.0] }
+    }
+}
+
+/// Metrics of one plan (keys as in plan.json).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Path length (m), along the arcs.
+    pub length: f64,
+    /// Smallest footprint clearance (m); negative means penetration.
+    pub min_clearance: f64,
+    /// Mean footprint clearance over the resampled poses (m), capped per pose.
+    pub mean_clearance: f64,
+    /// OMPL's smoothness: sum over resampled triples of (2 (pi - angle) / (a + b))^2.
+    pub smoothness: f64,
+    /// Largest Menger curvature over resampled triples (1/m).
+    pub max_curvature: f64,
+    /// Whether `max_curvature <= tan(max_steer) / wheelbase` (1 % tolerance).
+    pub drivable: bool,
+    /// Mean of exp(-decay * max(clearance, 0)) over resampled poses, in (0, 1].
+    pub safety: f64,
+    /// w_L * length / straight-line distance + w_S * safety + w_M * smoothness_term.
+    pub cost: f64,
+    /// The three objectives the cost adds up (paper section IV): length term,
+    /// safety term, smoothness term (mean squared curvature / max curvature^2).
+    pub objectives: [f64; 3],
+    /// No pose of the resampled plan overlaps an obstacle or leaves the bounds.
+    pub collision_free: bool,
+    /// Whether the last pose is inside the goal region.
+    pub reaches_goal: bool,
+}
+
+impl Metrics {
+    /// A plan is valid when it is collision-free and reaches the goal; only valid
+    /// plans are ever returned as best.
+    pub fn is_valid(&self) -> bool {
+        self.collision_free && self.reaches_goal
+    }
+}
+
+/// Resamples `poses` along their joining arcs every `spacing` metres (first and
+/// last pose kept). Returns the resampled poses and the total arc length.
+pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
+    let mut out = Vec::new();
+    if poses.is_empty() {
+        return (out, 0.0);
+    }
+    out.push(poses[0]);
+    let mut total = 0.0;
+    let mut carry = 0.0; // distance along the path since the last emitted sample
+    for w in poses.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let chord = b.position() - a.position();
+        let c = chord.length();
+        if c < 1e-12 {
+            continue;
+        }
+        let heading = chord.y.atan2(chord.x);
+        let alpha = angle_diff(heading, a.theta);
+        let (start, kappa, len) = if alpha.abs() < 1e-9 {
+            (a, 0.0, c)
+        } else if alpha.abs() > std::f64::consts::FRAC_PI_4 {
+            (Pose::new(a.x, a.y, heading), 0.0, c)
+        } else {
+            (a, 2.0 * alpha.sin() / c, c * alpha / alpha.sin())
+        };
+        let mut u = spacing - carry;
+        while u < len - 1e-9 {
+            let p = drive_arc(&start, kappa, u);
+            out.push(p);
+            u += spacing;
+        }
+        carry = len - (u - spacing);
+        total += len;
+    }
+    let last = *poses.last().expect("non-empty");
+    if out.len() == 1 || (out.last().expect("non-empty").position() - last.position()).length() > 1e-9 {
+        out.push(last);
+    }
+    (out, total)
+}
+
+/// Menger curvature of three points: 4 * area / (|ab| |bc| |ca|).
+fn menger(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    let ab = (b - a).length();
+    let bc = (c - b).length();
+    let ca = (a - c).length();
+    let denom = ab * bc * ca;
+    if denom < 1e-18 {
+        return 0.0;
+    }
+    2.0 * (b - a).perp_dot(c - a).abs() / denom
+}
+
+/// Scores `poses` in the scenario's own world.
+pub fn evaluate(scenario: &Scenario, poses: &[Pose]) -> Metrics {
+    evaluate_in(&scenario.world, scenario, poses, &EvaluatorConfig::default())
+}
+
+/// Scores `poses` in `world` (e.g. after obstacles were added) with `config`.
+pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &EvaluatorConfig) -> Metrics {
+    let v = &scenario.vehicle;
+    let fp = v.footprint();
+    let spacing = config.spacing.unwrap_or_else(|| 0.5f64.min(v.length / 10.0));
+    let (rs, length) = resample(poses, spacing);
+    let cap = config.clearance_cap;
+
+    let mut min_c = cap;
+    let mut sum_c = 0.0;
+    let mut safety = 0.0;
+    for p in &rs {
+        let c = world.clearance(&fp, p, cap);
+        min_c = min_c.min(c);
+        sum_c += c;
+        safety += (-config.safety_decay * c.max(0.0)).exp();
+    }
+    for p in poses {
+        min_c = min_c.min(world.clearance(&fp, p, cap));
+    }
+    let n = rs.len().max(1) as f64;
+    let collision_free = !poses.is_empty() && min_c > 0.0 && poses.iter().all(|p| p.is_finite());
+
+    let mut smoothness = 0.0;
+    let mut max_k: f64 = 0.0;
+    let mut sum_k2 = 0.0;
+    for t in rs.windows(3) {
+        let (a, b, c) = (t[0].position(), t[1].position(), t[2].position());
+        let la = (b - a).length();
+        let lb = (c - b).length();
+        if la < 1e-9 || lb < 1e-9 {
+            continue;
+        }
+        // OMPL PathGeometric::smoothness: angle at b between (a - b) and (c - b).
+        let cos = ((a - b).dot(c - b) / (la * lb)).clamp(-1.0, 1.0);
+        let angle = cos.acos();
+        let k = 2.0 * (std::f64::consts::PI - angle) / (la + lb);
+        smoothness += k * k;
+        let m = menger(a, b, c);
+        max_k = max_k.max(m);
+        sum_k2 += m * m;
+    }
+    let kmax = v.max_curvature();
+    let drivable = max_k <= kmax * 1.01 + 1e-9;
+    let start = scenario.task.start.position();
+    let reference = (scenario.task.goal.position() - start).length().max(1.0);
+    let mean_k2 = if rs.len() >= 3 { sum_k2 / (rs.len() - 2) as f64 } else { 0.0 };
+    let objectives = [length / reference, safety / n, mean_k2 / (kmax * kmax)];
+    let w = config.cost_weights;
+    let cost = w[0] * objectives[0] + w[1] * objectives[1] + w[2] * objectives[2];
+    let reaches_goal = poses.last().map(|p| scenario.task.goal.contains(p)).unwrap_or(false);
+    Metrics {
+        length,
+        min_clearance: min_c,
+        mean_clearance: sum_c / n,
+        smoothness,
+        max_curvature: max_k,
+        drivable,
+        safety: safety / n,
+        cost,
+        objectives,
+        collision_free,
+        reaches_goal,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+    use crate::scenario::{GoalRegion, Task};
+    use crate::vehicle::Vehicle;
+    use crate::world::{Bounds, Obstacle};
+
+    fn scenario() -> Scenario {
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 100.0),
+            vec![Obstacle::new(0, Shape::Rectangle { center: [50.0, 80.0], size: [20.0, 10.0], angle: 0.0 })],
+        )
+        .unwrap();
+        Scenario::new(
+            "t",
+            w,
+            Vehicle::paper_car(),
+            Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(90.0, 50.0, 2.0) },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn straight_line_metrics() {
+        let s = scenario();
+        let poses: Vec<Pose> = (0..=160).map(|i| Pose::new(10.0 + 0.5 * i as f64, 50.0, 0.0)).collect();
+        let m = evaluate(&s, &poses);
+        assert!((m.length - 80.0).abs() < 1e-9);
+        assert!(m.smoothness.abs() < 1e-9, "a line is perfectly smooth");
+        assert!(m.max_curvature < 1e-9 && m.drivable);
+        assert!(m.collision_free && m.reaches_goal && m.is_valid());
+        // Nearest is the right bound: front bumper at 90 + 4 = 94 m, bound at 100 m.
+        assert!((m.min_clearance - 6.0).abs() < 1e-9, "{}", m.min_clearance);
+        assert!((m.objectives[0] - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn arc_curvature_is_exact_and_kinks_are_not_drivable() {
+        let s = scenario();
+        let r = 10.0;
+        let mut p = Pose::new(30.0, 30.0, 0.0);
+        let mut poses = vec![p];
+        for _ in 0..60 {
+            p = drive_arc(&p, 1.0 / r, 0.5);
+            poses.push(p);
+        }
+        let m = evaluate(&s, &poses);
+        assert!((m.max_curvature - 0.1).abs() < 1e-6, "{}", m.max_curvature);
+        assert!(m.drivable);
+        let kink = [Pose::new(20.0, 20.0, 0.0), Pose::new(40.0, 20.0, 0.0), Pose::new(40.0, 40.0, std::f64::consts::FRAC_PI_2)];
+        let m = evaluate(&s, &kink);
+        assert!(!m.drivable, "a 90 degree corner: {}", m.max_curvature);
+        assert!((m.length - 40.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn collisions_are_flagged_not_costed() {
+        let s = scenario();
+        let poses: Vec<Pose> = (0..=100).map(|i| Pose::new(10.0 + 0.8 * i as f64, 80.0, 0.0)).collect();
+        let m = evaluate(&s, &poses);
+        assert!(!m.collision_free && !m.is_valid());
+        assert!(m.cost.is_finite());
+        assert!(m.min_clearance < 0.0);
+    }
+
+    #[test]
+    fn resampling_keeps_ends_and_spacing() {
+        let poses = [Pose::new(0.0, 0.0, 0.0), Pose::new(3.2, 0.0, 0.0)];
+        let (rs, len) = resample(&poses, 0.5);
+        assert_eq!(rs.len(), 8);
+        assert!((len - 3.2).abs() < 1e-12);
+        assert_eq!(rs.last().unwrap().x, 3.2);
+    }
+}

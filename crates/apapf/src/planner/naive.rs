@@ -1,0 +1,68 @@
+//! Naive APF (paper eq. 2): attractive plus per-obstacle repulsive forces, no prior
+//! path. Deterministic: one rollout decides everything.
+
+use super::rollout::{rollout, RolloutConfig};
+use super::{Plan, Planner, Progress, Status, Termination};
+use crate::field::Weights;
+use crate::scenario::Scenario;
+
+/// The naive APF planner; `solve` performs the single rollout once.
+pub struct NaiveApf {
+    scenario: Scenario,
+    weights: Weights,
+    config: RolloutConfig,
+    result: Option<Plan>,
+    checks: u64,
+}
+
+impl NaiveApf {
+    pub fn new(scenario: &Scenario) -> Self {
+        let n = scenario.world.obstacles().len();
+        NaiveApf { scenario: scenario.clone(), weights: Weights::naive_default(n), config: RolloutConfig::default(), result: None, checks: 0 }
+    }
+
+    pub fn with_weights(mut self, weights: Weights) -> Self {
+        self.weights = weights;
+        self
+    }
+
+    pub fn with_config(mut self, config: RolloutConfig) -> Self {
+        self.config = config;
+        self
+    }
+}
+
+impl Planner for NaiveApf {
+    fn name(&self) -> &str {
+        "naive-apf"
+    }
+
+    fn solve(&mut self, _termination: &Termination) -> Status {
+        if let Some(p) = &self.result {
+            return p.status;
+        }
+        let r = rollout(&self.scenario, &self.weights, None, &self.config);
+        self.checks += r.checks;
+        let plan = Plan::from_poses("naive-apf", r.status, r.poses, self.scenario.vehicle.dt);
+        let status = plan.status;
+        self.result = Some(plan);
+        status
+    }
+
+    /// The rollout, whatever its status (a caught plan is shown, not hidden);
+    /// check `status` before driving it.
+    fn best(&self) -> Option<Plan> {
+        self.result.clone()
+    }
+
+    fn clear(&mut self) {
+        self.result = None;
+    }
+
+    fn progress(&self) -> Progress {
+        let mut p = Progress::new();
+        p.insert("collision checks".into(), self.checks as f64);
+        p.insert("rollouts".into(), if self.result.is_some() { 1.0 } else { 0.0 });
+        p
+    }
+}

@@ -1,0 +1,142 @@
+//! One APF rollout (paper section II): from the start, compute the force, let the
+//! transfer function pick the next drivable state, and repeat until the goal region,
+//! a collision, a local minimum or the step limit.
+
+use super::Status;
+use crate::field::{DirectiveForce, FieldConfig, ForceField, Weights};
+use crate::geometry::{Pose, Vec2};
+use crate::scenario::Scenario;
+use crate::vehicle::{TransferFunction, VehicleState};
+use crate::world::World;
+
+/// Limits and local-minimum detection of a rollout.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RolloutConfig {
+    pub field: FieldConfig,
+    /// Hard cap on steps; `None` = `3 * (prior path length + 50 m) / step`.
+    pub max_steps: Option<usize>,
+    /// Oscillation test: over the last `oscillation_window` metres travelled, a net
+    /// displacement below `oscillation_ratio` of it means the vehicle circles or
+    /// oscillates in place.
+    pub oscillation_window: f64,
+    pub oscillation_ratio: f64,
+    /// Stall test: no progress (toward the goal, or along the prior path) of at
+    /// least 0.5 m within the last `stall_window` metres travelled.
+    pub stall_window: f64,
+}
+
+impl Default for RolloutConfig {
+    fn default() -> Self {
+        RolloutConfig { field: FieldConfig::default(), max_steps: None, oscillation_window: 30.0, oscillation_ratio: 0.2, stall_window: 60.0 }
+    }
+}
+
+/// Result of one rollout: the poses driven (all collision-free) and why it ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rollout {
+    pub poses: Vec<Pose>,
+    pub status: Status,
+    /// Smallest footprint clearance seen along the poses (capped at the cutoff).
+    pub min_clearance: f64,
+    /// Number of footprint queries made (each is one collision/clearance check).
+    pub checks: u64,
+}
+
+/// Arc-length position of the point of `path` nearest to `p`.
+fn arc_position(path: &[Vec2], cum: &[f64], p: Vec2) -> f64 {
+    let mut best = (f64::INFINITY, 0.0);
+    for i in 0..path.len().saturating_sub(1) {
+        let (d, q) = crate::geometry::point_segment_distance(p, path[i], path[i + 1]);
+        if d < best.0 {
+            best = (d, cum[i] + (q - path[i]).length());
+        }
+    }
+    best.1
+}
+
+/// Rolls out the field for `scenario` with `weights` and an optional prior path
+/// (`None`: naive APF, eq. 2; `Some`: APA-APF with the directive force, eq. 3-5).
+pub fn rollout(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2]>, config: &RolloutConfig) -> Rollout {
+    rollout_in(&scenario.world, scenario, scenario.task.start, weights, prior, config)
+}
+
+/// As [`rollout`], in `world` (which may differ from the scenario's after updates)
+/// and from `start`.
+pub fn rollout_in(
+    world: &World,
+    scenario: &Scenario,
+    start: Pose,
+    weights: &Weights,
+    prior: Option<&[Vec2]>,
+    config: &RolloutConfig,
+) -> Rollout {
+    let vehicle = &scenario.vehicle;
+    let goal = &scenario.task.goal;
+    let directive = prior.and_then(DirectiveForce::new);
+    let field = ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
+    let tf = TransferFunction::new(vehicle);
+    let step = vehicle.step_length();
+
+    // Progress reference: the prior path, or the straight line start -> goal.
+    let reference: Vec<Vec2> = match prior {
+        Some(p) if p.len() >= 2 => p.to_vec(),
+        _ => vec![start.position(), goal.position()],
+    };
+    let mut cum = vec![0.0];
+    for w in reference.windows(2) {
+        cum.push(cum.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
+    }
+    let ref_len = cum.last().copied().unwrap_or(0.0);
+    let max_steps = config.max_steps.unwrap_or_else(|| (3.0 * (ref_len + 50.0) / step).ceil() as usize);
+    let osc_n = ((config.oscillation_window / step).ceil() as usize).max(2);
+    let stall_n = ((config.stall_window / step).ceil() as usize).max(2);
+
+    let mut state = VehicleState::new(start);
+    let mut poses = Vec::with_capacity(max_steps.min(100_000) + 1);
+    poses.push(start);
+    let mut checks = 0u64;
+    let (mut force, mut clearance) = field.force(&start);
+    checks += 1;
+    let mut min_clearance = clearance;
+    if clearance <= 0.0 || !start.is_finite() {
+        return Rollout { poses, status: Status::InvalidStart, min_clearance, checks };
+    }
+    let mut best_goal = (start.position() - goal.position()).length();
+    let mut best_arc = arc_position(&reference, &cum, start.position());
+    let mut last_progress_step = 0usize;
+
+    for k in 1..=max_steps {
+        if goal.contains(&state.pose) {
+            return Rollout { poses, status: Status::Reached, min_clearance, checks };
+        }
+        let next = tf.step(&state, force);
+        let (f2, c2) = field.force(&next.pose);
+        checks += 1;
+        if c2 <= 0.0 || !next.pose.is_finite() {
+            return Rollout { poses, status: Status::Collision { x: next.pose.x, y: next.pose.y }, min_clearance, checks };
+        }
+        state = next;
+        force = f2;
+        clearance = c2;
+        min_clearance = min_clearance.min(clearance);
+        poses.push(state.pose);
+
+        // Local-minimum detection.
+        let p = state.pose.position();
+        let dg = (p - goal.position()).length();
+        let arc = arc_position(&reference, &cum, p);
+        if dg < best_goal - 0.5 || arc > best_arc + 0.5 {
+            best_goal = best_goal.min(dg);
+            best_arc = best_arc.max(arc);
+            last_progress_step = k;
+        }
+        let stalled = k - last_progress_step >= stall_n;
+        let oscillating = k >= osc_n && (p - poses[k - osc_n].position()).length() < config.oscillation_ratio * config.oscillation_window;
+        if stalled || oscillating {
+            let m = poses[k.saturating_sub(osc_n)..].iter().fold(Vec2::ZERO, |a, q| a + q.position()) / (poses.len() - k.saturating_sub(osc_n)) as f64;
+            return Rollout { poses, status: Status::LocalMinimum { x: m.x, y: m.y }, min_clearance, checks };
+        }
+    }
+    let status = if goal.contains(&state.pose) { Status::Reached } else { Status::StepLimit };
+    Rollout { poses, status, min_clearance, checks }
+}
