@@ -1,1 +1,429 @@
+//! `apapf._core`: the thin PyO3 binding of the apapf core crate.
+//!
+//! Every function does the same three things and nothing else: extract and check
+//! the Python arguments, release the GIL around the call into the core, and map
+//! core errors to Python exceptions (`apapf::Error::Invalid` / `Io` ->
+//! `InvalidInputError(ValueError)`, `Internal` -> `RuntimeError`). No algorithm
+//! lives here, and nothing panics across the boundary.
 
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
+use std::time::Instant;
+
+use apapf::field::{sample_field as core_sample_field, Weights};
+use apapf::geometry::{Pose, Vec2};
+use apapf::optimize::evaluate as core_evaluate;
+use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
+use apapf::planner::Termination;
+use apapf::scenario::{GoalRegion, Scenario, Task};
+use apapf::vehicle::{Vehicle, PRESETS};
+use apapf::world::{Bounds, Obstacle, World};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+create_exception!(
+    apapf,
+    InvalidInputError,
+    PyValueError,
+    "Invalid input: a bad file, argument or value. The message names the file or argument, the field and the reason."
+);
+
+/// Maps a core error to the matching Python exception.
+fn to_py_err(e: apapf::Error) -> PyErr {
+    match e {
+        apapf::Error::Internal(_) => PyRuntimeError::new_err(e.to_string()),
+        _ => InvalidInputError::new_err(e.to_string()),
+    }
+}
+
+/// Runs `f` without the GIL; a panic in the core becomes a `RuntimeError` instead of
+/// crossing into Python.
+fn without_gil<T: Send, F: FnOnce() -> apapf::Result<T> + Send>(py: Python<'_>, f: F) -> PyResult<T> {
+    match py.detach(|| catch_unwind(AssertUnwindSafe(f))) {
+        Ok(r) => r.map_err(to_py_err),
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "panic".into());
+            Err(PyRuntimeError::new_err(format!("internal error (a bug in apapf): {msg}")))
+        }
+    }
+}
+
+fn invalid(field: &str, reason: impl std::fmt::Display) -> PyErr {
+    InvalidInputError::new_err(format!("{field}: {reason}"))
+}
+
+/// Converts any serde-serialisable core value to plain Python objects (dict, list,
+/// float, int, str, bool, None).
+fn to_python<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(value).map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
+    json_to_python(py, &v)
+}
+
+fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Number(n) => match (n.as_i64(), n.as_f64()) {
+            (Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (None, Some(f)) => f.into_pyobject(py)?.into_any(),
+            _ => return Err(PyRuntimeError::new_err(format!("internal error (a bug in apapf): number {n}"))),
+        },
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Array(a) => {
+            let list = PyList::empty(py);
+            for x in a {
+                list.append(json_to_python(py, x)?)?;
+            }
+            list.into_any()
+        }
+        Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, json_to_python(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// Parses a JSON text (made by the Python layer from a dict) into a core value,
+/// naming `field` in the error.
+fn from_json<T: DeserializeOwned>(field: &str, text: &str) -> PyResult<T> {
+    serde_json::from_str(text).map_err(|e| invalid(field, e))
+}
+
+fn finite(field: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(field, format!("must be a finite number, got {v}")))
+    }
+}
+
+/// A planning problem: world (bounds, obstacles), vehicle and task. Immutable;
+/// `with_task` / `with_vehicle` return new scenarios.
+#[pyclass(name = "Scenario", module = "apapf._core", frozen)]
+struct PyScenario {
+    inner: Arc<Scenario>,
+}
+
+impl PyScenario {
+    fn wrap(s: Scenario) -> Self {
+        PyScenario { inner: Arc::new(s) }
+    }
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Builds a scenario from its parts, each a JSON text in the scenario-file
+    /// schema: `bounds` `{"min": [x, y], "max": [x, y]}`, `obstacles` a list of
+    /// `{"id", "type", ...}`, `vehicle` the vehicle fields, `start` `{"x","y","theta"}`,
+    /// `goal` `{"x","y","tolerance",...}`.
+    #[staticmethod]
+    fn from_parts(
+        py: Python<'_>,
+        name: String,
+        bounds: &str,
+        obstacles: Vec<String>,
+        vehicle: &str,
+        start: &str,
+        goal: &str,
+    ) -> PyResult<Self> {
+        let bounds: Bounds = from_json("bounds", bounds)?;
+        let mut obs = Vec::with_capacity(obstacles.len());
+        for (i, o) in obstacles.iter().enumerate() {
+            obs.push(from_json::<Obstacle>(&format!("obstacles[{i}]"), o)?);
+        }
+        let vehicle: Vehicle = from_json("vehicle", vehicle)?;
+        let start: Pose = from_json("start", start)?;
+        let goal: GoalRegion = from_json("goal", goal)?;
+        let s = without_gil(py, || World::new(bounds, obs).and_then(|w| Scenario::new(name, w, vehicle, Task { start, goal })))?;
+        Ok(Self::wrap(s))
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    /// `(min_x, min_y, max_x, max_y)` in metres.
+    #[getter]
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let b = self.inner.world.bounds();
+        (b.min[0], b.min[1], b.max[0], b.max[1])
+    }
+
+    /// Obstacles as dicts: `{"id": int, "type": "circle"|"rectangle"|"polygon"|"compound", ...}`.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.world.obstacles())
+    }
+
+    #[getter]
+    fn vehicle<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.vehicle)
+    }
+
+    /// Start pose `(x, y, theta)`.
+    #[getter]
+    fn start(&self) -> (f64, f64, f64) {
+        let s = &self.inner.task.start;
+        (s.x, s.y, s.theta)
+    }
+
+    /// Goal region as a dict `{"x", "y", "tolerance", "heading"?, "heading_tolerance"}`.
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.task.goal)
+    }
+
+    /// Same scenario with another start `(x, y, theta)` and/or goal `(x, y)`.
+    #[pyo3(signature = (start=None, goal=None))]
+    fn with_task(&self, py: Python<'_>, start: Option<(f64, f64, f64)>, goal: Option<(f64, f64)>) -> PyResult<Self> {
+        let start = match start {
+            Some((x, y, t)) => Some(Pose::new(finite("start.x", x)?, finite("start.y", y)?, finite("start.theta", t)?)),
+            None => None,
+        };
+        let goal = match goal {
+            Some((x, y)) => Some(Vec2::new(finite("goal.x", x)?, finite("goal.y", y)?)),
+            None => None,
+        };
+        let inner = Arc::clone(&self.inner);
+        without_gil(py, move || inner.with_task(start, goal)).map(Self::wrap)
+    }
+
+    /// Same scenario with the vehicle preset `name` (see `list_vehicles()`).
+    fn with_vehicle(&self, py: Python<'_>, name: &str) -> PyResult<Self> {
+        let v = Vehicle::preset(name).map_err(to_py_err)?;
+        let inner = Arc::clone(&self.inner);
+        without_gil(py, move || inner.with_vehicle(v)).map(Self::wrap)
+    }
+
+    fn __repr__(&self) -> String {
+        let b = self.inner.world.bounds();
+        format!(
+            "Scenario(name={:?}, bounds=({}, {}, {}, {}), obstacles={}, vehicle={:?})",
+            self.inner.name,
+            b.min[0],
+            b.min[1],
+            b.max[0],
+            b.max[1],
+            self.inner.world.obstacles().len(),
+            self.inner.vehicle.name
+        )
+    }
+}
+
+/// Vehicle presets as `(name, description)` pairs.
+#[pyfunction]
+fn list_vehicles() -> Vec<(String, String)> {
+    PRESETS.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect()
+}
+
+/// The parameters of vehicle preset `name` as a dict.
+#[pyfunction]
+fn vehicle_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    let v = Vehicle::preset(name).map_err(to_py_err)?;
+    to_python(py, &v)
+}
+
+/// Reads `poses` as a finite float64 array of shape (N, 3) `[x, y, theta]` or
+/// (N, 4) `[x, y, theta, t]`; errors name the argument.
+fn extract_poses(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Pose>, Option<Vec<f64>>)> {
+    let untyped = obj
+        .cast::<PyUntypedArray>()
+        .map_err(|_| invalid(arg, format!("must be a numpy array of shape (N, 3) or (N, 4), got {}", type_name(obj))))?;
+    let dtype = untyped.dtype();
+    let shape = untyped.shape().to_vec();
+    if shape.len() != 2 || !(shape[1] == 3 || shape[1] == 4) {
+        return Err(invalid(arg, format!("must have shape (N, 3) or (N, 4), got {shape:?}")));
+    }
+    let arr: PyReadonlyArray2<f64> = obj
+        .extract()
+        .map_err(|_| invalid(arg, format!("must have dtype float64, got {dtype}")))?;
+    let a = arr.as_array();
+    let mut poses = Vec::with_capacity(shape[0]);
+    let mut times = if shape[1] == 4 { Some(Vec::with_capacity(shape[0])) } else { None };
+    for (i, row) in a.outer_iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(invalid(arg, format!("row {i}, column {j} is {v}; every value must be finite")));
+            }
+        }
+        poses.push(Pose::new(row[0], row[1], row[2]));
+        if let Some(t) = times.as_mut() {
+            t.push(row[3]);
+        }
+    }
+    Ok((poses, times))
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "an object".into())
+}
+
+/// `(N, 4)` float64 array of `[x, y, theta, t]` rows.
+fn rows_to_array<'py>(py: Python<'py>, rows: &[[f64; 4]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let a = Array2::from_shape_vec((rows.len(), 4), flat)
+        .map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// Planner names as `(name, description)` pairs.
+#[pyfunction]
+fn list_planners() -> Vec<(String, String)> {
+    PLANNERS.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect()
+}
+
+/// Runs planner `planner` on `scenario` for at most `time` seconds.
+///
+/// Returns `{"planner", "status", "status_location" (tuple or None), "poses" ((N, 4)
+/// float64 `[x, y, theta, t]`, empty when there is no plan), "progress" (dict),
+/// "solve_s"}`.
+#[pyfunction]
+#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1))]
+fn plan<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    planner: &str,
+    seed: u64,
+    time: f64,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !(time.is_finite() && time > 0.0) {
+        return Err(invalid("time", format!("must be a positive number of seconds, got {time}")));
+    }
+    if threads == 0 {
+        return Err(invalid("threads", "must be at least 1"));
+    }
+    let scn = Arc::clone(&scenario.inner);
+    let name = planner.to_string();
+    let (status, best, progress, solve_s, planner_name) = without_gil(py, move || {
+        let options = PlannerOptions { seed, threads, ..Default::default() };
+        let mut p = registry::create(&name, &scn, &options)?;
+        let started = Instant::now();
+        let status = p.solve(&Termination::time_secs(time));
+        let solve_s = started.elapsed().as_secs_f64();
+        Ok((status, p.best(), p.progress(), solve_s, p.name().to_string()))
+    })?;
+    let rows = best.map(|b| b.rows()).unwrap_or_default();
+    let d = PyDict::new(py);
+    d.set_item("planner", planner_name)?;
+    d.set_item("status", status.as_str())?;
+    d.set_item("status_location", status.location())?;
+    d.set_item("poses", rows_to_array(py, &rows)?)?;
+    d.set_item("progress", progress.into_iter().collect::<Vec<_>>().into_pyobject(py)?.into_any())?;
+    d.set_item("solve_s", solve_s)?;
+    Ok(d)
+}
+
+/// Scores `poses` ((N, 3) or (N, 4) float64, finite) with the shared evaluator.
+/// Returns `{"metrics": dict, "evaluate_s": float}`.
+#[pyfunction]
+fn evaluate<'py>(py: Python<'py>, scenario: PyRef<'py, PyScenario>, poses: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let (poses, _times) = extract_poses("poses", poses)?;
+    let scn = Arc::clone(&scenario.inner);
+    let (metrics, evaluate_s) = without_gil(py, move || {
+        let started = Instant::now();
+        let m = core_evaluate(&scn, &poses);
+        Ok((m, started.elapsed().as_secs_f64()))
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("metrics", to_python(py, &metrics)?)?;
+    d.set_item("evaluate_s", evaluate_s)?;
+    Ok(d)
+}
+
+/// Samples the force components on an `nx` x `ny` grid (paper Fig. 8a, 8b, 8e) with
+/// the naive-APF default weights, or the APA-APF defaults when a `prior` path
+/// ((M, 2) float64, finite, M >= 2) is given.
+///
+/// Returns `{"xs": (nx,), "ys": (ny,), "attractive", "repulsive", "directive":
+/// (ny, nx, 2) float64, "free": (ny, nx) bool}`.
+#[pyfunction]
+#[pyo3(signature = (scenario, nx=40, ny=40, prior=None))]
+fn sample_field<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    nx: usize,
+    ny: usize,
+    prior: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if nx < 2 || ny < 2 || nx > 2000 || ny > 2000 {
+        return Err(invalid("nx, ny", format!("grid size must be within 2..=2000, got {nx} x {ny}")));
+    }
+    let prior = match prior {
+        Some(obj) if !obj.is_none() => Some(extract_points("prior", obj)?),
+        _ => None,
+    };
+    let scn = Arc::clone(&scenario.inner);
+    let samples = without_gil(py, move || {
+        let n = scn.world.obstacles().len();
+        let weights = if prior.is_some() { Weights::apa_default(n) } else { Weights::naive_default(n) };
+        Ok(core_sample_field(&scn, &weights, prior.as_deref(), nx, ny))
+    })?;
+    let (sx, sy) = (samples.xs.len(), samples.ys.len());
+    let grid = |v: &[[f64; 2]]| -> PyResult<Bound<'py, PyAny>> {
+        let flat: Vec<f64> = v.iter().flatten().copied().collect();
+        let a = Array3::from_shape_vec((sy, sx, 2), flat)
+            .map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
+        Ok(a.into_pyarray(py).into_any())
+    };
+    let d = PyDict::new(py);
+    d.set_item("xs", samples.xs.clone().into_pyarray(py))?;
+    d.set_item("ys", samples.ys.clone().into_pyarray(py))?;
+    d.set_item("attractive", grid(&samples.attractive)?)?;
+    d.set_item("repulsive", grid(&samples.repulsive)?)?;
+    d.set_item("directive", grid(&samples.directive)?)?;
+    let free = Array2::from_shape_vec((sy, sx), samples.free.clone())
+        .map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
+    d.set_item("free", free.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// Reads a finite float64 (M, 2) array of points, M >= 2.
+fn extract_points(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vec2>> {
+    let untyped = obj
+        .cast::<PyUntypedArray>()
+        .map_err(|_| invalid(arg, format!("must be a numpy array of shape (M, 2), got {}", type_name(obj))))?;
+    let shape = untyped.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 2 || shape[0] < 2 {
+        return Err(invalid(arg, format!("must have shape (M, 2) with M >= 2, got {shape:?}")));
+    }
+    let dtype = untyped.dtype();
+    let arr: PyReadonlyArray2<f64> = obj.extract().map_err(|_| invalid(arg, format!("must have dtype float64, got {dtype}")))?;
+    let mut out = Vec::with_capacity(shape[0]);
+    for (i, row) in arr.as_array().outer_iter().enumerate() {
+        if !(row[0].is_finite() && row[1].is_finite()) {
+            return Err(invalid(arg, format!("row {i} is [{}, {}]; every value must be finite", row[0], row[1])));
+        }
+        out.push(Vec2::new(row[0], row[1]));
+    }
+    Ok(out)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("InvalidInputError", m.py().get_type::<InvalidInputError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<PyScenario>()?;
+    m.add_function(wrap_pyfunction!(list_vehicles, m)?)?;
+    m.add_function(wrap_pyfunction!(vehicle_preset, m)?)?;
+    m.add_function(wrap_pyfunction!(list_planners, m)?)?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(sample_field, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,390 @@
+"""apapf: motion planning for car-like robots with artificial potential fields
+using a prior path (APA-APF, Amiryan & Jamzad).
+
+The planning runs in the Rust core (``apapf._core``); this package gives it a
+Python face: scenarios in, numpy arrays and dicts out, plus the ``apapf`` command
+line and matplotlib figures (:mod:`apapf.plotting`).
+
+Example:
+    >>> import apapf
+    >>> scn = apapf.load_scenario("trap")
+    >>> result = apapf.plan(scn, planner="naive-apf", seed=0, time=1.0)
+    >>> result.poses.shape[1], result.poses.dtype.name
+    (4, 'float64')
+    >>> result.status  # the U-shaped trap catches naive APF (paper Fig. 8c)
+    'local_minimum'
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._core import InvalidInputError
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "InvalidInputError",
+    "PlanResult",
+    "Scenario",
+    "__version__",
+    "evaluate",
+    "list_planners",
+    "list_scenarios",
+    "list_vehicles",
+    "load_scenario",
+    "plan",
+    "sample_field",
+]
+
+_SCENARIO_FILE_SUFFIXES = (".toml", ".json")
+
+
+class Scenario:
+    """A planning problem: world (bounds, obstacles with stable ids), vehicle and
+    task (start pose, goal region). Immutable: ``with_task`` and ``with_vehicle``
+    return new scenarios.
+
+    Units are metres and radians; poses are the rear-axle centre.
+    """
+
+    __slots__ = ("_inner",)
+
+    def __init__(self, inner: _core.Scenario):
+        if not isinstance(inner, _core.Scenario):
+            raise TypeError("Scenario wraps an apapf._core.Scenario; use apapf.load_scenario() or Scenario.from_dict()")
+        self._inner = inner
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], name: str = "custom") -> Scenario:
+        """Builds a scenario from a dict with keys ``bounds`` (``{"min": [x, y], "max": [x, y]}``),
+        ``obstacles`` (list of ``{"id", "type", ...}``), ``vehicle`` (a preset name or a dict
+        of vehicle fields), ``start`` (``[x, y, theta]`` or ``{"x", "y", "theta"}``) and
+        ``goal`` (``[x, y]`` or ``{"x", "y", "tolerance", ...}``)."""
+        try:
+            bounds = data["bounds"]
+            obstacles = data.get("obstacles", [])
+            vehicle = data.get("vehicle", "paper-car")
+            start = data["start"]
+            goal = data["goal"]
+        except KeyError as e:
+            raise InvalidInputError(f"scenario: missing field {e.args[0]!r}") from None
+        if isinstance(vehicle, str):
+            vehicle = _core.vehicle_preset(vehicle)
+        if isinstance(start, (list, tuple)):
+            if len(start) != 3:
+                raise InvalidInputError(f"start: expected [x, y, theta], got {start!r}")
+            start = {"x": start[0], "y": start[1], "theta": start[2]}
+        if isinstance(goal, (list, tuple)):
+            if len(goal) != 2:
+                raise InvalidInputError(f"goal: expected [x, y], got {goal!r}")
+            goal = {"x": goal[0], "y": goal[1]}
+        return cls(
+            _core.Scenario.from_parts(
+                str(data.get("name", name)),
+                _to_json("bounds", bounds),
+                [_to_json(f"obstacles[{i}]", o) for i, o in enumerate(obstacles)],
+                _to_json("vehicle", vehicle),
+                _to_json("start", start),
+                _to_json("goal", goal),
+            )
+        )
+
+    @property
+    def name(self) -> str:
+        return self._inner.name
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(min_x, min_y, max_x, max_y)`` in metres."""
+        return self._inner.bounds
+
+    @property
+    def obstacles(self) -> list[dict[str, Any]]:
+        """Obstacles as dicts ``{"id": int, "type": "circle" | "rectangle" | "polygon" | "compound", ...}``."""
+        return self._inner.obstacles
+
+    @property
+    def vehicle(self) -> dict[str, Any]:
+        """Vehicle parameters (``name, length, width, wheelbase, rear_overhang, max_steer, ...``)."""
+        return self._inner.vehicle
+
+    @property
+    def start(self) -> tuple[float, float, float]:
+        """Start pose ``(x, y, theta)``."""
+        return self._inner.start
+
+    @property
+    def goal(self) -> dict[str, Any]:
+        """Goal region ``{"x", "y", "tolerance", "heading"?, "heading_tolerance"}``."""
+        return self._inner.goal
+
+    def with_task(
+        self, start: tuple[float, float, float] | None = None, goal: tuple[float, float] | None = None
+    ) -> Scenario:
+        """The same scenario with another start ``(x, y, theta)`` and/or goal ``(x, y)``."""
+        return Scenario(self._inner.with_task(_tuple_or_none(start), _tuple_or_none(goal)))
+
+    def with_vehicle(self, name: str) -> Scenario:
+        """The same scenario with the vehicle preset ``name`` (see :func:`list_vehicles`)."""
+        return Scenario(self._inner.with_vehicle(name))
+
+    def to_toml(self) -> str:
+        """The scenario as a TOML scenario file (loadable by :func:`load_scenario`)."""
+        return _require_core("Scenario.to_toml")(self._inner)
+
+    def export(self, path: str | os.PathLike[str]) -> None:
+        """Writes the scenario to ``path`` (``.toml`` or ``.json``), whole or not at all."""
+        _require_core("Scenario.save")(self._inner, os.fspath(path))
+
+    def __repr__(self) -> str:
+        return repr(self._inner)
+
+
+def _require_core(name: str):
+    """The core function behind ``name``; a clear error if this build lacks it."""
+    obj: Any = _core
+    for part in name.split("."):
+        obj = getattr(obj, part, None)
+        if obj is None:
+            raise NotImplementedError(f"apapf._core has no {name} in this build")
+    return obj
+
+
+def _to_json(field_name: str, value: Any) -> str:
+    try:
+        return json.dumps(value, allow_nan=True)
+    except (TypeError, ValueError) as e:
+        raise InvalidInputError(f"{field_name}: {e}") from None
+
+
+def _tuple_or_none(v):
+    return None if v is None else tuple(float(x) for x in v)
+
+
+def list_scenarios() -> list[tuple[str, str]]:
+    """Built-in scenarios as ``(name, description)`` pairs."""
+    return list(_require_core("list_scenarios")())
+
+
+def list_planners() -> list[tuple[str, str]]:
+    """Planners as ``(name, description)`` pairs (names as in ``plan(planner=...)``)."""
+    return list(_require_core("list_planners")())
+
+
+def list_vehicles() -> list[tuple[str, str]]:
+    """Vehicle presets as ``(name, description)`` pairs."""
+    return list(_core.list_vehicles())
+
+
+def load_scenario(spec_or_path: str | os.PathLike[str] | Scenario) -> Scenario:
+    """Loads a scenario.
+
+    Args:
+        spec_or_path: a built-in name with optional parameters (``"trap"``,
+            ``"paper-city:seed=7"``; see :func:`list_scenarios`), or the path of a
+            ``.toml`` / ``.json`` scenario file. A :class:`Scenario` is returned as is.
+
+    Raises:
+        InvalidInputError: unknown name, unreadable or invalid file; the message
+            names the file, the field and the reason.
+    """
+    if isinstance(spec_or_path, Scenario):
+        return spec_or_path
+    if isinstance(spec_or_path, os.PathLike):
+        return _load_file(os.fspath(spec_or_path))
+    if not isinstance(spec_or_path, str):
+        raise InvalidInputError(f"scenario: expected a name or a path, got {type(spec_or_path).__name__}")
+    spec = spec_or_path
+    if _require_core("is_builtin")(spec):
+        return Scenario(_require_core("load_builtin")(spec))
+    path = Path(spec)
+    if path.suffix.lower() in _SCENARIO_FILE_SUFFIXES or os.sep in spec or path.exists():
+        return _load_file(spec)
+    # Neither a built-in nor a file: the core's message lists the built-in names.
+    return Scenario(_require_core("load_builtin")(spec))
+
+
+def _load_file(path: str) -> Scenario:
+    if not Path(path).exists():
+        raise InvalidInputError(f"{path}: no such scenario file")
+    return Scenario(_require_core("load_scenario_file")(path))
+
+
+@dataclass
+class PlanResult:
+    """The outcome of :func:`plan`.
+
+    Attributes:
+        poses: ``(N, 4)`` float64 array of ``[x, y, theta, t]`` rows (m, m, rad, s);
+            empty ``(0, 4)`` when the planner produced no plan.
+        status: why the planner stopped, snake_case (``reached``, ``local_minimum``,
+            ``collision``, ``step_limit``, ``timeout``, ``no_prior_path``, ``invalid_start``,
+            ``invalid_goal``).
+        status_location: ``(x, y)`` where a local minimum or collision happened, else None.
+        metrics: the evaluator's scores (``length, min_clearance, mean_clearance,
+            smoothness, max_curvature, drivable, safety, cost``); None where undefined.
+        planner, seed: what produced it.
+        timing: seconds, ``solve_s`` (planning) and ``evaluate_s`` (scoring).
+        progress: the planner's named progress values (``generations``, ``collision checks``, ...).
+    """
+
+    poses: np.ndarray
+    status: str
+    status_location: tuple[float, float] | None
+    metrics: dict[str, Any]
+    planner: str
+    seed: int
+    timing: dict[str, float]
+    progress: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def reached(self) -> bool:
+        """True when the plan reaches the goal region."""
+        return self.status == "reached"
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The plan.json document (non-finite numbers become null)."""
+        doc: dict[str, Any] = {
+            "status": self.status,
+            "planner": self.planner,
+            "seed": self.seed,
+            "poses": self.poses.tolist(),
+            "metrics": _json_safe(self.metrics),
+            "timing": _json_safe(self.timing),
+        }
+        if self.status_location is not None:
+            doc["status_location"] = list(self.status_location)
+        if self.progress:
+            doc["progress"] = _json_safe(self.progress)
+        return doc
+
+
+def _json_safe(v: Any) -> Any:
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    return v
+
+
+def _check_number(name: str, value: Any, *, positive: bool = False) -> float:
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: must be a number, got {value!r}") from None
+    if not math.isfinite(f) or (positive and f <= 0):
+        raise InvalidInputError(f"{name}: must be a {'positive' if positive else 'finite'} number, got {value!r}")
+    return f
+
+
+def _check_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < minimum:
+        raise InvalidInputError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def plan(
+    scenario: Scenario | str,
+    planner: str = "naive-apf",
+    seed: int = 0,
+    time: float = 1.0,
+    threads: int = 1,
+) -> PlanResult:
+    """Plans a path for the scenario's vehicle from its start to its goal.
+
+    Args:
+        scenario: a :class:`Scenario` or anything :func:`load_scenario` accepts.
+        planner: planner name (see :func:`list_planners`).
+        seed: seed of every random choice; one seed and one thread give identical plans.
+        time: wall-clock budget of the solve in seconds (anytime planners use all of it).
+        threads: worker threads for planners that parallelise (e.g. the genetic algorithm).
+
+    Returns:
+        A :class:`PlanResult`. Failing to reach the goal is not an exception: read ``status``.
+
+    Raises:
+        InvalidInputError: unknown planner, bad seed/time/threads or scenario.
+    """
+    scn = load_scenario(scenario)
+    seed = _check_int("seed", seed, 0)
+    time = _check_number("time", time, positive=True)
+    threads = _check_int("threads", threads, 1)
+    raw = _require_core("plan")(scn._inner, str(planner), seed, time, threads)
+    poses = raw["poses"]
+    metrics, evaluate_s = _evaluate_raw(scn, poses)
+    timing = {"solve_s": raw["solve_s"], "evaluate_s": evaluate_s}
+    loc = raw.get("status_location")
+    return PlanResult(
+        poses=poses,
+        status=raw["status"],
+        status_location=None if loc is None else (float(loc[0]), float(loc[1])),
+        metrics=metrics,
+        planner=raw["planner"],
+        seed=seed,
+        timing=timing,
+        progress=dict(raw.get("progress", {})),
+    )
+
+
+_METRIC_KEYS = ("length", "min_clearance", "mean_clearance", "smoothness", "max_curvature", "drivable", "safety", "cost")
+
+
+def _evaluate_raw(scn: Scenario, poses: np.ndarray) -> tuple[dict[str, Any], float]:
+    if len(poses) == 0:
+        # Nothing to score: every metric is undefined.
+        return {k: None for k in _METRIC_KEYS}, 0.0
+    raw = _require_core("evaluate")(scn._inner, poses)
+    return dict(raw["metrics"]), float(raw["evaluate_s"])
+
+
+def evaluate(scenario: Scenario | str, poses: Any) -> dict[str, Any]:
+    """Scores a plan with the evaluator every planner shares (fixed arc-length resampling).
+
+    Args:
+        scenario: the scenario the plan belongs to.
+        poses: float64 array of shape ``(N, 3)`` ``[x, y, theta]`` or ``(N, 4)``
+            ``[x, y, theta, t]``, every value finite; lists are converted.
+
+    Returns:
+        ``{"length", "min_clearance", "mean_clearance", "smoothness", "max_curvature",
+        "drivable", "safety", "cost", ...}``.
+
+    Raises:
+        ValueError (InvalidInputError): ``poses`` has the wrong shape, dtype or a
+            non-finite value; the message names ``poses``.
+    """
+    scn = load_scenario(scenario)
+    if not isinstance(poses, np.ndarray):
+        try:
+            poses = np.asarray(poses, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise InvalidInputError(f"poses: cannot be read as a float64 array: {e}") from None
+    return dict(_require_core("evaluate")(scn._inner, poses)["metrics"])
+
+
+def sample_field(
+    scenario: Scenario | str, nx: int = 40, ny: int = 40, prior: Any = None
+) -> dict[str, np.ndarray]:
+    """Samples the force field on an ``nx`` x ``ny`` grid over the scenario's bounds.
+
+    Returns ``{"xs": (nx,), "ys": (ny,), "attractive": (ny, nx, 2), "repulsive": (ny, nx, 2),
+    "directive": (ny, nx, 2)}`` (paper eq. 2-5, default weights); ``prior`` is an optional
+    ``(M, 2)`` prior path for the directive force.
+    """
+    scn = load_scenario(scenario)
+    nx = _check_int("nx", nx, 2)
+    ny = _check_int("ny", ny, 2)
+    if prior is not None and not isinstance(prior, np.ndarray):
+        prior = np.asarray(prior, dtype=np.float64)
+    return dict(_require_core("sample_field")(scn._inner, nx, ny, prior))

@@ -1,0 +1,232 @@
+"""The ``apapf`` command line.
+
+Exit codes: 0 success, 2 planning failed (the status says why; plan.json and
+plan.png are still written), 1 bad input (one line on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+import apapf
+
+from ._atomic import write_text_atomic
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 1
+EXIT_PLANNING_FAILED = 2
+
+
+class UsageError(Exception):
+    """A bad command line (reported like any other bad input)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports errors as one ``apapf: error: ...`` line with exit 1
+    (argparse's own exit 2 would read as "planning failed")."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != n:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what} (numbers), got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return values
+
+
+def _start(text: str) -> tuple[float, ...]:
+    return _floats(text, 3, "x,y,theta (metres, metres, radians)")
+
+
+def _goal(text: str) -> tuple[float, ...]:
+    return _floats(text, 2, "x,y (metres)")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
+    return v
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    v = _nonneg_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="apapf", description="APA-APF motion planning for car-like robots.")
+    p.add_argument("--version", action="version", version=f"apapf {apapf.__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    s = sub.add_parser("scenarios", help="list built-in scenarios, or export one to a file")
+    s.add_argument("--export", nargs=2, metavar=("NAME", "FILE"), help="write scenario NAME to FILE (.toml or .json)")
+
+    sub.add_parser("planners", help="list planners")
+    sub.add_parser("vehicles", help="list vehicle presets")
+
+    pl = sub.add_parser("plan", help="plan a path; writes DIR/plan.json and DIR/plan.png")
+    pl.add_argument("scenario", metavar="SCENARIO", help="built-in name (e.g. paper-city:seed=7) or scenario file")
+    pl.add_argument("--planner", default="naive-apf", help="planner name (see `apapf planners`; default naive-apf)")
+    pl.add_argument("--seed", type=_nonneg_int, default=0, help="random seed (default 0)")
+    pl.add_argument("--time", type=_positive_float, default=1.0, help="time budget in seconds (default 1)")
+    pl.add_argument("--threads", type=_positive_int, default=1, help="worker threads (default 1)")
+    pl.add_argument("--vehicle", help="vehicle preset replacing the scenario's (see `apapf vehicles`)")
+    pl.add_argument("--start", type=_start, help="start pose x,y,theta (m, m, rad)")
+    pl.add_argument("--goal", type=_goal, help="goal position x,y (m)")
+    pl.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    pl.add_argument("--no-png", action="store_true", help="skip plan.png")
+
+    f = sub.add_parser("field", help="draw the attractive and repulsive force fields (paper Fig. 8a, 8b)")
+    f.add_argument("scenario", metavar="SCENARIO")
+    f.add_argument("--vehicle", help="vehicle preset replacing the scenario's")
+    f.add_argument("--start", type=_start, help="start pose x,y,theta")
+    f.add_argument("--goal", type=_goal, help="goal position x,y")
+    f.add_argument("--grid", type=_positive_int, default=40, help="samples per axis (default 40)")
+    f.add_argument("--out", required=True, metavar="DIR")
+    return p
+
+
+def _scenario(args: argparse.Namespace) -> apapf.Scenario:
+    scn = apapf.load_scenario(args.scenario)
+    if getattr(args, "vehicle", None):
+        scn = scn.with_vehicle(args.vehicle)
+    if getattr(args, "start", None) or getattr(args, "goal", None):
+        scn = scn.with_task(start=args.start, goal=args.goal)
+    return scn
+
+
+def _out_dir(path: str) -> Path:
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OSError(f"--out {path}: cannot create the folder: {e.strerror or e}") from None
+    if not out.is_dir():
+        raise OSError(f"--out {path}: not a folder")
+    return out
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    if args.export:
+        name, file = args.export
+        apapf.load_scenario(name).export(file)
+        print(f"wrote {file}")
+        return EXIT_OK
+    for name, description in apapf.list_scenarios():
+        print(f"{name:<14} {description}")
+    return EXIT_OK
+
+
+def cmd_planners(args: argparse.Namespace) -> int:
+    for name, description in apapf.list_planners():
+        print(f"{name:<14} {description}")
+    return EXIT_OK
+
+
+def cmd_vehicles(args: argparse.Namespace) -> int:
+    for name, description in apapf.list_vehicles():
+        print(f"{name:<14} {description}")
+    return EXIT_OK
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    scn = _scenario(args)
+    out = _out_dir(args.out)
+    result = apapf.plan(scn, planner=args.planner, seed=args.seed, time=args.time, threads=args.threads)
+    doc = result.to_json_dict()
+    doc["scenario"] = scn.name
+    write_text_atomic(out / "plan.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    if not args.no_png:
+        from . import plotting
+
+        plotting.save_plan_png(scn, result, out / "plan.png")
+    m = result.metrics
+    length = m.get("length")
+    summary = f"{scn.name}: {result.planner} {result.status}"
+    if result.status_location is not None:
+        summary += f" at ({result.status_location[0]:.1f}, {result.status_location[1]:.1f})"
+    if isinstance(length, (int, float)):
+        summary += f", length {length:.1f} m"
+    summary += f", {len(result.poses)} poses, solved in {result.timing['solve_s'] * 1e3:.2f} ms -> {out}"
+    print(summary)
+    return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
+
+
+def cmd_field(args: argparse.Namespace) -> int:
+    scn = _scenario(args)
+    out = _out_dir(args.out)
+    samples = apapf.sample_field(scn, nx=args.grid, ny=args.grid)
+    from . import plotting
+
+    plotting.save_field_png(scn, samples, out / "field.png")
+    print(f"wrote {out / 'field.png'}")
+    return EXIT_OK
+
+
+COMMANDS = {
+    "scenarios": cmd_scenarios,
+    "planners": cmd_planners,
+    "vehicles": cmd_vehicles,
+    "plan": cmd_plan,
+    "field": cmd_field,
+}
+
+
+def _one_line(message: object) -> str:
+    return " ".join(str(message).split())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``apapf`` console script; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return EXIT_BAD_INPUT
+        return COMMANDS[args.command](args)
+    except (UsageError, apapf.InvalidInputError, ValueError, OSError) as e:
+        if isinstance(e, OSError) and e.filename is not None and e.strerror:
+            message = f"{e.filename}: {e.strerror}"
+        else:
+            message = str(e)
+        print(f"apapf: error: {_one_line(message)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("apapf: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,215 @@
+"""All of apapf's drawing: scenarios, plans with vehicle footprints, force fields.
+
+Algorithms never draw; they return data, and these functions turn it into
+matplotlib figures (Agg backend, so they work without a display). Every
+``save_*`` helper writes its file whole or not at all.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle, Polygon  # noqa: E402
+
+from ._atomic import atomic_path  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from . import PlanResult, Scenario
+
+OBSTACLE_COLOR = "#6b6b6b"
+PLAN_COLOR = "#1f77b4"
+FOOTPRINT_COLOR = "#ff7f0e"
+START_COLOR = "#2ca02c"
+GOAL_COLOR = "#d62728"
+
+
+def shape_patches(shape: dict[str, Any]) -> list[Any]:
+    """Matplotlib patches (unstyled) for one obstacle dict (``type`` circle, rectangle,
+    polygon or compound, as in :attr:`apapf.Scenario.obstacles`)."""
+    kind = shape["type"]
+    if kind == "circle":
+        return [Circle(tuple(shape["center"]), shape["radius"])]
+    if kind == "rectangle":
+        return [Polygon(rectangle_corners(shape["center"], shape["size"], shape.get("angle", 0.0)), closed=True)]
+    if kind == "polygon":
+        return [Polygon(np.asarray(shape["points"], dtype=float), closed=True)]
+    if kind == "compound":
+        return [p for part in shape["parts"] for p in shape_patches(part)]
+    raise ValueError(f"obstacle: unknown shape type {kind!r}")
+
+
+def rectangle_corners(center: Sequence[float], size: Sequence[float], angle: float) -> np.ndarray:
+    """The 4 corners (counter-clockwise) of a ``size = [width, height]`` rectangle
+    around ``center`` rotated by ``angle`` radians."""
+    hx, hy = 0.5 * size[0], 0.5 * size[1]
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    c, s = math.cos(angle), math.sin(angle)
+    rot = np.array([[c, -s], [s, c]])
+    return local @ rot.T + np.asarray(center, dtype=float)
+
+
+def footprint_corners(vehicle: dict[str, Any], x: float, y: float, theta: float) -> np.ndarray:
+    """Corners of the vehicle's footprint rectangle for the rear-axle pose ``(x, y, theta)``."""
+    rear = vehicle["rear_overhang"]
+    length, width = vehicle["length"], vehicle["width"]
+    offset = 0.5 * length - rear  # rear axle -> rectangle centre, along the heading
+    centre = (x + offset * math.cos(theta), y + offset * math.sin(theta))
+    return rectangle_corners(centre, (length, width), theta)
+
+
+def footprint_indices(poses: np.ndarray, spacing: float) -> list[int]:
+    """Indices of poses about ``spacing`` metres apart along the path (first and last included)."""
+    if len(poses) == 0:
+        return []
+    steps = np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))
+    arc = np.concatenate([[0.0], np.cumsum(steps)])
+    picked = [0]
+    next_at = spacing
+    for i, s in enumerate(arc):
+        if s >= next_at:
+            picked.append(i)
+            next_at = s + spacing
+    if picked[-1] != len(poses) - 1:
+        picked.append(len(poses) - 1)
+    return picked
+
+
+def draw_scenario(ax: Axes, scenario: Scenario, *, show_task: bool = True) -> None:
+    """Bounds, obstacles and (optionally) the start pose and goal tolerance circle."""
+    x0, y0, x1, y1 = scenario.bounds
+    ax.add_patch(Polygon([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], closed=True, fill=False, edgecolor="black", lw=1.0))
+    patches = [p for o in scenario.obstacles for p in shape_patches(o)]
+    if patches:
+        ax.add_collection(PatchCollection(patches, facecolor=OBSTACLE_COLOR, edgecolor="none", alpha=0.85))
+    if show_task:
+        draw_task(ax, scenario)
+    pad = 0.02 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def draw_task(ax: Axes, scenario: Scenario) -> None:
+    """Start footprint with a heading arrow; goal point with its tolerance circle."""
+    sx, sy, st = scenario.start
+    v = scenario.vehicle
+    ax.add_patch(Polygon(footprint_corners(v, sx, sy, st), closed=True, facecolor=START_COLOR, alpha=0.6, edgecolor=START_COLOR))
+    arrow = max(v["length"], 1e-3)
+    ax.annotate(
+        "", xy=(sx + arrow * math.cos(st), sy + arrow * math.sin(st)), xytext=(sx, sy),
+        arrowprops={"arrowstyle": "->", "color": START_COLOR, "lw": 1.5},
+    )
+    ax.plot([sx], [sy], "o", color=START_COLOR, ms=4, label="start")
+    g = scenario.goal
+    ax.add_patch(Circle((g["x"], g["y"]), g["tolerance"], fill=False, edgecolor=GOAL_COLOR, lw=1.5, ls="--"))
+    ax.plot([g["x"]], [g["y"]], "*", color=GOAL_COLOR, ms=10, label="goal")
+
+
+def draw_plan(ax: Axes, scenario: Scenario, poses: np.ndarray, *, footprint_spacing: float | None = None,
+              color: str = PLAN_COLOR, label: str | None = "plan") -> None:
+    """The plan's rear-axle path with the vehicle footprint every ``footprint_spacing``
+    metres (default: 1.5 vehicle lengths, at most ~60 footprints)."""
+    if len(poses) == 0:
+        return
+    v = scenario.vehicle
+    ax.plot(poses[:, 0], poses[:, 1], "-", color=color, lw=1.5, label=label)
+    length = float(np.sum(np.hypot(np.diff(poses[:, 0]), np.diff(poses[:, 1]))))
+    spacing = footprint_spacing or max(1.5 * v["length"], length / 60.0, 1e-6)
+    prints = [Polygon(footprint_corners(v, *poses[i, :3]), closed=True) for i in footprint_indices(poses, spacing)]
+    ax.add_collection(PatchCollection(prints, facecolor="none", edgecolor=FOOTPRINT_COLOR, lw=0.8))
+
+
+def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
+    """Scenario, plan with footprints, start and goal; status and key metrics in the title."""
+    fig, ax = plt.subplots(figsize=(8, 8))
+    draw_scenario(ax, scenario)
+    draw_plan(ax, scenario, result.poses)
+    if result.status_location is not None:
+        ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, label=result.status.replace("_", " "))
+    length = result.metrics.get("length")
+    extra = f", length {length:.1f} m" if isinstance(length, (int, float)) else ""
+    ax.set_title(f"{scenario.name}: {result.planner}, seed {result.seed} — {result.status}{extra}")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamlines: bool = True) -> Figure:
+    """The attractive and repulsive force fields side by side, like the paper's
+    Fig. 8(a) and 8(b) (plus the directive field, Fig. 8(e), when it is non-zero).
+
+    Arrows show direction only; colour shows the magnitude on a log scale, since
+    the repulsive force spans many orders of magnitude (1/d^3)."""
+    panels = [("attractive", "attractive force (Fig. 8a)"), ("repulsive", "repulsive force (Fig. 8b)")]
+    if np.any(samples["directive"] != 0.0):
+        panels.append(("directive", "directive force (Fig. 8e)"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 6.5))
+    xs, ys, free = samples["xs"], samples["ys"], samples["free"]
+    X, Y = np.meshgrid(xs, ys)
+    for ax, (key, title) in zip(np.atleast_1d(axes), panels):
+        draw_scenario(ax, scenario, show_task=False)
+        draw_task(ax, scenario)
+        F = samples[key]
+        U, V = F[..., 0], F[..., 1]
+        mag = np.hypot(U, V)
+        shown = free & (mag > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Un = np.where(shown, U / mag, 0.0)
+            Vn = np.where(shown, V / mag, 0.0)
+            logmag = np.where(shown, np.log10(np.where(mag > 0, mag, 1.0)), np.nan)
+        if streamlines and np.count_nonzero(shown) > 4:
+            ax.streamplot(xs, ys, np.where(shown, Un, np.nan), np.where(shown, Vn, np.nan),
+                          color="#4c72b0", density=1.2, linewidth=0.6, arrowsize=0.7)
+        q = ax.quiver(X[shown], Y[shown], Un[shown], Vn[shown], logmag[shown], cmap="viridis",
+                      angles="xy", scale_units="xy", scale=1.0 / (0.8 * min(xs[1] - xs[0], ys[1] - ys[0])),
+                      width=0.003)
+        if np.any(shown):
+            fig.colorbar(q, ax=ax, shrink=0.7, label="log10 |F|")
+        ax.set_title(title)
+    fig.suptitle(f"{scenario.name}: force fields")
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) -> None:
+    """Saves ``fig`` as PNG to ``path`` whole or not at all, then closes it."""
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+
+
+def save_plan_png(scenario: Scenario, result: PlanResult, path: str | os.PathLike[str]) -> None:
+    save_figure(plan_figure(scenario, result), path)
+
+
+def save_field_png(scenario: Scenario, samples: dict[str, np.ndarray], path: str | os.PathLike[str]) -> None:
+    save_figure(field_figure(scenario, samples), path)
+
+
+def overlay_plans(scenario: Scenario, plans: Iterable[tuple[str, np.ndarray]]) -> Figure:
+    """Several plans over one scenario (e.g. naive APF vs APA-APF), one colour each."""
+    fig, ax = plt.subplots(figsize=(8, 8))
+    draw_scenario(ax, scenario)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (label, poses) in enumerate(plans):
+        draw_plan(ax, scenario, poses, color=colors[k % len(colors)], label=label)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
