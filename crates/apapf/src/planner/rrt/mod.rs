@@ -1,1 +1,27 @@
-//! RRT family (paper section III).
+//! RRT family (paper section III): prior paths for the directive force.
+//!
+//! The vehicle is modelled by a disc of its half-width (plus a margin) swept along
+//! straight edges (`World::segment_collides`), as the paper plans prior paths "for the
+//! vehicle's width"; the APF rollout later makes them drivable.
+//!
+//! - [`RrtSearch`]: one RRT tree (goal bias, step size, budgets) over a grid-accelerated tree.
+//! - [`EllipticRrt`]: RRT repeated with elliptic sampling limits `C_{k+1} = C_k ∩ E_k` (Fig. 3, 6, 7).
+//! - [`simplify_path`]: shortcutting (Fig. 8d -> 8e).
+//! - [`StarSearch`]: RRT* and Informed RRT*, the anytime baselines.
+//! - Planners: [`RrtPlanner`] (`rrt`), [`RrtStarPlanner`] (`rrt-star`),
+//!   [`InformedRrtStarPlanner`] (`informed-rrt-star`).
+//! - [`EllipticRrtSource`]: the built-in [`crate::optimize::bank::PriorPathSource`].
+
+mod basic;
+mod sampling;
+mod simplify;
+mod source;
+mod star;
+mod tree;
+
+pub use basic::{EllipticRrt, RrtConfig, RrtIteration, RrtPlanner, RrtSearch, RrtStep, SearchState};
+pub use sampling::{Ellipse, SamplingRegion};
+pub use simplify::{line_of_sight_reduce, random_shortcuts, simplify_path, Simplified};
+pub use source::EllipticRrtSource;
+pub use star::{InformedRrtStarPlanner, RrtStarConfig, RrtStarPlanner, StarSearch};
+pub use tree::Tree;

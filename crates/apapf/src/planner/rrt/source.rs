@@ -1,0 +1,79 @@
+//! RRT with elliptic limits as a prior-path source for the bank (paper Fig. 4).
+
+use super::basic::{EllipticRrt, RrtConfig, RrtIteration};
+use crate::error::{require_finite, Error, Result};
+use crate::geometry::Vec2;
+use crate::optimize::bank::PriorPathSource;
+use crate::scenario::Scenario;
+use crate::world::World;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Each `next_path` call runs one elliptic-limit iteration and returns its
+/// (simplified) path. The ellipses are kept while start, goal and bounds stay the
+/// same and the shortest path found still is collision-free; when a world change
+/// makes that path collide, the region goes back to the bounds, since the ellipse
+/// is only justified by an existing path of its length.
+#[derive(Clone, Debug)]
+pub struct EllipticRrtSource {
+    radius: f64,
+    config: RrtConfig,
+    rng: ChaCha8Rng,
+    rrt: Option<EllipticRrt>,
+    last: Option<RrtIteration>,
+}
+
+impl EllipticRrtSource {
+    /// A source for a disc of `radius` (m), seeded with `seed`.
+    pub fn new(radius: f64, config: RrtConfig, seed: u64) -> Result<Self> {
+        config.validate()?;
+        require_finite("radius", radius)?;
+        if radius < 0.0 {
+            return Err(Error::argument("radius", format!("must not be negative, got {radius}")));
+        }
+        Ok(EllipticRrtSource { radius, config, rng: ChaCha8Rng::seed_from_u64(seed), rrt: None, last: None })
+    }
+
+    /// A source for the scenario's vehicle: radius = half-width + `config.margin`.
+    pub fn for_scenario(scenario: &Scenario, config: RrtConfig, seed: u64) -> Result<Self> {
+        let radius = 0.5 * scenario.vehicle.width + config.margin;
+        Self::new(radius, config, seed)
+    }
+
+    /// The last iteration run (nodes, samples, tree), for drawing and statistics.
+    pub fn last_iteration(&self) -> Option<&RrtIteration> {
+        self.last.as_ref()
+    }
+
+    /// The iterations' state (region, best path), once a path was asked for.
+    pub fn elliptic_rrt(&self) -> Option<&EllipticRrt> {
+        self.rrt.as_ref()
+    }
+
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+}
+
+impl PriorPathSource for EllipticRrtSource {
+    fn next_path(&mut self, world: &World, start: Vec2, goal: Vec2) -> Option<Vec<Vec2>> {
+        let same_problem = self
+            .rrt
+            .as_ref()
+            .is_some_and(|r| r.start() == start && r.goal() == goal && r.region().bounds() == world.bounds());
+        if !same_problem {
+            self.rrt = Some(EllipticRrt::new(*world.bounds(), start, goal, self.radius, self.config.clone()).ok()?);
+        }
+        let rrt = self.rrt.as_mut()?;
+        let best_collides = rrt
+            .best_path()
+            .is_some_and(|p| p.windows(2).any(|s| world.segment_collides(s[0], s[1], self.radius)));
+        if best_collides {
+            rrt.reset();
+        }
+        let it = rrt.iterate(world, &mut self.rng);
+        let path = it.path.clone();
+        self.last = Some(it);
+        path
+    }
+}
