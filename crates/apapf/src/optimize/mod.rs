@@ -3,5 +3,6 @@
 
 pub mod bank;
 pub mod evaluator;
+pub mod ga;
 
 pub use evaluator::{evaluate, evaluate_in, resample, EvaluatorConfig, Metrics};
