@@ -34,6 +34,21 @@ pub struct RrtConfig {
     /// Restrict each iteration's sampling to the previous paths' ellipse (paper Fig. 3);
     /// `false` gives plain restarts, the baseline of Fig. 6/7.
     pub elliptic_limit: bool,
+    /// Which length of iteration k's path is the major axis `l_k` of `E_k`.
+    pub limit_length: LimitLength,
+}
+
+/// The path length that sets the next ellipse's major axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LimitLength {
+    /// The simplified path's length (the default): the tightest region that still
+    /// contains every path at least as short as the best one found.
+    #[default]
+    Simplified,
+    /// The raw tree path's length: a looser region. Near the optimum the simplified
+    /// ellipse leaves only a thin band around the shortest path, which RRT needs
+    /// many nodes to thread; this keeps more room.
+    Raw,
 }
 
 impl Default for RrtConfig {
@@ -48,6 +63,7 @@ impl Default for RrtConfig {
             simplify: true,
             shortcut_attempts: 100,
             elliptic_limit: true,
+            limit_length: LimitLength::Simplified,
         }
     }
 }
@@ -249,10 +265,12 @@ pub enum RrtStep {
 
 /// RRT repeated with elliptic sampling limits (paper section III).
 ///
-/// Iteration `k + 1` samples in `C_{k+1} = C_k ∩ E_k`. The major axis `l_k` of `E_k`
-/// is the length of the *simplified* path when simplification is on (it is shorter
-/// and, like any path, lies inside the ellipse of its own length, so the optimum is
-/// never cut off). A failed iteration leaves the region unchanged.
+/// Iteration `k + 1` samples in `C_{k+1} = C_k ∩ E_k`. By default the major axis `l_k`
+/// of `E_k` is the length of the *simplified* path when simplification is on (it is
+/// shorter and, like any path, lies inside the ellipse of its own length, so the
+/// optimum is never cut off); [`LimitLength::Raw`] uses the tree path's length. Since
+/// all ellipses share the foci, the intersection is the one with the smallest major
+/// axis. A failed iteration leaves the region unchanged.
 #[derive(Clone, Debug)]
 pub struct EllipticRrt {
     start: Vec2,
@@ -327,9 +345,14 @@ impl EllipticRrt {
             }
         });
         let length = path.as_deref().map(polyline_length);
-        if let (Some(p), Some(l)) = (&path, length) {
+        let raw_length = raw_path.as_deref().map(polyline_length);
+        if let (Some(p), Some(l), Some(raw_l)) = (&path, length, raw_length) {
             if self.config.elliptic_limit {
-                self.region.restrict(Ellipse::new(self.start, self.goal, l));
+                let axis = match self.config.limit_length {
+                    LimitLength::Simplified => l,
+                    LimitLength::Raw => raw_l,
+                };
+                self.region.restrict(Ellipse::new(self.start, self.goal, axis));
             }
             if self.best_length().is_none_or(|b| l < b) {
                 self.best = Some(p.clone());
@@ -343,7 +366,7 @@ impl EllipticRrt {
             nodes: search.tree().len(),
             samples: search.samples(),
             collision_checks: checks,
-            raw_length: raw_path.as_deref().map(polyline_length),
+            raw_length,
             raw_path,
             path,
             length,

@@ -19,7 +19,7 @@ mod source;
 mod star;
 mod tree;
 
-pub use basic::{EllipticRrt, RrtConfig, RrtIteration, RrtPlanner, RrtSearch, RrtStep, SearchState};
+pub use basic::{EllipticRrt, LimitLength, RrtConfig, RrtIteration, RrtPlanner, RrtSearch, RrtStep, SearchState};
 pub use sampling::{Ellipse, SamplingRegion};
 pub use simplify::{line_of_sight_reduce, random_shortcuts, simplify_path, Simplified};
 pub use source::EllipticRrtSource;
