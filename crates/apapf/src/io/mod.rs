@@ -8,6 +8,9 @@
 
 mod atomic;
 mod grid;
+mod movingai;
+mod pgm;
+mod rosmap;
 mod scenario_file;
 mod tree;
 
@@ -15,6 +18,15 @@ pub use atomic::write_atomic;
 pub use grid::{
     grid_components, grid_to_obstacles, grid_world, outside_grid_shapes, Cell, CellRect, Connectivity, GridComponent,
     GridConversion, GridLimits, OccupancyGrid, UnknownCells, DEFAULT_MAX_GRID_CELLS,
+};
+pub use movingai::{
+    choose_start_heading, load_movingai_map, load_movingai_map_with_limits, load_movingai_scen, movingai_goal_tolerance,
+    movingai_scenario, movingai_task_scenario, parse_movingai_map, parse_movingai_scen, scen_cell_center, ScenTask,
+    DEFAULT_MOVINGAI_RESOLUTION, START_HEADINGS,
+};
+pub use pgm::{parse_pgm, GrayImage};
+pub use rosmap::{
+    classify_pixel, load_ros_map, load_ros_map_with_limits, parse_ros_map_yaml, ros_map_grid, MapMode, RosMapMetadata,
 };
 pub use scenario_file::{
     load_scenario_file, load_scenario_file_with_events, parse_scenario_file_str, parse_scenario_str, save_scenario_file,
