@@ -7,12 +7,12 @@ line and matplotlib figures (:mod:`apapf.plotting`).
 
 Example:
     >>> import apapf
-    >>> scn = apapf.load_scenario("trap")
+    >>> scn = apapf.load_scenario("open")
     >>> result = apapf.plan(scn, planner="naive-apf", seed=0, time=1.0)
     >>> result.poses.shape[1], result.poses.dtype.name
     (4, 'float64')
-    >>> result.status  # the U-shaped trap catches naive APF (paper Fig. 8c)
-    'local_minimum'
+    >>> result.status, result.metrics["drivable"]
+    ('reached', True)
 """
 
 from __future__ import annotations
@@ -64,39 +64,40 @@ class Scenario:
         self._inner = inner
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], name: str = "custom") -> Scenario:
-        """Builds a scenario from a dict with keys ``bounds`` (``{"min": [x, y], "max": [x, y]}``),
-        ``obstacles`` (list of ``{"id", "type", ...}``), ``vehicle`` (a preset name or a dict
-        of vehicle fields), ``start`` (``[x, y, theta]`` or ``{"x", "y", "theta"}``) and
-        ``goal`` (``[x, y]`` or ``{"x", "y", "tolerance", ...}``)."""
-        try:
-            bounds = data["bounds"]
-            obstacles = data.get("obstacles", [])
-            vehicle = data.get("vehicle", "paper-car")
-            start = data["start"]
-            goal = data["goal"]
-        except KeyError as e:
-            raise InvalidInputError(f"scenario: missing field {e.args[0]!r}") from None
-        if isinstance(vehicle, str):
-            vehicle = _core.vehicle_preset(vehicle)
+    def from_dict(cls, data: dict[str, Any], origin: str = "<dict>") -> Scenario:
+        """Builds a scenario from a dict in the scenario-file schema (``docs/scenario-format.md``):
+        ``bounds`` ``{"min": [x, y], "max": [x, y]}``, ``start`` ``{"x", "y", "theta"}``,
+        ``goal`` ``{"x", "y", "tolerance"?, ...}``, optional ``name``, ``vehicle``
+        (``{"preset": "paper-car", ...overrides}`` or all fields) and ``obstacles``
+        (``[{"type": "circle", "center": [x, y], "radius": r}, ...]``).
+
+        Shorthands: ``start`` may be ``[x, y, theta]``, ``goal`` ``[x, y]`` and
+        ``vehicle`` a preset name. Errors name ``origin`` and the field.
+        """
+        if not isinstance(data, dict):
+            raise InvalidInputError(f"{origin}: expected a dict, got {type(data).__name__}")
+        doc = dict(data)
+        start, goal, vehicle = doc.get("start"), doc.get("goal"), doc.get("vehicle")
         if isinstance(start, (list, tuple)):
             if len(start) != 3:
-                raise InvalidInputError(f"start: expected [x, y, theta], got {start!r}")
-            start = {"x": start[0], "y": start[1], "theta": start[2]}
+                raise InvalidInputError(f"{origin}: start: expected [x, y, theta], got {start!r}")
+            doc["start"] = {"x": start[0], "y": start[1], "theta": start[2]}
         if isinstance(goal, (list, tuple)):
             if len(goal) != 2:
-                raise InvalidInputError(f"goal: expected [x, y], got {goal!r}")
-            goal = {"x": goal[0], "y": goal[1]}
-        return cls(
-            _core.Scenario.from_parts(
-                str(data.get("name", name)),
-                _to_json("bounds", bounds),
-                [_to_json(f"obstacles[{i}]", o) for i, o in enumerate(obstacles)],
-                _to_json("vehicle", vehicle),
-                _to_json("start", start),
-                _to_json("goal", goal),
-            )
-        )
+                raise InvalidInputError(f"{origin}: goal: expected [x, y], got {goal!r}")
+            doc["goal"] = {"x": goal[0], "y": goal[1]}
+        if isinstance(vehicle, str):
+            doc["vehicle"] = {"preset": vehicle}
+        try:
+            text = json.dumps(doc, allow_nan=True)
+        except (TypeError, ValueError) as e:
+            raise InvalidInputError(f"{origin}: {e}") from None
+        return cls(_core.parse_scenario(text, "json", origin))
+
+    @classmethod
+    def from_toml(cls, text: str, origin: str = "<string>") -> Scenario:
+        """Parses the text of a TOML scenario file."""
+        return cls(_core.parse_scenario(text, "toml", origin))
 
     @property
     def name(self) -> str:
@@ -139,31 +140,22 @@ class Scenario:
 
     def to_toml(self) -> str:
         """The scenario as a TOML scenario file (loadable by :func:`load_scenario`)."""
-        return _require_core("Scenario.to_toml")(self._inner)
+        return self._inner.to_toml()
+
+    def to_json(self) -> str:
+        """The scenario as a JSON scenario file."""
+        return self._inner.to_json()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a dict in the scenario-file schema (``Scenario.from_dict`` inverts it)."""
+        return json.loads(self._inner.to_json())
 
     def export(self, path: str | os.PathLike[str]) -> None:
         """Writes the scenario to ``path`` (``.toml`` or ``.json``), whole or not at all."""
-        _require_core("Scenario.save")(self._inner, os.fspath(path))
+        self._inner.save(os.fspath(path))
 
     def __repr__(self) -> str:
         return repr(self._inner)
-
-
-def _require_core(name: str):
-    """The core function behind ``name``; a clear error if this build lacks it."""
-    obj: Any = _core
-    for part in name.split("."):
-        obj = getattr(obj, part, None)
-        if obj is None:
-            raise NotImplementedError(f"apapf._core has no {name} in this build")
-    return obj
-
-
-def _to_json(field_name: str, value: Any) -> str:
-    try:
-        return json.dumps(value, allow_nan=True)
-    except (TypeError, ValueError) as e:
-        raise InvalidInputError(f"{field_name}: {e}") from None
 
 
 def _tuple_or_none(v):
@@ -172,12 +164,12 @@ def _tuple_or_none(v):
 
 def list_scenarios() -> list[tuple[str, str]]:
     """Built-in scenarios as ``(name, description)`` pairs."""
-    return list(_require_core("list_scenarios")())
+    return list(_core.list_scenarios())
 
 
 def list_planners() -> list[tuple[str, str]]:
     """Planners as ``(name, description)`` pairs (names as in ``plan(planner=...)``)."""
-    return list(_require_core("list_planners")())
+    return list(_core.list_planners())
 
 
 def list_vehicles() -> list[tuple[str, str]]:
@@ -204,19 +196,19 @@ def load_scenario(spec_or_path: str | os.PathLike[str] | Scenario) -> Scenario:
     if not isinstance(spec_or_path, str):
         raise InvalidInputError(f"scenario: expected a name or a path, got {type(spec_or_path).__name__}")
     spec = spec_or_path
-    if _require_core("is_builtin")(spec):
-        return Scenario(_require_core("load_builtin")(spec))
+    if _core.is_builtin(spec):
+        return Scenario(_core.load_builtin(spec))
     path = Path(spec)
     if path.suffix.lower() in _SCENARIO_FILE_SUFFIXES or os.sep in spec or path.exists():
         return _load_file(spec)
     # Neither a built-in nor a file: the core's message lists the built-in names.
-    return Scenario(_require_core("load_builtin")(spec))
+    return Scenario(_core.load_builtin(spec))
 
 
 def _load_file(path: str) -> Scenario:
     if not Path(path).exists():
         raise InvalidInputError(f"{path}: no such scenario file")
-    return Scenario(_require_core("load_scenario_file")(path))
+    return Scenario(_core.load_scenario_file(path))
 
 
 @dataclass
@@ -320,7 +312,7 @@ def plan(
     seed = _check_int("seed", seed, 0)
     time = _check_number("time", time, positive=True)
     threads = _check_int("threads", threads, 1)
-    raw = _require_core("plan")(scn._inner, str(planner), seed, time, threads)
+    raw = _core.plan(scn._inner, str(planner), seed, time, threads)
     poses = raw["poses"]
     metrics, evaluate_s = _evaluate_raw(scn, poses)
     timing = {"solve_s": raw["solve_s"], "evaluate_s": evaluate_s}
@@ -344,7 +336,7 @@ def _evaluate_raw(scn: Scenario, poses: np.ndarray) -> tuple[dict[str, Any], flo
     if len(poses) == 0:
         # Nothing to score: every metric is undefined.
         return {k: None for k in _METRIC_KEYS}, 0.0
-    raw = _require_core("evaluate")(scn._inner, poses)
+    raw = _core.evaluate(scn._inner, poses)
     return dict(raw["metrics"]), float(raw["evaluate_s"])
 
 
@@ -370,7 +362,7 @@ def evaluate(scenario: Scenario | str, poses: Any) -> dict[str, Any]:
             poses = np.asarray(poses, dtype=np.float64)
         except (TypeError, ValueError) as e:
             raise InvalidInputError(f"poses: cannot be read as a float64 array: {e}") from None
-    return dict(_require_core("evaluate")(scn._inner, poses)["metrics"])
+    return dict(_core.evaluate(scn._inner, poses)["metrics"])
 
 
 def sample_field(
@@ -387,4 +379,4 @@ def sample_field(
     ny = _check_int("ny", ny, 2)
     if prior is not None and not isinstance(prior, np.ndarray):
         prior = np.asarray(prior, dtype=np.float64)
-    return dict(_require_core("sample_field")(scn._inner, nx, ny, prior))
+    return dict(_core.sample_field(scn._inner, nx, ny, prior))

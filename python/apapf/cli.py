@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--vehicle", help="vehicle preset replacing the scenario's")
     f.add_argument("--start", type=_start, help="start pose x,y,theta")
     f.add_argument("--goal", type=_goal, help="goal position x,y")
-    f.add_argument("--grid", type=_positive_int, default=40, help="samples per axis (default 40)")
+    f.add_argument("--grid", type=_positive_int, default=30, help="samples per axis (default 30)")
     f.add_argument("--out", required=True, metavar="DIR")
     return p
 
@@ -166,7 +166,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = apapf.plan(scn, planner=args.planner, seed=args.seed, time=args.time, threads=args.threads)
     doc = result.to_json_dict()
     doc["scenario"] = scn.name
-    write_text_atomic(out / "plan.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    write_text_atomic(out / "plan.json", plan_json_text(doc))
     if not args.no_png:
         from . import plotting
 
@@ -181,6 +181,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
     summary += f", {len(result.poses)} poses, solved in {result.timing['solve_s'] * 1e3:.2f} ms -> {out}"
     print(summary)
     return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
+
+
+def plan_json_text(doc: dict) -> str:
+    """plan.json text: indented, one pose per line (readable and diff-friendly)."""
+    rest = {k: v for k, v in doc.items() if k != "poses"}
+    text = json.dumps(rest, indent=1, allow_nan=False)
+    rows = ",\n".join("  " + json.dumps(row, allow_nan=False) for row in doc["poses"])
+    poses = '"poses": [\n' + rows + "\n ]" if rows else '"poses": []'
+    # Insert the poses after "seed" so the document reads status, planner, seed, poses, metrics...
+    head, sep, tail = text.partition('\n "metrics"')
+    return head + "\n " + poses + "," + sep + tail + "\n"
 
 
 def cmd_field(args: argparse.Namespace) -> int:

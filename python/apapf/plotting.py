@@ -136,7 +136,7 @@ def draw_plan(ax: Axes, scenario: Scenario, poses: np.ndarray, *, footprint_spac
 
 def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
     """Scenario, plan with footprints, start and goal; status and key metrics in the title."""
-    fig, ax = plt.subplots(figsize=(8, 8))
+    fig, ax = plt.subplots(figsize=(9.5, 8))
     draw_scenario(ax, scenario)
     draw_plan(ax, scenario, result.poses)
     if result.status_location is not None:
@@ -144,12 +144,12 @@ def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
     length = result.metrics.get("length")
     extra = f", length {length:.1f} m" if isinstance(length, (int, float)) else ""
     ax.set_title(f"{scenario.name}: {result.planner}, seed {result.seed} — {result.status}{extra}")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     fig.tight_layout()
     return fig
 
 
-def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamlines: bool = True) -> Figure:
+def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamlines: bool = False) -> Figure:
     """The attractive and repulsive force fields side by side, like the paper's
     Fig. 8(a) and 8(b) (plus the directive field, Fig. 8(e), when it is non-zero).
 
@@ -175,9 +175,10 @@ def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamli
         if streamlines and np.count_nonzero(shown) > 4:
             ax.streamplot(xs, ys, np.where(shown, Un, np.nan), np.where(shown, Vn, np.nan),
                           color="#4c72b0", density=1.2, linewidth=0.6, arrowsize=0.7)
+        step = min(xs[1] - xs[0], ys[1] - ys[0])
         q = ax.quiver(X[shown], Y[shown], Un[shown], Vn[shown], logmag[shown], cmap="viridis",
-                      angles="xy", scale_units="xy", scale=1.0 / (0.8 * min(xs[1] - xs[0], ys[1] - ys[0])),
-                      width=0.003)
+                      angles="xy", scale_units="xy", scale=1.0 / (0.85 * step), pivot="mid",
+                      width=0.0035, headwidth=3.5, headlength=4.0, headaxislength=3.5)
         if np.any(shown):
             fig.colorbar(q, ax=ax, shrink=0.7, label="log10 |F|")
         ax.set_title(title)
@@ -205,11 +206,11 @@ def save_field_png(scenario: Scenario, samples: dict[str, np.ndarray], path: str
 
 def overlay_plans(scenario: Scenario, plans: Iterable[tuple[str, np.ndarray]]) -> Figure:
     """Several plans over one scenario (e.g. naive APF vs APA-APF), one colour each."""
-    fig, ax = plt.subplots(figsize=(8, 8))
+    fig, ax = plt.subplots(figsize=(9.5, 8))
     draw_scenario(ax, scenario)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (label, poses) in enumerate(plans):
         draw_plan(ax, scenario, poses, color=colors[k % len(colors)], label=label)
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     fig.tight_layout()
     return fig
