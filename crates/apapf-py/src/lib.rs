@@ -15,16 +15,15 @@ use apapf::geometry::{Pose, Vec2};
 use apapf::optimize::evaluate as core_evaluate;
 use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
 use apapf::planner::Termination;
-use apapf::scenario::{GoalRegion, Scenario, Task};
+use apapf::io::{self, ScenarioFormat};
+use apapf::scenario::{builtin, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
-use apapf::world::{Bounds, Obstacle, World};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 create_exception!(
@@ -97,12 +96,6 @@ fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
     })
 }
 
-/// Parses a JSON text (made by the Python layer from a dict) into a core value,
-/// naming `field` in the error.
-fn from_json<T: DeserializeOwned>(field: &str, text: &str) -> PyResult<T> {
-    serde_json::from_str(text).map_err(|e| invalid(field, e))
-}
-
 fn finite(field: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() {
         Ok(v)
@@ -126,32 +119,6 @@ impl PyScenario {
 
 #[pymethods]
 impl PyScenario {
-    /// Builds a scenario from its parts, each a JSON text in the scenario-file
-    /// schema: `bounds` `{"min": [x, y], "max": [x, y]}`, `obstacles` a list of
-    /// `{"id", "type", ...}`, `vehicle` the vehicle fields, `start` `{"x","y","theta"}`,
-    /// `goal` `{"x","y","tolerance",...}`.
-    #[staticmethod]
-    fn from_parts(
-        py: Python<'_>,
-        name: String,
-        bounds: &str,
-        obstacles: Vec<String>,
-        vehicle: &str,
-        start: &str,
-        goal: &str,
-    ) -> PyResult<Self> {
-        let bounds: Bounds = from_json("bounds", bounds)?;
-        let mut obs = Vec::with_capacity(obstacles.len());
-        for (i, o) in obstacles.iter().enumerate() {
-            obs.push(from_json::<Obstacle>(&format!("obstacles[{i}]"), o)?);
-        }
-        let vehicle: Vehicle = from_json("vehicle", vehicle)?;
-        let start: Pose = from_json("start", start)?;
-        let goal: GoalRegion = from_json("goal", goal)?;
-        let s = without_gil(py, || World::new(bounds, obs).and_then(|w| Scenario::new(name, w, vehicle, Task { start, goal })))?;
-        Ok(Self::wrap(s))
-    }
-
     #[getter]
     fn name(&self) -> String {
         self.inner.name.clone()
@@ -210,6 +177,22 @@ impl PyScenario {
         without_gil(py, move || inner.with_vehicle(v)).map(Self::wrap)
     }
 
+    /// The scenario as a TOML scenario file.
+    fn to_toml(&self) -> String {
+        io::scenario_to_toml(&self.inner)
+    }
+
+    /// The scenario as a JSON scenario file.
+    fn to_json(&self) -> String {
+        io::scenario_to_json(&self.inner)
+    }
+
+    /// Writes the scenario to `path` (`.toml` or `.json`), whole or not at all.
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let inner = Arc::clone(&self.inner);
+        without_gil(py, move || io::save_scenario_file(&inner, &path))
+    }
+
     fn __repr__(&self) -> String {
         let b = self.inner.world.bounds();
         format!(
@@ -223,6 +206,44 @@ impl PyScenario {
             self.inner.vehicle.name
         )
     }
+}
+
+/// Built-in scenarios as `(name, description)` pairs.
+#[pyfunction]
+fn list_scenarios() -> Vec<(String, String)> {
+    builtin::list().into_iter().map(|(n, d)| (n.to_string(), d.to_string())).collect()
+}
+
+/// True if `spec` names a built-in scenario (`trap`, `paper-city:seed=7`, ...).
+#[pyfunction]
+fn is_builtin(spec: &str) -> bool {
+    builtin::is_builtin(spec)
+}
+
+/// Loads the built-in scenario `spec` (`name[:key=value,...]`).
+#[pyfunction]
+fn load_builtin(py: Python<'_>, spec: String) -> PyResult<PyScenario> {
+    without_gil(py, move || builtin::load(&spec)).map(PyScenario::wrap)
+}
+
+/// Loads a `.toml` / `.json` scenario file.
+#[pyfunction]
+fn load_scenario_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyScenario> {
+    without_gil(py, move || io::load_scenario_file(&path)).map(PyScenario::wrap)
+}
+
+/// Parses scenario-file text; `format` is `"toml"` or `"json"`, `origin` names the
+/// source in error messages.
+#[pyfunction]
+#[pyo3(signature = (text, format, origin="<string>"))]
+fn parse_scenario(py: Python<'_>, text: String, format: &str, origin: &str) -> PyResult<PyScenario> {
+    let format = match format {
+        "toml" => ScenarioFormat::Toml,
+        "json" => ScenarioFormat::Json,
+        other => return Err(invalid("format", format!("must be 'toml' or 'json', got '{other}'"))),
+    };
+    let origin = origin.to_string();
+    without_gil(py, move || io::parse_scenario_str(&text, format, &origin)).map(PyScenario::wrap)
 }
 
 /// Vehicle presets as `(name, description)` pairs.
@@ -422,6 +443,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(list_vehicles, m)?)?;
     m.add_function(wrap_pyfunction!(vehicle_preset, m)?)?;
     m.add_function(wrap_pyfunction!(list_planners, m)?)?;
+    m.add_function(wrap_pyfunction!(list_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(is_builtin, m)?)?;
+    m.add_function(wrap_pyfunction!(load_builtin, m)?)?;
+    m.add_function(wrap_pyfunction!(load_scenario_file, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sample_field, m)?)?;
