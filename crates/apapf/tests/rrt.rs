@@ -370,3 +370,21 @@ fn elliptic_limit_cuts_the_nodes_of_the_second_iteration_when_the_ellipse_is_sma
     assert!(limited[1] <= 0.7 * limited[0], "{limited:?}");
     assert!(limited[1] <= 0.7 * restarts[1], "{limited:?} vs {restarts:?}");
 }
+
+#[test]
+fn star_planners_find_collision_free_paths_on_paper_city() {
+    let city = paper_city();
+    let mut planners: Vec<Box<dyn Planner>> = vec![
+        Box::new(RrtStarPlanner::new(&city, 0, RrtStarConfig::default()).unwrap()),
+        Box::new(InformedRrtStarPlanner::new(&city, 0, RrtStarConfig::default()).unwrap()),
+    ];
+    for p in &mut planners {
+        let status = p.solve(&Termination::FirstSolution.or(Termination::time_secs(60.0)));
+        assert_eq!(status, Status::Reached, "{}", p.name());
+        let first = p.progress()["best cost"];
+        assert_eq!(p.solve(&Termination::Iterations(2000)), Status::Reached);
+        assert!(p.progress()["best cost"] <= first);
+        assert_path_free(&city.world, &p.best().unwrap().positions(), RADIUS);
+        eprintln!("{}: first {first:.1} m, after 2000 more samples {:.1} m, {} nodes", p.name(), p.progress()["best cost"], p.progress()["nodes"]);
+    }
+}

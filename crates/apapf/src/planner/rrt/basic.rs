@@ -354,7 +354,7 @@ impl EllipticRrt {
                 };
                 self.region.restrict(Ellipse::new(self.start, self.goal, axis));
             }
-            if self.best_length().is_none_or(|b| l < b) {
+            if !matches!(self.best_length(), Some(b) if b <= l) {
                 self.best = Some(p.clone());
             }
         }

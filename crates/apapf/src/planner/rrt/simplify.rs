@@ -20,7 +20,7 @@ pub struct Simplified {
 fn dedup(points: &[Vec2]) -> Vec<Vec2> {
     let mut out: Vec<Vec2> = Vec::with_capacity(points.len());
     for &p in points {
-        if out.last().map_or(true, |q| (*q - p).length() > 1e-12) {
+        if !matches!(out.last(), Some(q) if (*q - p).length() <= 1e-12) {
             out.push(p);
         }
     }
