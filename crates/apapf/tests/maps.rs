@@ -378,3 +378,47 @@ fn large_generated_grids_load() {
 fn flip_check(g: &OccupancyGrid) -> Vec<bool> {
     (0..g.width()).map(|c| g.get(c, g.height() - 1) == Cell::Occupied).collect()
 }
+
+mod fuzz {
+    use apapf::io::{parse_movingai_map, parse_movingai_scen, parse_pgm, parse_ros_map_yaml, GridLimits};
+    use proptest::prelude::*;
+
+    fn small() -> GridLimits {
+        GridLimits { max_cells: 1 << 16 }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// Parsers return errors, never panic, on arbitrary bytes after a plausible header.
+        #[test]
+        fn map_parsers_never_panic(
+            header in prop::sample::select(vec!["", "type octile\nheight 3\nwidth 4\nmap\n", "P5\n3 2\n255\n", "P2\n2 2\n65535\n", "P5 2 1 300\n"]),
+            body in prop::collection::vec(any::<u8>(), 0..64),
+        ) {
+            let mut bytes = header.as_bytes().to_vec();
+            bytes.extend(&body);
+            let _ = parse_movingai_map(&bytes, 1.0, &small());
+            let _ = parse_pgm(&bytes, &small());
+            let text = String::from_utf8_lossy(&bytes);
+            let _ = parse_movingai_scen(&text);
+            let _ = parse_ros_map_yaml(&text, std::path::Path::new("."));
+        }
+
+        #[test]
+        fn valid_movingai_maps_keep_every_cell(rows in prop::collection::vec(prop::collection::vec(prop::sample::select(vec!['.', '@', 'T', 'S', 'G']), 5), 1..6)) {
+            let h = rows.len();
+            let mut text = format!("type octile\r\nheight {h}\r\nwidth 5\r\nmap\r\n");
+            for r in &rows {
+                text.extend(r.iter());
+                text.push_str("\r\n");
+            }
+            let g = parse_movingai_map(text.as_bytes(), 1.0, &small()).unwrap();
+            for (fr, r) in rows.iter().enumerate() {
+                for (c, ch) in r.iter().enumerate() {
+                    let blocked = g.get(c, h - 1 - fr) == apapf::io::Cell::Occupied;
+                    prop_assert_eq!(blocked, "@T".contains(*ch));
+                }
+            }
+        }
+    }
+}

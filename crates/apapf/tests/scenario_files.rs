@@ -116,11 +116,9 @@ proptest! {
     /// Every f64 survives TOML and JSON text exactly.
     #[test]
     fn random_scenarios_round_trip_exactly(s in arb_scenario()) {
-        for text in [scenario_to_toml(&s)] {
-            let back = apapf::io::parse_scenario_str(&text, apapf::io::ScenarioFormat::Toml, "p.toml").unwrap();
-            prop_assert_eq!(back.world.obstacles(), s.world.obstacles());
-            prop_assert_eq!(&back.task, &s.task);
-        }
+        let back = apapf::io::parse_scenario_str(&scenario_to_toml(&s), apapf::io::ScenarioFormat::Toml, "p.toml").unwrap();
+        prop_assert_eq!(back.world.obstacles(), s.world.obstacles());
+        prop_assert_eq!(&back.task, &s.task);
         let back = apapf::io::parse_scenario_str(&scenario_to_json(&s), apapf::io::ScenarioFormat::Json, "p.json").unwrap();
         prop_assert_eq!(back.world.obstacles(), s.world.obstacles());
         prop_assert_eq!(&back.task, &s.task);
@@ -286,4 +284,22 @@ fn defaults_fill_optional_fields() {
     assert_eq!(f.scenario.task.goal.tolerance, 2.0);
     assert!(f.scenario.task.goal.heading.is_none());
     assert!(f.events.is_empty());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+    /// Any edit of a valid file either loads or gives one error line naming the origin.
+    #[test]
+    fn mutated_files_never_panic(at in 0usize..BASE.len(), cut in 0usize..8, insert in "[ -~\n]{0,6}") {
+        for (base, format, origin) in [(BASE, apapf::io::ScenarioFormat::Toml, "m.toml"), (BASE_JSON, apapf::io::ScenarioFormat::Json, "m.json")] {
+            let at = at.min(base.len());
+            let end = (at + cut).min(base.len());
+            let text = format!("{}{}{}", &base[..at], insert, &base[end..]);
+            if let Err(e) = apapf::io::parse_scenario_str(&text, format, origin) {
+                let msg = e.to_string();
+                prop_assert!(msg.starts_with(origin), "{}", msg);
+                prop_assert_eq!(msg.lines().count(), 1);
+            }
+        }
+    }
 }

@@ -77,7 +77,7 @@ impl GridLimits {
         if height == 0 {
             return Err(Error::argument("height", "must be at least 1 cell"));
         }
-        let cells = width.checked_mul(height).unwrap_or(u64::MAX);
+        let cells = width.saturating_mul(height);
         if cells > self.max_cells {
             return Err(Error::argument(
                 "width x height",
@@ -368,7 +368,7 @@ pub fn grid_components(grid: &OccupancyGrid, conv: &GridConversion) -> Vec<GridC
     let mut component_of_root: Vec<u32> = vec![u32::MAX; runs.len()];
     let mut components: Vec<GridComponent> = Vec::new();
     let mut rect_seen = vec![false; rects.len()];
-    for i in 0..runs.len() {
+    for (i, run) in runs.iter().enumerate() {
         let root = find(&mut parent, i as u32) as usize;
         if component_of_root[root] == u32::MAX {
             component_of_root[root] = components.len() as u32;
@@ -379,8 +379,8 @@ pub fn grid_components(grid: &OccupancyGrid, conv: &GridConversion) -> Vec<GridC
             });
         }
         let comp = &mut components[component_of_root[root] as usize];
-        comp.cells += (runs[i].c1 - runs[i].c0) as usize;
-        let r = runs[i].rect as usize;
+        comp.cells += (run.c1 - run.c0) as usize;
+        let r = run.rect as usize;
         if !rect_seen[r] {
             rect_seen[r] = true;
             comp.rects.push(rects[r]);

@@ -573,7 +573,12 @@ fn doc_to_scenario_file(doc: ScenarioDoc, origin: &str) -> Result<ScenarioFile> 
 }
 
 fn line_col(text: &str, byte: usize) -> (usize, usize) {
-    let before = &text[..byte.min(text.len())];
+    // Spans are byte offsets; never slice inside a UTF-8 character.
+    let mut end = byte.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
     (line, col)
