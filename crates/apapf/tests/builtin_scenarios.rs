@@ -301,3 +301,36 @@ fn paper_city_coverage_holds_for_many_seeds() {
         assert!((s.task.goal.position() - s.task.start.position()).length() >= 200.0);
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// For any seed: exact coverage from non-overlapping buildings, a valid task
+    /// far across the map (connectivity is checked on fixed seeds above: slower).
+    #[test]
+    fn any_paper_city_seed_keeps_its_promises(seed in proptest::prelude::any::<u64>()) {
+        let s = builtin::paper_city(seed).unwrap();
+        proptest::prop_assert!((s.world.coverage() - 0.775).abs() < 1e-6);
+        let rects = rectangles(&s);
+        let area: f64 = rects.iter().map(|(a, b)| (b[0] - a[0]) * (b[1] - a[1])).sum();
+        proptest::prop_assert!((area / 90_000.0 - s.world.coverage()).abs() < 1e-12);
+        for (i, a) in rects.iter().enumerate() {
+            for b in &rects[i + 1..] {
+                let ox = (a.1[0].min(b.1[0]) - a.0[0].max(b.0[0])).max(0.0);
+                let oy = (a.1[1].min(b.1[1]) - a.0[1].max(b.0[1])).max(0.0);
+                proptest::prop_assert!(ox * oy < 1e-9);
+            }
+        }
+        proptest::prop_assert!((s.task.goal.position() - s.task.start.position()).length() >= 200.0);
+        proptest::prop_assert!(s.world.point_clearance(s.task.start.position(), 10.0) >= 3.0);
+        proptest::prop_assert!(s.world.point_clearance(s.task.goal.position(), 10.0) >= 3.0);
+    }
+
+    /// Any spec string gives a scenario or a user error, never a panic.
+    #[test]
+    fn any_spec_loads_or_is_a_user_error(spec in "(trap|open|paper-city|[a-z -]{0,8})(:[a-z=,0-9 -]{0,12})?") {
+        if let Err(e) = builtin::load(&spec) {
+            proptest::prop_assert!(e.is_user_error(), "{e}");
+        }
+    }
+}

@@ -16,8 +16,14 @@
 //!    bisection so buildings cover exactly 77.5 % of the map.
 //!
 //! Every building is an axis-aligned rectangle with its own stable id (index in
-//! generation order); rectangles touch but never overlap, so `World::coverage` is
-//! exact. No gap between buildings is wider than zero, so none is mistaken for a street.
+//! generation order), so each gets its own repulsive weight. Buildings of a block
+//! touch without gaps (no sliver a planner could mistake for a street) and never
+//! overlap, so `World::coverage` is exact.
+//!
+//! Streets are 8-12 m wide: at every junction the 5 x 2.5 m paper car can turn
+//! left and right at its steering-angle and steering-rate limits (tested), and
+//! free space inflated by 2.75 m (half the car's width + 1.5 m) is one connected
+//! region (tested with [`super::free_space_connected`]).
 
 use crate::error::{Error, Result};
 use crate::geometry::{vec2, Pose, Shape};
@@ -525,13 +531,51 @@ mod tests {
         }
     }
 
+    /// A 90 degree left turn at the vehicle's limits, from (0, 0) heading +x:
+    /// steering ramps to the maximum at the steering-rate limit, holds, and ramps
+    /// back, so it ends heading +y. Returns the poses every 5 cm (rear axle).
+    fn limit_left_turn(car: &Vehicle) -> Vec<Pose> {
+        let ds = 0.05;
+        let steer_per_metre = car.max_steer_rate / car.speed;
+        let heading_of = |steer_profile: &[f64]| -> f64 {
+            steer_profile
+                .iter()
+                .map(|d| d.tan() / car.wheelbase * ds)
+                .sum()
+        };
+        let mut ramp = vec![];
+        let mut steer = 0.0f64;
+        while steer < car.max_steer {
+            steer = (steer + steer_per_metre * ds).min(car.max_steer);
+            ramp.push(steer);
+        }
+        let ramp_heading = heading_of(&ramp);
+        let hold_heading = std::f64::consts::FRAC_PI_2 - 2.0 * ramp_heading;
+        assert!(hold_heading > 0.0);
+        let hold_steps = (hold_heading / (car.max_curvature() * ds)).round() as usize;
+        let mut profile = ramp.clone();
+        profile.extend(std::iter::repeat_n(car.max_steer, hold_steps));
+        profile.extend(ramp.iter().rev());
+        let mut pose = Pose::new(0.0, 0.0, 0.0);
+        let mut poses = vec![pose];
+        for d in profile {
+            pose = drive_arc(&pose, d.tan() / car.wheelbase, ds);
+            poses.push(pose);
+        }
+        assert!(
+            (pose.theta - std::f64::consts::FRAC_PI_2).abs() < 0.01,
+            "{pose:?}"
+        );
+        poses
+    }
+
     #[test]
     fn the_car_can_turn_left_and_right_at_every_junction() {
         let car = Vehicle::paper_car();
         let fp = car.footprint();
-        let radius = 5.0;
-        assert!(radius > car.min_turning_radius());
-        for seed in 0..4 {
+        let turn = limit_left_turn(&car);
+        let end = *turn.last().unwrap();
+        for seed in 0..6 {
             let city = CityLayout::generate(seed).unwrap();
             let world = city.world().unwrap();
             let (nx, ny) = (city.streets[0].len(), city.streets[1].len());
@@ -540,52 +584,36 @@ mod tests {
                 for j in 0..ny {
                     let c = vec2(city.junction(i, j)[0], city.junction(i, j)[1]);
                     for from in 0..4 {
-                        for turn in [-1i32, 1] {
-                            let to = ((from as i32 + 2 + turn).rem_euclid(4)) as usize;
+                        for side in [-1.0f64, 1.0] {
+                            let heading_index = (from + 2) % 4;
+                            let to = (heading_index as i32 + side as i32).rem_euclid(4) as usize;
                             if !arm_open(&city, i, j, from) || !arm_open(&city, i, j, to) {
                                 continue;
                             }
-                            // Enter from arm `from` on its centre line, turn on a 5 m arc
-                            // tangent to both centre lines, leave along arm `to`.
-                            let dir = |d: usize| {
-                                [
-                                    vec2(1.0, 0.0),
-                                    vec2(0.0, 1.0),
-                                    vec2(-1.0, 0.0),
-                                    vec2(0.0, -1.0),
-                                ][d]
+                            // Local frame: x' along the entry heading, y' to the turn side.
+                            // Enter on the entry centre line (y' = 0), start turning so the
+                            // manoeuvre ends on the exit centre line (x' = 0), drive 3 m
+                            // straight before and after.
+                            let theta = heading_index as f64 * std::f64::consts::FRAC_PI_2;
+                            let (fwd, lat) = (
+                                vec2(theta.cos(), theta.sin()),
+                                vec2(-theta.sin(), theta.cos()) * side,
+                            );
+                            let to_world = |p: &Pose| {
+                                let q = c + fwd * (p.x - end.x) + lat * p.y;
+                                Pose::new(q.x, q.y, theta + side * p.theta)
                             };
-                            let heading_in = -dir(from);
-                            let theta = heading_in.y.atan2(heading_in.x);
-                            let arc_start = c - heading_in * radius;
-                            let mut pose = Pose::new(
-                                arc_start.x - 3.0 * heading_in.x,
-                                arc_start.y - 3.0 * heading_in.y,
-                                theta,
-                            );
-                            let kappa = turn as f64 / radius;
-                            let mut poses = vec![];
-                            for s in 0..30 {
-                                poses.push(drive_arc(&pose, 0.0, 0.1 * s as f64));
-                            }
-                            pose = drive_arc(&pose, 0.0, 3.0);
-                            let quarter = 0.5 * std::f64::consts::PI * radius;
-                            for s in 0..=100 {
-                                poses.push(drive_arc(&pose, kappa, quarter * s as f64 / 100.0));
-                            }
-                            pose = drive_arc(&pose, kappa, quarter);
-                            let exit = c + dir(to) * radius;
-                            assert!(
-                                (pose.position() - exit).length() < 1e-6,
-                                "arc ends on the exit centre line"
-                            );
-                            for s in 0..=30 {
-                                poses.push(drive_arc(&pose, 0.0, 0.1 * s as f64));
-                            }
+                            let mut poses: Vec<Pose> = (0..=60)
+                                .map(|k| to_world(&Pose::new(-3.0 + 0.05 * k as f64, 0.0, 0.0)))
+                                .collect();
+                            poses.extend(turn.iter().map(to_world));
+                            poses.extend((0..=60).map(|k| {
+                                to_world(&Pose::new(end.x, end.y + 0.05 * k as f64, end.theta))
+                            }));
                             for p in &poses {
                                 assert!(
                                     !world.collides(&fp, p),
-                                    "seed {seed} junction ({i}, {j}) {from}->{to} at {p:?}"
+                                    "seed {seed} junction ({i}, {j}) arm {from} -> arm {to} collides at {p:?}"
                                 );
                             }
                             turns += 1;
