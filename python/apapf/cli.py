@@ -163,7 +163,7 @@ def cmd_vehicles(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     scn = _scenario(args)
     out = _out_dir(args.out)
-    result = apapf.plan(scn, planner=args.planner, seed=args.seed, time=args.time, threads=args.threads)
+    result = _plan_with_progress(scn, args)
     doc = result.to_json_dict()
     doc["scenario"] = scn.name
     write_text_atomic(out / "plan.json", plan_json_text(doc))
@@ -181,6 +181,41 @@ def cmd_plan(args: argparse.Namespace) -> int:
     summary += f", {len(result.poses)} poses, solved in {result.timing['solve_s'] * 1e3:.2f} ms -> {out}"
     print(summary)
     return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
+
+
+def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace) -> apapf.PlanResult:
+    """Runs the plan; for budgets of half a second or more on a terminal, shows a
+    time bar (the core releases the GIL, so it plans in a worker thread meanwhile)."""
+    kwargs = {"planner": args.planner, "seed": args.seed, "time": args.time, "threads": args.threads}
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the `progress` extra is not installed
+        tqdm = None
+    if tqdm is None or args.time < 0.5 or not sys.stderr.isatty():
+        return apapf.plan(scn, **kwargs)
+    import threading
+    import time
+
+    outcome: dict[str, object] = {}
+
+    def work() -> None:
+        try:
+            outcome["result"] = apapf.plan(scn, **kwargs)
+        except BaseException as e:  # re-raised in the main thread
+            outcome["error"] = e
+
+    worker = threading.Thread(target=work, name="apapf-plan", daemon=True)
+    started = time.monotonic()
+    worker.start()
+    with tqdm(total=args.time, unit="s", desc=f"{args.planner}", leave=False,
+              bar_format="{desc}: {bar} {n:.1f}/{total:.1f} s") as bar:
+        while worker.is_alive():
+            worker.join(0.1)
+            bar.n = min(time.monotonic() - started, args.time)
+            bar.refresh()
+    if "error" in outcome:
+        raise outcome["error"]  # type: ignore[misc]
+    return outcome["result"]  # type: ignore[return-value]
 
 
 def plan_json_text(doc: dict) -> str:

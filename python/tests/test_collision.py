@@ -66,7 +66,7 @@ def test_footprint_matches_core_geometry(open_scenario):
 circle = st.tuples(st.floats(15.0, 85.0), st.floats(5.0, 55.0), st.floats(1.0, 6.0))
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(circles=st.lists(circle, min_size=1, max_size=8), goal_y=st.floats(10.0, 50.0))
 def test_random_worlds_plans_never_collide(circles, goal_y):
     """Property: whatever the obstacles, every pose the planner returns is free."""
