@@ -32,13 +32,23 @@ pub struct FieldConfig {
     pub cutoff: f64,
     /// Floor on the footprint-obstacle distance (m) in the 1/d^3 magnitude.
     pub min_distance: f64,
+    /// Prior paths are cut into pieces of at most this length (m) before eq. 3 is
+    /// applied; see [`DirectiveForce::subdivided`].
+    pub directive_max_segment: f64,
+    /// The directive force is evaluated this far (m) ahead of the footprint centre
+    /// along the heading, so a car that needs room to turn starts turning before a
+    /// corner rather than after it. 0 evaluates it at `s` itself.
+    pub directive_lookahead: f64,
+    /// Lateral convergence length (m) of the directive force, see
+    /// [`DirectiveForce::converging_at`]; 0 gives eq. 4 exactly.
+    pub directive_lateral_length: f64,
 }
 
 impl Default for FieldConfig {
     /// With `cutoff = 10 m` a repulsive weight of 100 contributes at most
     /// 100 / 10^3 = 0.1 at the cut, 1 % of the saturated attraction (10 m x alpha = 1).
     fn default() -> Self {
-        FieldConfig { attractive_saturation: 10.0, cutoff: 10.0, min_distance: 0.05 }
+        FieldConfig { attractive_saturation: 10.0, cutoff: 10.0, min_distance: 0.05, directive_max_segment: 5.0, directive_lookahead: 3.0, directive_lateral_length: 3.0 }
     }
 }
 
@@ -108,7 +118,8 @@ impl<'a> ForceField<'a> {
         for c in self.footprint.corners(pose) {
             clearance = clearance.min(self.world.bounds().inner_distance(c));
         }
-        let directive = self.directive.map(|d| d.at(s)).unwrap_or(Vec2::ZERO);
+        let ahead = s + pose.heading() * self.config.directive_lookahead;
+        let directive = self.directive.map(|d| d.converging_at(ahead, self.config.directive_lateral_length)).unwrap_or(Vec2::ZERO);
         ForceComponents { attractive: self.attractive_at(s), directive, repulsive: rep, clearance }
     }
 
@@ -142,9 +153,10 @@ pub fn sample_field(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2
     let ny = ny.max(2);
     let xs: Vec<f64> = (0..nx).map(|i| b.min[0] + b.width() * (i as f64 + 0.5) / nx as f64).collect();
     let ys: Vec<f64> = (0..ny).map(|j| b.min[1] + b.height() * (j as f64 + 0.5) / ny as f64).collect();
-    let dir = prior.and_then(DirectiveForce::new);
+    let config = FieldConfig::default();
+    let dir = prior.and_then(|p| DirectiveForce::subdivided(p, config.directive_max_segment));
     let fp = scenario.vehicle.footprint();
-    let field = ForceField::new(&scenario.world, fp, scenario.task.goal.position(), weights, dir.as_ref(), FieldConfig::default());
+    let field = ForceField::new(&scenario.world, fp, scenario.task.goal.position(), weights, dir.as_ref(), config);
     let mut out = FieldSamples { xs: xs.clone(), ys: ys.clone(), ..Default::default() };
     for &y in &ys {
         for &x in &xs {

@@ -72,7 +72,7 @@ pub fn rollout_in(
 ) -> Rollout {
     let vehicle = &scenario.vehicle;
     let goal = &scenario.task.goal;
-    let directive = prior.and_then(DirectiveForce::new);
+    let directive = prior.and_then(|p| DirectiveForce::subdivided(p, config.field.directive_max_segment));
     let field = ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
     let tf = TransferFunction::new(vehicle);
     let step = vehicle.step_length();
@@ -113,7 +113,16 @@ pub fn rollout_in(
         let (f2, c2) = field.force(&next.pose);
         checks += 1;
         if c2 <= 0.0 || !next.pose.is_finite() {
-            return Rollout { poses, status: Status::Collision { x: next.pose.x, y: next.pose.y }, min_clearance, checks };
+            // The field pulls backwards here: its equilibrium lies just ahead and a
+            // constant-speed car cannot stop at it. That is the paper's local minimum
+            // "where any further steps will cause a collision" (Fig. 8c). A field that
+            // drives the car forward into the obstacle is a plain collision.
+            let status = if force.dot(state.pose.heading()) < 0.0 {
+                Status::LocalMinimum { x: state.pose.x, y: state.pose.y }
+            } else {
+                Status::Collision { x: next.pose.x, y: next.pose.y }
+            };
+            return Rollout { poses, status, min_clearance, checks };
         }
         state = next;
         force = f2;

@@ -39,7 +39,7 @@ fn default_name() -> String {
 
 /// Names of the vehicle presets, for listings and error messages.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("paper-car", "5.0 x 2.5 m car as in the paper (wheelbase 2.9 m, 35 deg steering, 5 m/s, 0.5 m steps)"),
+    ("paper-car", "5.0 x 2.5 m car as in the paper (wheelbase 2.9 m, 40 deg steering at 1.5 rad/s, 5 m/s, 0.5 m steps)"),
     ("small-robot", "0.5 x 0.4 m indoor robot (wheelbase 0.35 m, 40 deg steering, 0.5 m/s, 5 cm steps)"),
 ];
 
@@ -52,8 +52,8 @@ impl Vehicle {
             width: 2.5,
             wheelbase: 2.9,
             rear_overhang: 1.0,
-            max_steer: 35f64.to_radians(),
-            max_steer_rate: 1.0,
+            max_steer: 40f64.to_radians(),
+            max_steer_rate: 1.5,
             speed: 5.0,
             dt: 0.1,
         }

@@ -12,7 +12,7 @@
 //!    every junction connected to every other and never so many that 12 m streets
 //!    could not make up the coverage; open segments that reach the border are dead
 //!    ends too.
-//! 4. A common offset to all street widths (clamped to 8-12 m) is solved by
+//! 4. A common offset to all street widths (clamped to 10-14 m) is solved by
 //!    bisection so buildings cover exactly 77.5 % of the map.
 //!
 //! Every building is an axis-aligned rectangle with its own stable id (index in
@@ -20,7 +20,7 @@
 //! touch without gaps (no sliver a planner could mistake for a street) and never
 //! overlap, so `World::coverage` is exact.
 //!
-//! Streets are 8-12 m wide: at every junction the 5 x 2.5 m paper car can turn
+//! Streets are 10-14 m wide: at every junction the 5 x 2.5 m paper car can turn
 //! left and right at its steering-angle and steering-rate limits (tested), and
 //! free space inflated by 2.75 m (half the car's width + 1.5 m) is one connected
 //! region (tested with [`super::free_space_connected`]).
@@ -39,9 +39,9 @@ pub const CITY_SIZE: f64 = 300.0;
 /// Fraction of the map covered by buildings (paper section V).
 pub const CITY_COVERAGE: f64 = 0.775;
 /// Narrowest street (m): the 2.5 m car turns at a junction of two such streets.
-pub const MIN_STREET_WIDTH: f64 = 8.0;
+pub const MIN_STREET_WIDTH: f64 = 10.0;
 /// Widest street (m).
-pub const MAX_STREET_WIDTH: f64 = 12.0;
+pub const MAX_STREET_WIDTH: f64 = 14.0;
 /// Goal tolerance (m).
 pub const CITY_GOAL_TOLERANCE: f64 = 3.0;
 
@@ -50,7 +50,7 @@ const STREETS_PER_AXIS: std::ops::RangeInclusive<usize> = 4..=5;
 /// Street centres move by up to this fraction of the pitch.
 const CENTRE_JITTER: f64 = 0.15;
 /// Drawn street widths before the coverage offset (m).
-const BASE_WIDTH: std::ops::Range<f64> = 8.5..11.5;
+const BASE_WIDTH: std::ops::Range<f64> = 10.5..13.5;
 /// Number of dead-end stubs cut into segments between junctions.
 const DEAD_ENDS: std::ops::RangeInclusive<usize> = 2..=4;
 /// Number of segments between junctions filled by a building whatever the coverage,
@@ -109,7 +109,7 @@ pub(crate) struct Street {
 pub(crate) struct CityLayout {
     pub streets: [Vec<Street>; 2],
     splits: Vec<BlockSplit>,
-    /// Offset added to every base width (then clamped to 8-12 m).
+    /// Offset added to every base width (then clamped to 10-14 m).
     pub width_offset: f64,
 }
 
@@ -475,7 +475,7 @@ fn split_block(r: Rect, split: BlockSplit, out: &mut Vec<Rect>) {
 }
 
 /// The paper-city scenario for `seed` (paper section V): 300 x 300 m, 77.5 % of it
-/// covered by buildings, streets 8-12 m wide with junctions the 2.5 x 5 m paper car
+/// covered by buildings, streets 10-14 m wide with junctions the 2.5 x 5 m paper car
 /// can turn in, dead ends, and blocks of different sizes so the prior path matters.
 ///
 /// The start is on a street next to the junction nearest (0, 0), heading along
