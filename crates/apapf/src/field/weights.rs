@@ -23,9 +23,11 @@ impl Weights {
         Self::uniform(1.0, 0.0, 20.0, n)
     }
 
-    /// APA-APF defaults: alpha 1, gamma 20, beta 20.
+    /// APA-APF defaults: alpha 1, gamma 200, beta 20: the directive force (unit
+    /// vector) dominates the saturated attraction (at most 10 alpha), so the vehicle
+    /// follows the prior path rather than the straight line to the goal.
     pub fn apa_default(n: usize) -> Self {
-        Self::uniform(1.0, 20.0, 20.0, n)
+        Self::uniform(1.0, 200.0, 20.0, n)
     }
 
     #[inline]

@@ -99,7 +99,7 @@ impl<P> Evaluation<P> {
 }
 
 /// One member of the population.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Individual<P> {
     pub genes: Vec<f64>,
     pub eval: Evaluation<P>,
@@ -202,6 +202,7 @@ pub fn individual_seed(seed: u64, generation: u64, index: usize) -> u64 {
 }
 
 /// The population and its evolution. `P` is the caller's payload (the plan).
+#[derive(Clone)]
 pub struct GeneticAlgorithm<P> {
     pub config: GaConfig,
     seed: u64,

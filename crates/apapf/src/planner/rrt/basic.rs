@@ -41,13 +41,13 @@ pub struct RrtConfig {
 /// The path length that sets the next ellipse's major axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum LimitLength {
-    /// The simplified path's length (the default): the tightest region that still
-    /// contains every path at least as short as the best one found.
-    #[default]
+    /// The simplified path's length: the tightest region that still contains every
+    /// path at least as short as the best one found.
     Simplified,
     /// The raw tree path's length: a looser region. Near the optimum the simplified
     /// ellipse leaves only a thin band around the shortest path, which RRT needs
-    /// many nodes to thread; this keeps more room.
+    /// many nodes to thread; this keeps more room (the default).
+    #[default]
     Raw,
 }
 
@@ -63,7 +63,7 @@ impl Default for RrtConfig {
             simplify: true,
             shortcut_attempts: 100,
             elliptic_limit: true,
-            limit_length: LimitLength::Simplified,
+            limit_length: LimitLength::Raw,
         }
     }
 }

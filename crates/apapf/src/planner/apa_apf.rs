@@ -1,0 +1,430 @@
+//! The anytime APA-APF planner (paper sections III-IV, Fig. 4).
+//!
+//! A path generator (RRT with elliptic sampling limits) fills the prior-path bank
+//! while a genetic algorithm evolves the force weights; every evaluation picks a
+//! prior path from the bank by roulette, rolls the field out through the transfer
+//! function and scores the plan with the one evaluator. The best valid plan is
+//! available at any moment; invalid plans (collision, local minimum) never are.
+//!
+//! Fast first plan: as soon as the generator adds a path, the current best weights
+//! (the defaults at first) are rolled out on it at once, before a whole generation
+//! is spent; the same mechanism answers world changes (reactive replanning).
+
+use super::rollout::{rollout_in, RolloutConfig};
+use super::{Plan, Planner, Progress, Status, Termination};
+use crate::error::Result;
+use crate::field::Weights;
+use crate::geometry::{Pose, Vec2};
+use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
+use crate::optimize::ga::{Evaluation, GaConfig, GeneticAlgorithm};
+use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
+use crate::planner::rrt::{EllipticRrtSource, RrtConfig};
+use crate::scenario::Scenario;
+use crate::world::World;
+use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Parameters of the APA-APF planner.
+#[derive(Clone, Debug)]
+pub struct ApaApfConfig {
+    pub ga: GaConfig,
+    pub rollout: RolloutConfig,
+    /// Prior-path generator settings; `margin` keeps prior paths away from walls
+    /// so a car, not just a disc of its width, can follow them.
+    pub rrt: RrtConfig,
+    pub bank_capacity: usize,
+    /// Path-generator iterations run before each generation (Fig. 4 interleaving).
+    pub rrt_iterations_per_generation: usize,
+    /// Stop generating prior paths after this many iterations (the bank is full of
+    /// near-shortest paths by then).
+    pub max_rrt_iterations: usize,
+    pub evaluator: EvaluatorConfig,
+    /// Worker threads for evaluations (1: everything on the calling thread).
+    pub threads: usize,
+}
+
+impl Default for ApaApfConfig {
+    fn default() -> Self {
+        ApaApfConfig {
+            ga: GaConfig::default(),
+            rollout: RolloutConfig::default(),
+            rrt: RrtConfig { margin: 1.0, ..RrtConfig::default() },
+            bank_capacity: 100,
+            rrt_iterations_per_generation: 1,
+            max_rrt_iterations: 30,
+            evaluator: EvaluatorConfig::default(),
+            threads: 1,
+        }
+    }
+}
+
+/// One point of the anytime curve (progress.csv, Fig. 11).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgressRecord {
+    /// Seconds of solving so far (summed over `solve` calls).
+    pub time_s: f64,
+    pub generation: u64,
+    pub evaluations: u64,
+    /// Infinite before the first valid plan.
+    pub best_cost: f64,
+    /// Length, safety and smoothness terms of the best plan.
+    pub objectives: [f64; 3],
+    pub bank_size: usize,
+}
+
+/// The payload the GA keeps with each evaluation.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub poses: Vec<Pose>,
+    pub status: Status,
+    pub metrics: Option<Metrics>,
+    pub prior: PathId,
+    pub checks: u64,
+}
+
+/// The best plan so far with what produced it.
+#[derive(Clone, Debug)]
+pub struct BestPlan {
+    pub plan: Plan,
+    pub metrics: Metrics,
+    pub weights: Weights,
+    pub prior: Vec<Vec2>,
+}
+
+/// Genes are log10 of (gamma, beta_1, ..., beta_m); alpha stays 1.
+pub fn weights_from_genes(genes: &[f64], n_obstacles: usize) -> Weights {
+    let gamma = 10f64.powf(genes.first().copied().unwrap_or(2.3));
+    let betas: Vec<f64> = (0..n_obstacles).map(|i| 10f64.powf(genes.get(i + 1).copied().unwrap_or(1.3))).collect();
+    let default_repulsive = if betas.is_empty() { 20.0 } else { betas.iter().sum::<f64>() / betas.len() as f64 };
+    Weights { attractive: 1.0, directive: gamma, repulsive: betas, default_repulsive }
+}
+
+/// Inverse of [`weights_from_genes`] (alpha is divided out).
+pub fn genes_from_weights(w: &Weights, n_obstacles: usize) -> Vec<f64> {
+    let a = if w.attractive > 0.0 { w.attractive } else { 1.0 };
+    let lg = |x: f64| (x / a).max(1e-12).log10();
+    let mut g = vec![lg(w.directive)];
+    g.extend((0..n_obstacles).map(|i| lg(w.repulsive(i))));
+    g
+}
+
+/// The APA-APF planner.
+pub struct ApaApf {
+    scenario: Scenario,
+    world: World,
+    config: ApaApfConfig,
+    seed: u64,
+    bank: PriorPathBank,
+    source: Box<dyn PriorPathSource>,
+    ga: GeneticAlgorithm<Candidate>,
+    pool: Option<rayon::ThreadPool>,
+    best: Option<BestPlan>,
+    history: Vec<ProgressRecord>,
+    solve_time: f64,
+    checks: u64,
+    rrt_iterations: usize,
+    first_solution_s: Option<f64>,
+    on_improvement: Option<Box<dyn FnMut(&ProgressRecord) + Send>>,
+}
+
+fn shortfall(poses: &[Pose], goal: Vec2) -> f64 {
+    poses.last().map(|p| (p.position() - goal).length()).unwrap_or(f64::INFINITY)
+}
+
+/// Rolls out `weights` on `prior` and scores the plan.
+fn evaluate_weights(
+    world: &World,
+    scenario: &Scenario,
+    config: &ApaApfConfig,
+    weights: &Weights,
+    prior: &[Vec2],
+    prior_id: PathId,
+) -> Evaluation<Candidate> {
+    let r = rollout_in(world, scenario, scenario.task.start, weights, Some(prior), &config.rollout);
+    let goal = scenario.task.goal.position();
+    let metrics = if r.status.is_success() { Some(evaluate_in(world, scenario, &r.poses, &config.evaluator)) } else { None };
+    let valid = metrics.as_ref().is_some_and(|m| m.is_valid() && m.drivable);
+    let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
+    Evaluation {
+        valid,
+        objectives,
+        shortfall: shortfall(&r.poses, goal),
+        payload: Candidate { poses: r.poses, status: r.status, metrics, prior: prior_id, checks: r.checks },
+    }
+}
+
+impl ApaApf {
+    pub fn new(scenario: &Scenario, seed: u64, config: ApaApfConfig) -> Result<Self> {
+        config.ga.validate()?;
+        let start = scenario.task.start.position();
+        let goal = scenario.task.goal.position();
+        let bank = PriorPathBank::with_capacity(start, goal, config.bank_capacity)?;
+        let source = EllipticRrtSource::for_scenario(scenario, config.rrt.clone(), seed ^ 0x5EED_0F_7EE5)?;
+        let pool = if config.threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(config.threads)
+                    .build()
+                    .map_err(|e| crate::Error::Internal(format!("thread pool: {e}")))?,
+            )
+        } else {
+            None
+        };
+        Ok(ApaApf {
+            scenario: scenario.clone(),
+            world: scenario.world.clone(),
+            ga: GeneticAlgorithm::new(config.ga.clone(), seed)?,
+            config,
+            seed,
+            bank,
+            source: Box::new(source),
+            pool,
+            best: None,
+            history: Vec::new(),
+            solve_time: 0.0,
+            checks: 0,
+            rrt_iterations: 0,
+            first_solution_s: None,
+            on_improvement: None,
+        })
+    }
+
+    /// Uses another prior-path source (any planner that yields polylines).
+    pub fn with_source(mut self, source: Box<dyn PriorPathSource>) -> Self {
+        self.source = source;
+        self
+    }
+
+    /// Called with the new progress record each time the best plan improves.
+    pub fn set_on_improvement(&mut self, f: Box<dyn FnMut(&ProgressRecord) + Send>) {
+        self.on_improvement = Some(f);
+    }
+
+    pub fn bank(&self) -> &PriorPathBank {
+        &self.bank
+    }
+
+    /// Adds a prior path of the user's (e.g. from another planner) to the bank.
+    pub fn add_prior_path(&mut self, points: Vec<Vec2>) -> Result<()> {
+        self.bank.insert(points).map(|_| ())
+    }
+
+    pub fn best_plan(&self) -> Option<&BestPlan> {
+        self.best.as_ref()
+    }
+
+    pub fn history(&self) -> &[ProgressRecord] {
+        &self.history
+    }
+
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    fn n_obstacles(&self) -> usize {
+        self.world.obstacles().len()
+    }
+
+    fn record(&mut self, started: Instant) -> ProgressRecord {
+        let (best_cost, objectives) = match &self.best {
+            Some(b) => (b.metrics.cost, b.metrics.objectives),
+            None => (f64::INFINITY, [f64::INFINITY; 3]),
+        };
+        ProgressRecord {
+            time_s: self.solve_time + started.elapsed().as_secs_f64(),
+            generation: self.ga.generation(),
+            evaluations: self.ga.evaluations(),
+            best_cost,
+            objectives,
+            bank_size: self.bank.len(),
+        }
+    }
+
+    /// Takes `e` as the best plan if it is valid and cheaper than the current one.
+    fn offer(&mut self, e: &Evaluation<Candidate>, weights: Weights, started: Instant) -> bool {
+        let Some(m) = e.payload.metrics.as_ref() else { return false };
+        if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
+            return false;
+        }
+        let prior = self.bank.get(e.payload.prior).map(|p| p.points.clone()).unwrap_or_default();
+        let plan = Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.scenario.vehicle.dt);
+        self.best = Some(BestPlan { plan, metrics: m.clone(), weights, prior });
+        let rec = self.record(started);
+        if self.first_solution_s.is_none() {
+            self.first_solution_s = Some(rec.time_s);
+        }
+        self.history.push(rec.clone());
+        if let Some(cb) = self.on_improvement.as_mut() {
+            cb(&rec);
+        }
+        true
+    }
+
+    /// Runs the path generator once; rolls the best-known weights out on a new path.
+    fn generate_prior_path(&mut self, started: Instant) {
+        if self.rrt_iterations >= self.config.max_rrt_iterations {
+            return;
+        }
+        self.rrt_iterations += 1;
+        let start = self.scenario.task.start.position();
+        let goal = self.scenario.task.goal.position();
+        let Some(path) = self.source.next_path(&self.world, start, goal) else { return };
+        let Ok(ins) = self.bank.insert(path) else { return };
+        let Some(id) = ins.id() else { return };
+        let n = self.n_obstacles();
+        let weights = match &self.best {
+            Some(b) => b.weights.clone(),
+            None => Weights::apa_default(n),
+        };
+        let points = match self.bank.get(id) {
+            Some(p) => p.points.clone(),
+            None => return,
+        };
+        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &weights, &points, id);
+        self.checks += e.payload.checks;
+        self.offer(&e, weights, started);
+    }
+
+    fn absorb_population(&mut self, started: Instant) {
+        let n = self.n_obstacles();
+        let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), weights_from_genes(&b.genes, n)));
+        self.checks += self.ga.population().iter().map(|i| i.eval.payload.checks).sum::<u64>();
+        if let Some((e, w)) = best {
+            self.offer(&e, w, started);
+        }
+    }
+
+    /// One GA step (or the initial population), abandoned if `deadline_hit` is set
+    /// while it runs, so a time budget is kept without a partial generation.
+    fn evolve(&mut self, started: Instant, abort: &AtomicBool, deadline: Option<Instant>) -> bool {
+        let n = self.n_obstacles();
+        let backup = self.ga.clone();
+        let (world, scenario, config, bank) = (&self.world, &self.scenario, &self.config, &self.bank);
+        let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
+            if abort.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d) {
+                abort.store(true, Ordering::Relaxed);
+                return Evaluation {
+                    valid: false,
+                    objectives: [f64::INFINITY; 3],
+                    shortfall: f64::INFINITY,
+                    payload: Candidate { poses: vec![], status: Status::Timeout, metrics: None, prior: PathId(0), checks: 0 },
+                };
+            }
+            let w = weights_from_genes(genes, n);
+            let chosen = bank.select(rng);
+            match chosen {
+                Some(p) => evaluate_weights(world, scenario, config, &w, &p.points, p.id),
+                None => Evaluation {
+                    valid: false,
+                    objectives: [f64::INFINITY; 3],
+                    shortfall: f64::INFINITY,
+                    payload: Candidate { poses: vec![], status: Status::NoPriorPath, metrics: None, prior: PathId(0), checks: 0 },
+                },
+            }
+        };
+        if self.ga.generation() == 0 {
+            let seeds = vec![genes_from_weights(&Weights::apa_default(n), n)];
+            let seeds = match &self.best {
+                Some(b) => vec![genes_from_weights(&b.weights, n), seeds[0].clone()],
+                None => seeds,
+            };
+            self.ga.initialize(n + 1, &seeds, self.pool.as_ref(), &eval);
+        } else {
+            self.ga.step(self.pool.as_ref(), &eval);
+        }
+        if abort.load(Ordering::Relaxed) {
+            self.ga = backup;
+            return false;
+        }
+        self.absorb_population(started);
+        true
+    }
+}
+
+impl Planner for ApaApf {
+    fn name(&self) -> &str {
+        "apa-apf"
+    }
+
+    fn solve(&mut self, termination: &Termination) -> Status {
+        let started = Instant::now();
+        let mut ts = termination.start();
+        let fp = self.scenario.vehicle.footprint();
+        if self.world.collides(&fp, &self.scenario.task.start) {
+            return Status::InvalidStart;
+        }
+        if self.world.point_clearance(self.scenario.task.goal.position(), 1.0) <= 0.0 {
+            return Status::InvalidGoal;
+        }
+        if self.best.is_some() {
+            ts.solved();
+        }
+        let abort = AtomicBool::new(false);
+        // Fig. 4: the path generator feeds the bank before the first generation.
+        if self.ga.generation() == 0 && self.rrt_iterations == 0 {
+            self.generate_prior_path(started);
+            if self.best.is_some() {
+                ts.solved();
+            }
+        }
+        while !ts.done() {
+            for _ in 0..self.config.rrt_iterations_per_generation {
+                self.generate_prior_path(started);
+            }
+            if self.best.is_some() {
+                ts.solved();
+                if ts.done() {
+                    break;
+                }
+            }
+            let deadline = ts.time_left().map(|left| Instant::now() + left);
+            if !self.evolve(started, &abort, deadline) {
+                break;
+            }
+            let cost = self.best.as_ref().map(|b| b.metrics.cost).unwrap_or(f64::INFINITY);
+            ts.iteration(cost);
+            if self.history.last().is_none_or(|r| r.generation != self.ga.generation()) {
+                let rec = self.record(started);
+                self.history.push(rec);
+            }
+        }
+        self.solve_time += started.elapsed().as_secs_f64();
+        match &self.best {
+            Some(_) => Status::Reached,
+            None if self.bank.paths().iter().all(|p| p.is_seed) && self.rrt_iterations > 0 => Status::NoPriorPath,
+            None => Status::Timeout,
+        }
+    }
+
+    fn best(&self) -> Option<Plan> {
+        self.best.as_ref().map(|b| b.plan.clone())
+    }
+
+    fn clear(&mut self) {
+        let fresh = ApaApf::new(&self.scenario, self.seed, self.config.clone());
+        if let Ok(mut f) = fresh {
+            f.on_improvement = self.on_improvement.take();
+            *self = f;
+        }
+    }
+
+    fn progress(&self) -> Progress {
+        let mut p = Progress::new();
+        let (cost, obj) = match &self.best {
+            Some(b) => (b.metrics.cost, b.metrics.objectives),
+            None => (f64::INFINITY, [f64::INFINITY; 3]),
+        };
+        p.insert("best cost".into(), cost);
+        p.insert("best length".into(), obj[0]);
+        p.insert("best safety".into(), obj[1]);
+        p.insert("best smoothness".into(), obj[2]);
+        p.insert("generations".into(), self.ga.generation() as f64);
+        p.insert("evaluations".into(), self.ga.evaluations() as f64);
+        p.insert("bank size".into(), self.bank.len() as f64);
+        p.insert("collision checks".into(), self.checks as f64);
+        p.insert("rrt iterations".into(), self.rrt_iterations as f64);
+        p.insert("time to first solution".into(), self.first_solution_s.unwrap_or(f64::INFINITY));
+        p
+    }
+}
