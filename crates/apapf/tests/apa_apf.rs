@@ -1,0 +1,110 @@
+//! APA-APF end to end: it reaches the goal where naive APF is caught (Fig. 8f),
+//! its anytime cost never increases, and one seed gives one plan.
+
+use apapf::geometry::Vec2;
+use apapf::optimize::bank::PriorPathSource;
+use apapf::optimize::evaluate;
+use apapf::optimize::ga::GaConfig;
+use apapf::planner::apa_apf::{ApaApf, ApaApfConfig};
+use apapf::planner::naive::NaiveApf;
+use apapf::planner::{Planner, Status, Termination};
+use apapf::scenario::builtin;
+use apapf::world::World;
+
+fn small_config(threads: usize) -> ApaApfConfig {
+    ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, threads, ..ApaApfConfig::default() }
+}
+
+fn check_valid(spec: &str, plan: &apapf::planner::Plan) {
+    let s = builtin::load(spec).unwrap();
+    let m = evaluate(&s, &plan.poses);
+    assert!(m.collision_free, "{spec}: plan collides (min clearance {})", m.min_clearance);
+    assert!(m.drivable, "{spec}: max curvature {} > {}", m.max_curvature, s.vehicle.max_curvature());
+    assert!(m.reaches_goal, "{spec}: does not end in the goal region");
+}
+
+#[test]
+fn reaches_the_goal_on_trap_where_naive_apf_is_caught() {
+    let s = builtin::load("trap").unwrap();
+    let mut naive = NaiveApf::new(&s);
+    let st = naive.solve(&Termination::Iterations(1));
+    assert!(matches!(st, Status::LocalMinimum { .. }), "naive: {st}");
+    let mut p = ApaApf::new(&s, 3, small_config(1)).unwrap();
+    let st = p.solve(&Termination::Iterations(3));
+    assert_eq!(st, Status::Reached);
+    check_valid("trap", &p.best().unwrap());
+}
+
+#[test]
+fn reaches_the_goal_on_several_paper_city_seeds() {
+    for seed in 0..4 {
+        let spec = format!("paper-city:seed={seed}");
+        let s = builtin::load(&spec).unwrap();
+        let mut p = ApaApf::new(&s, 1, small_config(2)).unwrap();
+        let st = p.solve(&Termination::FirstSolution.or(Termination::Iterations(6)));
+        assert_eq!(st, Status::Reached, "{spec}");
+        check_valid(&spec, &p.best().unwrap());
+    }
+}
+
+#[test]
+fn anytime_best_cost_never_increases_and_solve_resumes() {
+    let s = builtin::load("paper-city:seed=2").unwrap();
+    let mut p = ApaApf::new(&s, 5, small_config(2)).unwrap();
+    p.solve(&Termination::Iterations(2));
+    let g1 = p.progress()["generations"];
+    p.solve(&Termination::Iterations(3));
+    assert!(p.progress()["generations"] >= g1 + 3.0, "resumed, not restarted");
+    let costs: Vec<f64> = p.history().iter().map(|r| r.best_cost).collect();
+    assert!(costs.iter().any(|c| c.is_finite()));
+    for w in costs.windows(2) {
+        assert!(w[1] <= w[0] || w[0].is_infinite(), "cost went up: {costs:?}");
+    }
+    let times: Vec<f64> = p.history().iter().map(|r| r.time_s).collect();
+    assert!(times.windows(2).all(|w| w[1] >= w[0]));
+}
+
+#[test]
+fn same_seed_same_plan_whatever_the_thread_count() {
+    let s = builtin::load("paper-city:seed=1").unwrap();
+    let run = |threads: usize| {
+        let mut p = ApaApf::new(&s, 11, small_config(threads)).unwrap();
+        p.solve(&Termination::Iterations(3));
+        p.best().map(|b| b.poses)
+    };
+    let a = run(1);
+    assert!(a.is_some());
+    assert_eq!(a, run(1), "one thread, one seed: identical");
+    assert_eq!(a, run(2), "two threads give the one-thread result");
+}
+
+#[test]
+fn with_only_the_trivial_prior_path_it_is_caught_like_naive_apf() {
+    // A source that never finds a path leaves the bank with the start -> goal segment.
+    struct Nothing;
+    impl PriorPathSource for Nothing {
+        fn next_path(&mut self, _: &World, _: Vec2, _: Vec2) -> Option<Vec<Vec2>> {
+            None
+        }
+    }
+    let s = builtin::load("trap").unwrap();
+    let mut p = ApaApf::new(&s, 3, small_config(1)).unwrap().with_source(Box::new(Nothing));
+    let st = p.solve(&Termination::Iterations(3));
+    assert!(p.best().is_none(), "no valid plan through the U");
+    assert_eq!(st, Status::NoPriorPath);
+}
+
+#[test]
+fn improvement_callback_sees_every_new_best() {
+    use std::sync::{Arc, Mutex};
+    let s = builtin::load("trap").unwrap();
+    let seen = Arc::new(Mutex::new(Vec::new()));
+    let sink = seen.clone();
+    let mut p = ApaApf::new(&s, 2, small_config(1)).unwrap();
+    p.set_on_improvement(Box::new(move |r| sink.lock().unwrap().push(r.best_cost)));
+    p.solve(&Termination::Iterations(3));
+    let v = seen.lock().unwrap().clone();
+    assert!(!v.is_empty());
+    assert!(v.windows(2).all(|w| w[1] < w[0]), "strict improvements: {v:?}");
+    assert_eq!(*v.last().unwrap(), p.progress()["best cost"]);
+}
