@@ -263,9 +263,16 @@ impl World {
         let aabb = Aabb::new(p - Vec2::splat(max_distance), p + Vec2::splat(max_distance));
         for i in self.bvh.intersect_aabb(&aabb) {
             let c = &self.colliders[i as usize];
-            let proj = query::PointQuery::project_point(c.shape.as_ref(), &c.pose, p, true);
-            let d = (proj.point - p).length();
-            best = best.min(if proj.is_inside { -d } else { d });
+            // Solid projection tells inside from outside; the boundary projection
+            // gives the depth when inside (a solid projection would return p itself).
+            let solid = query::PointQuery::project_point(c.shape.as_ref(), &c.pose, p, true);
+            let d = if solid.is_inside {
+                let boundary = query::PointQuery::project_point(c.shape.as_ref(), &c.pose, p, false);
+                -(boundary.point - p).length()
+            } else {
+                (solid.point - p).length()
+            };
+            best = best.min(d);
         }
         best
     }
@@ -339,5 +346,14 @@ mod tests {
         assert!(w.disc_collides(vec2(80.0, 20.0), 0.5));
         assert!(!w.disc_collides(vec2(50.0, 50.0), 0.5), "removed obstacle no longer collides");
         assert!(w.segment_collides(vec2(70.0, 20.0), vec2(90.0, 20.0), 0.1));
+    }
+
+    #[test]
+    fn point_clearance_is_negative_depth_inside() {
+        let w = world();
+        // 2 m inside the left edge of the 10 x 10 square centred at (50, 50).
+        let d = w.point_clearance(vec2(47.0, 50.0), 10.0);
+        assert!((d + 2.0).abs() < 1e-9, "{d}");
+        assert!((w.point_clearance(vec2(40.0, 50.0), 10.0) - 5.0).abs() < 1e-9);
     }
 }
