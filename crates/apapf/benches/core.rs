@@ -35,10 +35,11 @@ fn describe(label: &str, scenario: &Scenario, r: &Rollout) {
     let steps = r.poses.len() - 1;
     let length = steps as f64 * scenario.vehicle.step_length();
     eprintln!(
-        "[core] {label}: {} status {}, {steps} steps, {length:.1} m, {} footprint queries",
+        "[core] {label}: {} status {}, {steps} steps, {length:.1} m, {} footprint queries (start-goal {:.1} m)",
         scenario.name,
         r.status.as_str(),
-        r.checks
+        r.checks,
+        (scenario.task.goal.position() - scenario.task.start.position()).length()
     );
 }
 
@@ -98,16 +99,16 @@ fn footprint_queries(c: &mut Criterion) {
     let poses = street_poses(&s);
     let mean: f64 = poses.iter().map(|p| s.world.clearance(&fp, p, 20.0)).sum::<f64>() / poses.len() as f64;
     eprintln!("[core] mean footprint clearance at the query poses (cap 20 m): {mean:.2} m");
-    c.bench_function("footprint clearance (cap 20 m), 1000 street poses", |b| {
+    c.bench_function("clearance (cap 20 m), 1000 poses", |b| {
         b.iter(|| poses.iter().map(|p| s.world.clearance(&fp, black_box(p), 20.0)).sum::<f64>())
     });
-    c.bench_function("footprint collides, 1000 street poses", |b| {
+    c.bench_function("collides, 1000 poses", |b| {
         b.iter(|| poses.iter().filter(|p| s.world.collides(&fp, black_box(p))).count())
     });
     // The two parts of one rollout step's field evaluation, for the per-step breakdown:
     // the repulsive neighbours within the field's cutoff, and the directive force.
     let field = FieldConfig::default();
-    c.bench_function("footprint proximity within the 10 m field cutoff, 1000 street poses", |b| {
+    c.bench_function("proximity (10 m cutoff), 1000 poses", |b| {
         b.iter(|| {
             let mut n = 0usize;
             for p in &poses {
@@ -119,7 +120,7 @@ fn footprint_queries(c: &mut Criterion) {
     let prior = prior_path(&s);
     let directive = DirectiveForce::subdivided(&prior, field.directive_max_segment).expect("non-degenerate prior path");
     eprintln!("[core] directive force over {} subdivided segments", directive.segment_count());
-    c.bench_function("directive force (subdivided prior path), 1000 street poses", |b| {
+    c.bench_function("directive force, 1000 poses", |b| {
         b.iter(|| {
             poses
                 .iter()
@@ -145,7 +146,7 @@ fn evaluation(c: &mut Criterion) {
         m.cost,
         m.collision_free
     );
-    c.bench_function("evaluate a 300 m plan, paper-city", |b| b.iter(|| black_box(evaluate(black_box(&s), plan).cost)));
+    c.bench_function("evaluate 300 m plan, paper-city", |b| b.iter(|| black_box(evaluate(black_box(&s), plan).cost)));
 }
 
 criterion_group!(benches, naive_rollout, apa_rollout, footprint_queries, evaluation);
