@@ -248,13 +248,23 @@ impl World {
 
     /// Signed clearance of the footprint at `pose`: distance to the nearest obstacle or
     /// bound edge, negative when overlapping; capped at `max_distance`.
+    ///
+    /// Searches a small radius first and widens only when nothing is that close,
+    /// since most queries (streets, corridors) find a wall within a few metres.
     pub fn clearance(&self, fp: &Footprint, pose: &Pose, max_distance: f64) -> f64 {
         let mut best = max_distance;
         for c in fp.corners(pose) {
             best = best.min(self.bounds.inner_distance(c));
         }
-        self.for_each_near(fp, pose, max_distance, |p| best = best.min(p.distance));
-        best
+        let mut radius = (0.25 * max_distance).max(fp.width).min(max_distance);
+        loop {
+            let r = radius.min(best);
+            self.for_each_near(fp, pose, r, |p| best = best.min(p.distance));
+            if best <= r || r >= max_distance || r >= best {
+                return best;
+            }
+            radius *= 2.0;
+        }
     }
 
     /// Signed distance from a point to the nearest obstacle (negative inside), capped.
@@ -346,6 +356,21 @@ mod tests {
         assert!(w.disc_collides(vec2(80.0, 20.0), 0.5));
         assert!(!w.disc_collides(vec2(50.0, 50.0), 0.5), "removed obstacle no longer collides");
         assert!(w.segment_collides(vec2(70.0, 20.0), vec2(90.0, 20.0), 0.1));
+    }
+
+    #[test]
+    fn widening_clearance_search_equals_one_wide_query() {
+        let w = world();
+        let fp = Footprint::new(4.0, 2.0, 1.0);
+        for i in 0..400 {
+            let pose = Pose::new(5.0 + (i % 20) as f64 * 4.5, 5.0 + (i / 20) as f64 * 4.5, i as f64 * 0.37);
+            let mut wide = 20.0f64;
+            for c in fp.corners(&pose) {
+                wide = wide.min(w.bounds().inner_distance(c));
+            }
+            w.for_each_near(&fp, &pose, 20.0, |p| wide = wide.min(p.distance));
+            assert_eq!(w.clearance(&fp, &pose, 20.0), wide, "pose {pose:?}");
+        }
     }
 
     #[test]
