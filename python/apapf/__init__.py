@@ -30,8 +30,11 @@ from . import _core
 from ._core import InvalidInputError
 
 __version__: str = _core.__version__
+#: Columns of :attr:`PlanResult.history` (one row per progress record of APA-APF).
+HISTORY_COLUMNS: tuple[str, ...] = tuple(_core.HISTORY_COLUMNS)
 
 __all__ = [
+    "HISTORY_COLUMNS",
     "InvalidInputError",
     "PlanResult",
     "Scenario",
@@ -227,6 +230,9 @@ class PlanResult:
         planner, seed: what produced it.
         timing: seconds, ``solve_s`` (planning) and ``evaluate_s`` (scoring).
         progress: the planner's named progress values (``generations``, ``collision checks``, ...).
+        history: for ``apa-apf``, the anytime curve as a ``(K, 8)`` float64 array with the
+            columns :data:`HISTORY_COLUMNS` (``best_cost`` is inf before the first valid
+            plan); None for other planners.
     """
 
     poses: np.ndarray
@@ -237,6 +243,7 @@ class PlanResult:
     seed: int
     timing: dict[str, float]
     progress: dict[str, float] = field(default_factory=dict)
+    history: np.ndarray | None = None
 
     @property
     def reached(self) -> bool:
@@ -326,6 +333,7 @@ def plan(
         seed=seed,
         timing=timing,
         progress=dict(raw.get("progress", {})),
+        history=raw.get("history"),
     )
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+HISTORY_COLUMNS: list[str]
 
 class InvalidInputError(ValueError):
     """Invalid input: the message names the file or argument, the field and the reason."""
@@ -46,7 +47,8 @@ def list_planners() -> list[tuple[str, str]]: ...
 def plan(
     scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1
 ) -> dict[str, Any]:
-    """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s."""
+    """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s,
+    history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None)."""
 
 def evaluate(scenario: Scenario, poses: npt.NDArray[np.float64]) -> dict[str, Any]:
     """Keys: metrics (dict), evaluate_s."""

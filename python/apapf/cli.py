@@ -107,6 +107,13 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     pl.add_argument("--no-png", action="store_true", help="skip plan.png")
 
+    d = sub.add_parser("demo", help="naive APF vs RRT vs APA-APF on paper-city; figures, summary.md, index.html")
+    d.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    d.add_argument("--budget", type=_positive_float, default=10.0,
+                   help="APA-APF optimisation budget in seconds (default 10)")
+    d.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of RRT and APA-APF (default 0)")
+    d.add_argument("--threads", type=_positive_int, default=2, help="APA-APF worker threads (default 2)")
+
     f = sub.add_parser("field", help="draw the attractive and repulsive force fields (paper Fig. 8a, 8b)")
     f.add_argument("scenario", metavar="SCENARIO")
     f.add_argument("--vehicle", help="vehicle preset replacing the scenario's")
@@ -167,6 +174,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     doc = result.to_json_dict()
     doc["scenario"] = scn.name
     write_text_atomic(out / "plan.json", plan_json_text(doc))
+    if result.history is not None:
+        write_text_atomic(out / "progress.csv", progress_csv_text(result.history))
     if not args.no_png:
         from . import plotting
 
@@ -218,6 +227,31 @@ def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace) -> apapf.
     return outcome["result"]  # type: ignore[return-value]
 
 
+def progress_csv_text(history) -> str:
+    """progress.csv: one row per APA-APF progress record (the anytime curve, paper
+    Fig. 11); ``best_cost`` and the objectives are ``inf`` before the first valid plan."""
+    integer = {"generation", "evaluations", "bank_size"}
+    lines = [",".join(apapf.HISTORY_COLUMNS)]
+    for row in history:
+        cells = [str(int(v)) if name in integer else repr(float(v)) for name, v in zip(apapf.HISTORY_COLUMNS, row)]
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    out = _out_dir(args.out)
+    results = run_demo(out, budget=args.budget, seed=args.seed, threads=args.threads,
+                       progress=sys.stderr.isatty())
+    for key, run in results["runs"].items():
+        length = run["length"]
+        extra = f", length {length:.1f} m" if isinstance(length, (int, float)) else ""
+        print(f"{key}: {run['planner']} {run['status']}{extra}, solved in {run['solve_s']:.3f} s")
+    print(f"wrote {out / 'index.html'} and {out / 'summary.md'}")
+    return EXIT_OK
+
+
 def plan_json_text(doc: dict) -> str:
     """plan.json text: indented, one pose per line (readable and diff-friendly)."""
     rest = {k: v for k, v in doc.items() if k != "poses"}
@@ -246,6 +280,7 @@ COMMANDS = {
     "vehicles": cmd_vehicles,
     "plan": cmd_plan,
     "field": cmd_field,
+    "demo": cmd_demo,
 }
 
 

@@ -214,3 +214,49 @@ def overlay_plans(scenario: Scenario, plans: Iterable[tuple[str, np.ndarray]]) -
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     fig.tight_layout()
     return fig
+
+
+def _draw_result_panel(ax: Axes, scenario: Scenario, title: str, result: PlanResult) -> None:
+    draw_scenario(ax, scenario)
+    draw_plan(ax, scenario, result.poses, label=result.planner)
+    if result.status_location is not None:
+        ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, label=result.status.replace("_", " "))
+    length = result.metrics.get("length")
+    extra = f", {length:.1f} m" if isinstance(length, (int, float)) else ""
+    ax.set_title(f"{title}\n{result.status.replace('_', ' ')}{extra}", fontsize=10)
+
+
+def overview_figure(scenario: Scenario, panels: Sequence[tuple[str, PlanResult]]) -> Figure:
+    """One panel per plan, side by side over the same scenario (e.g. naive APF, the
+    RRT prior path and APA-APF), each titled with its status and length."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 5.8), squeeze=False)
+    for ax, (title, result) in zip(axes[0], panels):
+        _draw_result_panel(ax, scenario, title, result)
+        ax.legend(loc="lower right", fontsize=7)
+    fig.suptitle(scenario.name)
+    fig.tight_layout()
+    return fig
+
+
+def convergence_figure(history: np.ndarray, columns: Sequence[str], *, title: str = "APA-APF: best cost over time") -> Figure:
+    """The anytime curve (paper Fig. 11): best plan cost against solve time, as a step
+    plot of the finite records; the first valid plan is marked."""
+    col = {name: i for i, name in enumerate(columns)}
+    t = history[:, col["time_s"]] if len(history) else np.empty(0)
+    cost = history[:, col["best_cost"]] if len(history) else np.empty(0)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    finite = np.isfinite(cost)
+    if np.any(finite):
+        ax.step(t[finite], cost[finite], where="post", color=PLAN_COLOR, lw=1.5, label="best cost")
+        ax.plot(t[finite], cost[finite], ".", color=PLAN_COLOR, ms=3)
+        first = int(np.argmax(finite))
+        ax.axvline(t[first], color=START_COLOR, ls="--", lw=1.0, label=f"first valid plan ({t[first]:.3f} s)")
+    else:
+        ax.text(0.5, 0.5, "no valid plan in the budget", transform=ax.transAxes, ha="center", va="center")
+    ax.set_xlabel("solve time (s)")
+    ax.set_ylabel("best cost (lower is better)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

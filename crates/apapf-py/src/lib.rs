@@ -14,7 +14,8 @@ use apapf::field::{sample_field as core_sample_field, Weights};
 use apapf::geometry::{Pose, Vec2};
 use apapf::optimize::evaluate as core_evaluate;
 use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
-use apapf::planner::Termination;
+use apapf::planner::apa_apf::{ApaApf, ApaApfConfig, ProgressRecord};
+use apapf::planner::{Planner, Termination};
 use apapf::io::{self, ScenarioFormat};
 use apapf::scenario::{builtin, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
@@ -312,7 +313,8 @@ fn list_planners() -> Vec<(String, String)> {
 ///
 /// Returns `{"planner", "status", "status_location" (tuple or None), "poses" ((N, 4)
 /// float64 `[x, y, theta, t]`, empty when there is no plan), "progress" (dict),
-/// "solve_s"}`.
+/// "solve_s", "history" ((K, 8) float64 in `HISTORY_COLUMNS` order for apa-apf,
+/// else None)}`.
 #[pyfunction]
 #[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1))]
 fn plan<'py>(
@@ -331,13 +333,23 @@ fn plan<'py>(
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
-    let (status, best, progress, solve_s, planner_name) = without_gil(py, move || {
-        let options = PlannerOptions { seed, threads, ..Default::default() };
-        let mut p = registry::create(&name, &scn, &options)?;
+    let (status, best, progress, solve_s, planner_name, history) = without_gil(py, move || {
+        // APA-APF is built directly (not through the registry's `dyn Planner`) so its
+        // anytime curve (progress.csv, Fig. 11) can be read after the solve.
+        let mut apa: Option<ApaApf> = None;
+        let mut boxed: Option<Box<dyn Planner>> = None;
+        let p: &mut dyn Planner = if name == "apa-apf" {
+            apa.insert(ApaApf::new(&scn, seed, ApaApfConfig { threads, ..ApaApfConfig::default() })?)
+        } else {
+            let options = PlannerOptions { seed, threads, ..Default::default() };
+            boxed.insert(registry::create(&name, &scn, &options)?).as_mut()
+        };
         let started = Instant::now();
         let status = p.solve(&Termination::time_secs(time));
         let solve_s = started.elapsed().as_secs_f64();
-        Ok((status, p.best(), p.progress(), solve_s, p.name().to_string()))
+        let (best, progress, planner_name) = (p.best(), p.progress(), p.name().to_string());
+        let history = apa.as_ref().map(|a| history_rows(a.history()));
+        Ok((status, best, progress, solve_s, planner_name, history))
     })?;
     let rows = best.map(|b| b.rows()).unwrap_or_default();
     let d = PyDict::new(py);
@@ -347,7 +359,39 @@ fn plan<'py>(
     d.set_item("poses", rows_to_array(py, &rows)?)?;
     d.set_item("progress", progress.into_iter().collect::<Vec<_>>().into_pyobject(py)?.into_any())?;
     d.set_item("solve_s", solve_s)?;
+    match history {
+        Some(h) => {
+            let flat: Vec<f64> = h.iter().flatten().copied().collect();
+            let a = Array2::from_shape_vec((h.len(), HISTORY_COLUMNS.len()), flat)
+                .map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
+            d.set_item("history", a.into_pyarray(py))?;
+        }
+        None => d.set_item("history", py.None())?,
+    }
     Ok(d)
+}
+
+/// Column names of the `history` array returned by `plan` for apa-apf.
+const HISTORY_COLUMNS: [&str; 8] =
+    ["time_s", "generation", "evaluations", "best_cost", "length", "safety", "smoothness", "bank_size"];
+
+/// One row per [`ProgressRecord`], in [`HISTORY_COLUMNS`] order.
+fn history_rows(records: &[ProgressRecord]) -> Vec<[f64; 8]> {
+    records
+        .iter()
+        .map(|r| {
+            [
+                r.time_s,
+                r.generation as f64,
+                r.evaluations as f64,
+                r.best_cost,
+                r.objectives[0],
+                r.objectives[1],
+                r.objectives[2],
+                r.bank_size as f64,
+            ]
+        })
+        .collect()
 }
 
 /// Scores `poses` ((N, 3) or (N, 4) float64, finite) with the shared evaluator.
@@ -439,6 +483,7 @@ fn extract_points(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vec2>> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InvalidInputError", m.py().get_type::<InvalidInputError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("HISTORY_COLUMNS", HISTORY_COLUMNS.to_vec())?;
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(list_vehicles, m)?)?;
     m.add_function(wrap_pyfunction!(vehicle_preset, m)?)?;
