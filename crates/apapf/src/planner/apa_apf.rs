@@ -272,6 +272,14 @@ impl ApaApf {
         let Some(path) = self.source.next_path(&self.world, start, goal) else { return };
         let Ok(ins) = self.bank.insert(path) else { return };
         let Some(id) = ins.id() else { return };
+        // The start -> goal seed only stands in until a real prior path exists
+        // (paper section IV: "like naive APF until ... a prior path is found"). If it
+        // stayed, as the shortest path it would take the largest roulette share. The
+        // bank re-seeds it when invalidation empties the bank.
+        let seeds: Vec<PathId> = self.bank.paths().iter().filter(|p| p.is_seed && p.id != id).map(|p| p.id).collect();
+        for s in seeds {
+            self.bank.remove(s);
+        }
         let n = self.n_obstacles();
         let weights = match &self.best {
             Some(b) => b.weights.clone(),

@@ -266,9 +266,10 @@ pub enum RrtStep {
 /// RRT repeated with elliptic sampling limits (paper section III).
 ///
 /// Iteration `k + 1` samples in `C_{k+1} = C_k ∩ E_k`. By default the major axis `l_k`
-/// of `E_k` is the length of the *simplified* path when simplification is on (it is
-/// shorter and, like any path, lies inside the ellipse of its own length, so the
-/// optimum is never cut off); [`LimitLength::Raw`] uses the tree path's length. Since
+/// of `E_k` is the raw tree path's length ([`LimitLength::Raw`]), which leaves RRT
+/// room to thread the region; [`LimitLength::Simplified`] uses the shorter simplified
+/// path (like any path it lies inside the ellipse of its own length, so the optimum is
+/// never cut off, but near the optimum the band gets too thin for RRT). Since
 /// all ellipses share the foci, the intersection is the one with the smallest major
 /// axis. A failed iteration leaves the region unchanged.
 #[derive(Clone, Debug)]
