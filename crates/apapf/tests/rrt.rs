@@ -3,7 +3,7 @@
 
 use apapf::geometry::{polyline_length, vec2, Pose, Shape, Vec2};
 use apapf::planner::rrt::{
-    simplify_path, Ellipse, EllipticRrt, InformedRrtStarPlanner, RrtConfig, RrtPlanner, RrtSearch, RrtStarConfig,
+    simplify_path, Ellipse, EllipticRrt, LimitLength, InformedRrtStarPlanner, RrtConfig, RrtPlanner, RrtSearch, RrtStarConfig,
     RrtStarPlanner, SamplingRegion, SearchState,
 };
 use apapf::planner::{Planner, Status, Termination};
@@ -137,7 +137,9 @@ proptest! {
 fn elliptic_iterations_sample_inside_the_previous_ellipse() {
     let world = test_world();
     let (start, goal) = (vec2(5.0, 5.0), vec2(95.0, 95.0));
-    let mut rrt = EllipticRrt::new(*world.bounds(), start, goal, RADIUS, RrtConfig::default()).unwrap();
+    // The simplified length sets each ellipse here (the default is the raw length).
+    let config = RrtConfig { limit_length: LimitLength::Simplified, ..RrtConfig::default() };
+    let mut rrt = EllipticRrt::new(*world.bounds(), start, goal, RADIUS, config).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let its = rrt.run(&world, 6, &mut rng);
     assert_eq!(its.len(), 6);
@@ -355,7 +357,7 @@ fn elliptic_limit_cuts_the_nodes_of_the_second_iteration_when_the_ellipse_is_sma
     let mean_nodes = |elliptic_limit: bool| {
         let mut nodes = [0.0f64; 4];
         for seed in 0..5u64 {
-            let config = RrtConfig { elliptic_limit, ..RrtConfig::default() };
+            let config = RrtConfig { elliptic_limit, limit_length: LimitLength::Simplified, ..RrtConfig::default() };
             let mut rrt = EllipticRrt::new(*world.bounds(), start, goal, RADIUS, config).unwrap();
             for it in rrt.run(&world, 4, &mut ChaCha8Rng::seed_from_u64(seed)) {
                 assert_path_free(&world, it.path.as_ref().unwrap(), RADIUS);
