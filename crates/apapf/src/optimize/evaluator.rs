@@ -94,17 +94,27 @@ pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
         } else {
             (a, 2.0 * alpha.sin() / c, c * alpha / alpha.sin())
         };
-        let mut u = spacing - carry;
+        let mut u = (spacing - carry).max(0.0);
         while u < len - 1e-9 {
             let p = drive_arc(&start, kappa, u);
-            out.push(p);
+            // A sample a rounding error away from the previous one would make a
+            // near-degenerate triple and a false curvature spike.
+            if (p.position() - out.last().expect("non-empty").position()).length() > 1e-6 {
+                out.push(p);
+            }
             u += spacing;
         }
         carry = len - (u - spacing);
         total += len;
     }
+    // The last pose ends the resampling; a sample closer to it than half the spacing
+    // is replaced by it rather than kept beside it (same reason as above).
     let last = *poses.last().expect("non-empty");
-    if out.len() == 1 || (out.last().expect("non-empty").position() - last.position()).length() > 1e-9 {
+    let gap = (out.last().expect("non-empty").position() - last.position()).length();
+    if out.len() > 1 && gap < 0.5 * spacing {
+        out.pop();
+    }
+    if out.is_empty() || (out.last().expect("non-empty").position() - last.position()).length() > 1e-12 {
         out.push(last);
     }
     (out, total)
@@ -260,10 +270,30 @@ mod tests {
     }
 
     #[test]
+    fn regression_no_curvature_spike_when_samples_drift_onto_the_last_pose() {
+        // Steps slightly shorter than the spacing drift the samples until one lands a
+        // hair before the last pose; that used to report a curvature of 3.25 1/m on a
+        // drivable rollout (python test_random_worlds_plans_never_collide).
+        let s = scenario();
+        for n in 20..80 {
+            let mut p = Pose::new(20.0, 30.0, 0.2);
+            let mut poses = vec![p];
+            for _ in 0..n {
+                p = drive_arc(&p, 0.05, 0.49998585410457175);
+                poses.push(p);
+            }
+            let m = evaluate(&s, &poses);
+            assert!((m.max_curvature - 0.05).abs() < 1e-3, "n={n}: {}", m.max_curvature);
+        }
+    }
+
+    #[test]
     fn resampling_keeps_ends_and_spacing() {
         let poses = [Pose::new(0.0, 0.0, 0.0), Pose::new(3.2, 0.0, 0.0)];
         let (rs, len) = resample(&poses, 0.5);
-        assert_eq!(rs.len(), 8);
+        // 0, 0.5, ..., 2.5, then 3.2: the sample at 3.0 is within half a spacing of the end.
+        assert_eq!(rs.len(), 7);
+        assert!((rs[5].x - 2.5).abs() < 1e-12);
         assert!((len - 3.2).abs() < 1e-12);
         assert_eq!(rs.last().unwrap().x, 3.2);
     }
