@@ -132,6 +132,16 @@ fn shortfall(poses: &[Pose], goal: Vec2) -> f64 {
     poses.last().map(|p| (p.position() - goal).length()).unwrap_or(f64::INFINITY)
 }
 
+/// An individual that was not rolled out (budget over, or no prior path): invalid.
+fn unevaluated(status: Status) -> Evaluation<Candidate> {
+    Evaluation {
+        valid: false,
+        objectives: [f64::INFINITY; 3],
+        shortfall: f64::INFINITY,
+        payload: Candidate { poses: vec![], status, metrics: None, prior: PathId(0), checks: 0 },
+    }
+}
+
 /// Rolls out `weights` on `prior` and scores the plan.
 fn evaluate_weights(
     world: &World,
@@ -312,23 +322,13 @@ impl ApaApf {
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
             if abort.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d) {
                 abort.store(true, Ordering::Relaxed);
-                return Evaluation {
-                    valid: false,
-                    objectives: [f64::INFINITY; 3],
-                    shortfall: f64::INFINITY,
-                    payload: Candidate { poses: vec![], status: Status::Timeout, metrics: None, prior: PathId(0), checks: 0 },
-                };
+                return unevaluated(Status::Timeout);
             }
             let w = weights_from_genes(genes, n);
             let chosen = bank.select(rng);
             match chosen {
                 Some(p) => evaluate_weights(world, scenario, config, &w, &p.points, p.id),
-                None => Evaluation {
-                    valid: false,
-                    objectives: [f64::INFINITY; 3],
-                    shortfall: f64::INFINITY,
-                    payload: Candidate { poses: vec![], status: Status::NoPriorPath, metrics: None, prior: PathId(0), checks: 0 },
-                },
+                None => unevaluated(Status::NoPriorPath),
             }
         };
         if self.ga.generation() == 0 {
