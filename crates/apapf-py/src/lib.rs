@@ -5,6 +5,9 @@
 //! core errors to Python exceptions (`apapf::Error::Invalid` / `Io` ->
 //! `InvalidInputError(ValueError)`, `Internal` -> `RuntimeError`). No algorithm
 //! lives here, and nothing panics across the boundary.
+//!
+//! Feature areas live in their own files (declared below), each with a
+//! `register(m)` called from `_core`; the shared helpers here are `pub(crate)`.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
@@ -35,7 +38,7 @@ create_exception!(
 );
 
 /// Maps a core error to the matching Python exception.
-fn to_py_err(e: apapf::Error) -> PyErr {
+pub(crate) fn to_py_err(e: apapf::Error) -> PyErr {
     match e {
         apapf::Error::Internal(_) => PyRuntimeError::new_err(e.to_string()),
         _ => InvalidInputError::new_err(e.to_string()),
@@ -44,7 +47,7 @@ fn to_py_err(e: apapf::Error) -> PyErr {
 
 /// Runs `f` without the GIL; a panic in the core becomes a `RuntimeError` instead of
 /// crossing into Python.
-fn without_gil<T: Send, F: FnOnce() -> apapf::Result<T> + Send>(py: Python<'_>, f: F) -> PyResult<T> {
+pub(crate) fn without_gil<T: Send, F: FnOnce() -> apapf::Result<T> + Send>(py: Python<'_>, f: F) -> PyResult<T> {
     match py.detach(|| catch_unwind(AssertUnwindSafe(f))) {
         Ok(r) => r.map_err(to_py_err),
         Err(panic) => {
@@ -58,18 +61,18 @@ fn without_gil<T: Send, F: FnOnce() -> apapf::Result<T> + Send>(py: Python<'_>, 
     }
 }
 
-fn invalid(field: &str, reason: impl std::fmt::Display) -> PyErr {
+pub(crate) fn invalid(field: &str, reason: impl std::fmt::Display) -> PyErr {
     InvalidInputError::new_err(format!("{field}: {reason}"))
 }
 
 /// Converts any serde-serialisable core value to plain Python objects (dict, list,
 /// float, int, str, bool, None).
-fn to_python<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn to_python<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
     let v = serde_json::to_value(value).map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
     json_to_python(py, &v)
 }
 
-fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
     use serde_json::Value;
     Ok(match v {
         Value::Null => py.None().into_bound(py),
@@ -97,7 +100,7 @@ fn json_to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
     })
 }
 
-fn finite(field: &str, v: f64) -> PyResult<f64> {
+pub(crate) fn finite(field: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -108,12 +111,12 @@ fn finite(field: &str, v: f64) -> PyResult<f64> {
 /// A planning problem: world (bounds, obstacles), vehicle and task. Immutable;
 /// `with_task` / `with_vehicle` return new scenarios.
 #[pyclass(name = "Scenario", module = "apapf._core", frozen)]
-struct PyScenario {
-    inner: Arc<Scenario>,
+pub(crate) struct PyScenario {
+    pub(crate) inner: Arc<Scenario>,
 }
 
 impl PyScenario {
-    fn wrap(s: Scenario) -> Self {
+    pub(crate) fn wrap(s: Scenario) -> Self {
         PyScenario { inner: Arc::new(s) }
     }
 }
@@ -262,7 +265,7 @@ fn vehicle_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny
 
 /// Reads `poses` as a finite float64 array of shape (N, 3) `[x, y, theta]` or
 /// (N, 4) `[x, y, theta, t]`; errors name the argument.
-fn extract_poses(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Pose>, Option<Vec<f64>>)> {
+pub(crate) fn extract_poses(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Pose>, Option<Vec<f64>>)> {
     let untyped = obj
         .cast::<PyUntypedArray>()
         .map_err(|_| invalid(arg, format!("must be a numpy array of shape (N, 3) or (N, 4), got {}", type_name(obj))))?;
@@ -291,12 +294,12 @@ fn extract_poses(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Pose>, Opti
     Ok((poses, times))
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
+pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "an object".into())
 }
 
 /// `(N, 4)` float64 array of `[x, y, theta, t]` rows.
-fn rows_to_array<'py>(py: Python<'py>, rows: &[[f64; 4]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn rows_to_array<'py>(py: Python<'py>, rows: &[[f64; 4]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     let a = Array2::from_shape_vec((rows.len(), 4), flat)
         .map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
@@ -459,7 +462,7 @@ fn sample_field<'py>(
 }
 
 /// Reads a finite float64 (M, 2) array of points, M >= 2.
-fn extract_points(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vec2>> {
+pub(crate) fn extract_points(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vec2>> {
     let untyped = obj
         .cast::<PyUntypedArray>()
         .map_err(|_| invalid(arg, format!("must be a numpy array of shape (M, 2), got {}", type_name(obj))))?;
@@ -496,5 +499,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sample_field, m)?)?;
+    // Feature modules register their own functions and classes below, one line each.
     Ok(())
 }
