@@ -121,7 +121,23 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--goal", type=_goal, help="goal position x,y")
     f.add_argument("--grid", type=_positive_int, default=30, help="samples per axis (default 30)")
     f.add_argument("--out", required=True, metavar="DIR")
+
+    from apapf import experiments
+
+    ex = sub.add_parser("experiment", help="reproduce a figure of the paper (CSV + PNG)")
+    ex_sub = ex.add_subparsers(dest="experiment", metavar="NAME", parser_class=_Parser)
+    for module in experiments.load():
+        e = ex_sub.add_parser(module.NAME, help=module.HELP)
+        module.add_arguments(e)
+        e.set_defaults(experiment_run=module.run)
     return p
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    run = getattr(args, "experiment_run", None)
+    if run is None:
+        raise UsageError("experiment: name one of the experiments (see `apapf experiment --help`)")
+    return run(args)
 
 
 def _scenario(args: argparse.Namespace) -> apapf.Scenario:
@@ -281,6 +297,7 @@ COMMANDS = {
     "plan": cmd_plan,
     "field": cmd_field,
     "demo": cmd_demo,
+    "experiment": cmd_experiment,
 }
 
 

@@ -1,0 +1,19 @@
+"""The paper's experiments, one module per figure, run by ``apapf experiment NAME``.
+
+Each module in :data:`MODULES` provides ``NAME`` (the sub-command), ``HELP`` (one
+line), ``add_arguments(parser)`` and ``run(args) -> int`` (exit code). Experiments
+compute with the core through :mod:`apapf` and draw with :mod:`apapf.plotting`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+#: Module names (relative to this package) of the available experiments.
+MODULES: list[str] = []
+
+
+def load() -> list[ModuleType]:
+    """The experiment modules, imported."""
+    return [importlib.import_module(f"{__name__}.{m}") for m in MODULES]
