@@ -20,6 +20,7 @@ pub use plan::Plan;
 pub use status::Status;
 pub use termination::{StopFlag, Termination, TerminationState};
 
+use crate::geometry::Vec2;
 use std::collections::BTreeMap;
 
 /// Named progress values (OMPL's "progress properties"), e.g. `best cost`,
@@ -38,4 +39,9 @@ pub trait Planner: Send {
     fn clear(&mut self);
     /// Current progress values.
     fn progress(&self) -> Progress;
+    /// The search tree to draw as `[parent, child]` segments, if the planner has one
+    /// (RRT family: the latest tree); empty otherwise.
+    fn tree_edges(&self) -> Vec<[Vec2; 2]> {
+        Vec::new()
+    }
 }

@@ -599,4 +599,57 @@ impl Planner for RrtPlanner {
         p.insert("collision checks".into(), self.rrt.collision_checks() as f64);
         p
     }
+
+    /// The tree growing now, or the last finished one (as [`Self::latest_tree`]).
+    fn tree_edges(&self) -> Vec<[Vec2; 2]> {
+        self.latest_tree().edges().map(|(a, b)| [a, b]).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{vec2, Shape};
+    use crate::planner::rrt::{InformedRrtStarPlanner, RrtStarConfig, RrtStarPlanner};
+    use crate::scenario::{GoalRegion, Task};
+    use crate::vehicle::Vehicle;
+    use crate::world::Obstacle;
+
+    /// 100 x 100 m with two walls between start (5, 5) and goal (95, 95).
+    fn walled_scenario() -> Scenario {
+        let rect = |id, min: [f64; 2], max: [f64; 2]| Obstacle::new(id, Shape::aabb_rect(vec2(min[0], min[1]), vec2(max[0], max[1])));
+        let world = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 100.0),
+            vec![rect(1, [30.0, 0.0], [40.0, 70.0]), rect(2, [60.0, 30.0], [70.0, 100.0])],
+        )
+        .unwrap();
+        let task = Task { start: Pose::new(5.0, 5.0, 0.0), goal: GoalRegion::point(95.0, 95.0, 2.0) };
+        Scenario::new("walled", world, Vehicle::paper_car(), task).unwrap()
+    }
+
+    #[test]
+    fn every_rrt_planner_exposes_a_collision_free_tree_after_solving() {
+        let scenario = walled_scenario();
+        let radius = 0.5 * scenario.vehicle.width;
+        let mut planners: Vec<Box<dyn Planner>> = vec![
+            Box::new(RrtPlanner::new(&scenario, 1, RrtConfig::default()).unwrap()),
+            Box::new(RrtStarPlanner::new(&scenario, 1, RrtStarConfig::default()).unwrap()),
+            Box::new(InformedRrtStarPlanner::new(&scenario, 1, RrtStarConfig::default()).unwrap()),
+        ];
+        for p in &mut planners {
+            assert!(p.tree_edges().is_empty(), "{}: no tree before solving", p.name());
+            let status = p.solve(&Termination::Iterations(3000).or(Termination::time_secs(30.0)));
+            assert_eq!(status, Status::Reached, "{}", p.name());
+            let edges = p.tree_edges();
+            assert!(edges.len() > 10, "{}: {} edges", p.name(), edges.len());
+            // Independent check: discs at <= 0.1 m spacing along every edge.
+            for [a, b] in &edges {
+                let n = ((*b - *a).length() / 0.1).ceil().max(1.0) as usize;
+                for k in 0..=n {
+                    let q = *a + (*b - *a) * (k as f64 / n as f64);
+                    assert!(!scenario.world.disc_collides(q, radius), "{}: edge {a:?}-{b:?} collides at {q:?}", p.name());
+                }
+            }
+        }
+    }
 }

@@ -370,6 +370,9 @@ macro_rules! star_planner {
             fn progress(&self) -> Progress {
                 self.0.progress()
             }
+            fn tree_edges(&self) -> Vec<[Vec2; 2]> {
+                self.0.search.tree().edges().map(|(a, b)| [a, b]).collect()
+            }
         }
     };
 }
