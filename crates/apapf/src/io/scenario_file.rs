@@ -12,10 +12,11 @@
 use super::atomic::write_atomic;
 use super::tree::{from_node, Node};
 use crate::error::{require_finite, Error, Result};
-use crate::geometry::{vec2, Pose, Shape, Vec2};
+use crate::geometry::{vec2, Pose, Shape};
 use crate::scenario::{GoalRegion, Scenario, Task};
 use crate::vehicle::Vehicle;
-use crate::world::{Bounds, Obstacle, ObstacleId, World};
+pub use crate::world::MoveTarget;
+use crate::world::{Bounds, Obstacle, ObstacleId, World, WorldUpdate};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -59,33 +60,13 @@ pub struct Event {
     pub action: EventAction,
 }
 
-/// What an [`Event`] does.
-#[derive(Clone, Debug, PartialEq)]
-pub enum EventAction {
-    /// A new obstacle appears (its id must not exist at that time).
-    Add(Obstacle),
-    /// An existing obstacle moves.
-    Move { id: ObstacleId, target: MoveTarget },
-    /// An existing obstacle disappears.
-    Remove { id: ObstacleId },
-}
-
-/// Where a moved obstacle goes.
-#[derive(Clone, Debug, PartialEq)]
-pub enum MoveTarget {
-    /// Translate the shape so its reference point ([`Shape::center`]) lands here.
-    To(Vec2),
-    /// Replace the shape entirely (a move, a turn or a resize).
-    Shape(Shape),
-}
+/// What an [`Event`] does: a [`WorldUpdate`] (the same type planners take live).
+pub type EventAction = WorldUpdate;
 
 impl Event {
     /// The obstacle this event is about.
     pub fn obstacle_id(&self) -> ObstacleId {
-        match &self.action {
-            EventAction::Add(o) => o.id,
-            EventAction::Move { id, .. } | EventAction::Remove { id } => *id,
-        }
+        self.action.obstacle_id()
     }
 
     /// Applies the event to `world`.
@@ -93,23 +74,7 @@ impl Event {
     /// # Errors
     /// When the id is missing (move/remove) or already present (add).
     pub fn apply(&self, world: &mut World) -> Result<()> {
-        match &self.action {
-            EventAction::Add(o) => world.add(o.clone()),
-            EventAction::Remove { id } => world.remove(*id).map(|_| ()),
-            EventAction::Move { id, target } => {
-                let shape = match target {
-                    MoveTarget::Shape(s) => s.clone(),
-                    MoveTarget::To(p) => {
-                        let i = world
-                            .index_of(*id)
-                            .ok_or_else(|| Error::argument("id", format!("no obstacle with id {id}")))?;
-                        let s = &world.obstacles()[i].shape;
-                        s.translated(*p - s.center())
-                    }
-                };
-                world.set_shape(*id, shape)
-            }
-        }
+        self.action.apply(world)
     }
 }
 

@@ -4,7 +4,9 @@
 //! of far-away obstacles.
 
 mod obstacle;
+mod update;
 mod world;
 
 pub use obstacle::{Obstacle, ObstacleId};
+pub use update::{MoveTarget, WorldUpdate};
 pub use world::{Bounds, Proximity, World};
