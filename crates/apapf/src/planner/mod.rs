@@ -6,6 +6,7 @@
 //! - [`rrt`]: RRT with elliptic sampling limits, RRT*, Informed RRT*, shortcutting.
 //! - [`apa_apf`]: the anytime APA-APF planner (sections III-IV).
 
+pub mod anytime;
 pub mod apa_apf;
 pub mod naive;
 pub mod registry;
