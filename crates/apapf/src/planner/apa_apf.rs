@@ -8,7 +8,15 @@
 //!
 //! Fast first plan: as soon as the generator adds a path, the current best weights
 //! (the defaults at first) are rolled out on it at once, before a whole generation
-//! is spent; the same mechanism answers world changes (reactive replanning).
+//! is spent; the same mechanism answers world changes (reactive replanning,
+//! paper section V / Fig. 10): [`ApaApf::apply_update`] changes the world, keeps
+//! the best plan if it is still valid, else rolls the best weights out at once in
+//! the new field, invalidates the bank paths that now collide and lets evolution
+//! continue. Updates can also be sent from another thread while `solve` runs
+//! ([`ApaApf::update_sender`]); `solve` applies them between evaluations.
+//!
+//! Repulsive genes belong to obstacle ids, not positions, so removing an obstacle
+//! does not shift every other obstacle's weight; new obstacles get the mean weight.
 
 use super::rollout::{rollout_in, RolloutConfig};
 use super::{Plan, Planner, Progress, Status, Termination};
@@ -20,9 +28,10 @@ use crate::optimize::ga::{Evaluation, GaConfig, GeneticAlgorithm};
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
 use crate::planner::rrt::{EllipticRrtSource, RrtConfig};
 use crate::scenario::Scenario;
-use crate::world::World;
+use crate::world::{ObstacleId, World, WorldUpdate};
 use rand_chacha::ChaCha8Rng;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Parameters of the APA-APF planner.
@@ -88,16 +97,84 @@ pub struct Candidate {
 pub struct BestPlan {
     pub plan: Plan,
     pub metrics: Metrics,
+    /// The force weights, indexed like the world's obstacles when the plan was found.
     pub weights: Weights,
+    /// The chromosome (log10 weights, repulsive genes by obstacle id).
+    pub genes: Vec<f64>,
     pub prior: Vec<Vec2>,
 }
 
 /// Genes are log10 of (gamma, beta_1, ..., beta_m); alpha stays 1.
 pub fn weights_from_genes(genes: &[f64], n_obstacles: usize) -> Weights {
+    let identity: Vec<Option<usize>> = (0..n_obstacles).map(Some).collect();
+    weights_for(genes, &identity)
+}
+
+/// Weights for a world whose obstacle `i` has repulsive gene `gene_of_index[i]`
+/// (`None`: an obstacle the chromosome does not know, which gets the mean beta).
+pub fn weights_for(genes: &[f64], gene_of_index: &[Option<usize>]) -> Weights {
     let gamma = 10f64.powf(genes.first().copied().unwrap_or(2.3));
-    let betas: Vec<f64> = (0..n_obstacles).map(|i| 10f64.powf(genes.get(i + 1).copied().unwrap_or(1.3))).collect();
-    let default_repulsive = if betas.is_empty() { 20.0 } else { betas.iter().sum::<f64>() / betas.len() as f64 };
+    let known: Vec<f64> = genes.iter().skip(1).map(|g| 10f64.powf(*g)).collect();
+    let default_repulsive = if known.is_empty() { 20.0 } else { known.iter().sum::<f64>() / known.len() as f64 };
+    let betas = gene_of_index.iter().map(|g| g.and_then(|g| known.get(g).copied()).unwrap_or(default_repulsive)).collect();
     Weights { attractive: 1.0, directive: gamma, repulsive: betas, default_repulsive }
+}
+
+/// What happened when the world changed: how long until a valid plan existed again.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplanRecord {
+    /// The update (`add 7`, `move 7`, `remove 7`).
+    pub cause: String,
+    /// Seconds from applying the update to having a valid plan (or giving up).
+    pub latency_s: f64,
+    /// Whether a valid plan exists after the update.
+    pub valid: bool,
+    /// How it was found: `still valid`, `best weights` (reactive roll-out on the same
+    /// prior path), `bank` (another banked path), `rrt` (a new prior path), `none`.
+    pub method: &'static str,
+    /// Bank paths removed because they now collide.
+    pub invalidated: usize,
+    /// Set when the update itself was rejected (unknown id, invalid shape); the world
+    /// is then unchanged.
+    pub error: Option<String>,
+}
+
+#[derive(Default)]
+struct UpdateInbox {
+    queue: Mutex<Vec<WorldUpdate>>,
+    pending: AtomicBool,
+}
+
+/// Sends world updates to a planner from any thread, also while it solves.
+#[derive(Clone, Default)]
+pub struct WorldUpdateSender(Arc<UpdateInbox>);
+
+impl WorldUpdateSender {
+    /// Queues `update`; the planner applies queued updates in order.
+    pub fn send(&self, update: WorldUpdate) {
+        let mut q = self.0.queue.lock().unwrap_or_else(|e| e.into_inner());
+        q.push(update);
+        self.0.pending.store(true, Ordering::SeqCst);
+    }
+
+    fn take(&self) -> Vec<WorldUpdate> {
+        let mut q = self.0.queue.lock().unwrap_or_else(|e| e.into_inner());
+        self.0.pending.store(false, Ordering::SeqCst);
+        std::mem::take(&mut *q)
+    }
+
+    fn pending(&self) -> bool {
+        self.0.pending.load(Ordering::Relaxed)
+    }
+}
+
+/// How one `evolve` call ended.
+enum Evolved {
+    Done,
+    /// The time budget ran out mid-generation (generation discarded).
+    Deadline,
+    /// World updates arrived mid-generation (generation discarded, updates first).
+    Interrupted,
 }
 
 /// Inverse of [`weights_from_genes`] (alpha is divided out).
@@ -126,6 +203,16 @@ pub struct ApaApf {
     rrt_iterations: usize,
     first_solution_s: Option<f64>,
     on_improvement: Option<Box<dyn FnMut(&ProgressRecord) + Send>>,
+    /// Obstacle id of each repulsive gene (the world's obstacles at construction).
+    gene_ids: Vec<ObstacleId>,
+    /// Gene of each current world obstacle.
+    gene_of_index: Vec<Option<usize>>,
+    inbox: WorldUpdateSender,
+    replans: Vec<ReplanRecord>,
+    /// The population was evaluated in an older world.
+    population_stale: bool,
+    /// Path-generator iterations allowed so far (raised after each world change).
+    rrt_limit: usize,
 }
 
 fn shortfall(poses: &[Pose], goal: Vec2) -> f64 {
@@ -181,6 +268,7 @@ impl ApaApf {
         } else {
             None
         };
+        let rrt_limit = config.max_rrt_iterations;
         Ok(ApaApf {
             scenario: scenario.clone(),
             world: scenario.world.clone(),
@@ -197,7 +285,132 @@ impl ApaApf {
             rrt_iterations: 0,
             first_solution_s: None,
             on_improvement: None,
+            gene_ids: scenario.world.obstacles().iter().map(|o| o.id).collect(),
+            gene_of_index: (0..scenario.world.obstacles().len()).map(Some).collect(),
+            inbox: WorldUpdateSender::default(),
+            replans: Vec::new(),
+            population_stale: false,
+            rrt_limit,
         })
+    }
+
+    /// A handle to send world updates from other threads (also during `solve`).
+    pub fn update_sender(&self) -> WorldUpdateSender {
+        self.inbox.clone()
+    }
+
+    /// The world the planner currently plans in.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Every world change so far and how the planner answered it.
+    pub fn replans(&self) -> &[ReplanRecord] {
+        &self.replans
+    }
+
+    fn weights(&self, genes: &[f64]) -> Weights {
+        weights_for(genes, &self.gene_of_index)
+    }
+
+    fn default_genes(&self) -> Vec<f64> {
+        let k = self.gene_ids.len();
+        genes_from_weights(&Weights::apa_default(k), k)
+    }
+
+    /// Applies a world change now and replans reactively (paper section V): keep the
+    /// best plan if it is still valid; else roll the best weights out at once in the
+    /// new field on the same prior path; else on the banked paths that stay free;
+    /// else on new prior paths. Bank paths that now collide are removed either way.
+    ///
+    /// # Errors
+    /// When the update is invalid (unknown id, bad shape); nothing changes then.
+    pub fn apply_update(&mut self, update: &WorldUpdate) -> Result<ReplanRecord> {
+        let t0 = Instant::now();
+        update.apply(&mut self.world)?;
+        self.gene_of_index = self
+            .world
+            .obstacles()
+            .iter()
+            .map(|o| self.gene_ids.iter().position(|g| *g == o.id))
+            .collect();
+        self.population_stale = true;
+        self.rrt_limit = self.rrt_iterations + self.config.max_rrt_iterations;
+        let old = self.best.take();
+        let mut method = "none";
+        let mut latency = None;
+        if let Some(b) = &old {
+            let m = evaluate_in(&self.world, &self.scenario, &b.plan.poses, &self.config.evaluator);
+            if m.is_valid() && m.drivable {
+                let mut kept = b.clone();
+                kept.metrics = m;
+                self.best = Some(kept);
+                method = "still valid";
+                latency = Some(t0.elapsed());
+            }
+        }
+        let genes = old.as_ref().map(|b| b.genes.clone()).unwrap_or_else(|| self.default_genes());
+        if self.best.is_none() {
+            if let Some(b) = old.as_ref().filter(|b| b.prior.len() >= 2) {
+                let w = self.weights(&genes);
+                let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, &b.prior, PathId(u64::MAX));
+                self.checks += e.payload.checks;
+                if self.offer(&e, &genes, b.prior.clone(), t0) {
+                    method = "best weights";
+                    latency = Some(t0.elapsed());
+                }
+            }
+        }
+        let radius = 0.5 * self.scenario.vehicle.width + self.config.rrt.margin;
+        let invalidated = self.bank.invalidate_in(&self.world, radius).len();
+        if self.best.is_none() {
+            let w = self.weights(&genes);
+            let candidates: Vec<(PathId, Vec<Vec2>)> = self.bank.paths().iter().take(8).map(|p| (p.id, p.points.clone())).collect();
+            for (id, points) in candidates {
+                let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, &points, id);
+                self.checks += e.payload.checks;
+                if self.offer(&e, &genes, points, t0) {
+                    method = "bank";
+                    latency = Some(t0.elapsed());
+                    break;
+                }
+            }
+        }
+        let mut tries = 0;
+        while self.best.is_none() && tries < 5 {
+            tries += 1;
+            self.generate_prior_path(t0);
+            if self.best.is_some() {
+                method = "rrt";
+                latency = Some(t0.elapsed());
+            }
+        }
+        let record = ReplanRecord {
+            cause: update.describe(),
+            latency_s: latency.unwrap_or_else(|| t0.elapsed()).as_secs_f64(),
+            valid: self.best.is_some(),
+            method,
+            invalidated,
+            error: None,
+        };
+        self.replans.push(record.clone());
+        Ok(record)
+    }
+
+    /// Applies every queued update (see [`ApaApf::update_sender`]).
+    fn drain_updates(&mut self) {
+        for u in self.inbox.take() {
+            if let Err(e) = self.apply_update(&u) {
+                self.replans.push(ReplanRecord {
+                    cause: u.describe(),
+                    latency_s: 0.0,
+                    valid: self.best.is_some(),
+                    method: "none",
+                    invalidated: 0,
+                    error: Some(e.to_string()),
+                });
+            }
+        }
     }
 
     /// Uses another prior-path source (any planner that yields polylines).
@@ -232,10 +445,6 @@ impl ApaApf {
         self.seed
     }
 
-    fn n_obstacles(&self) -> usize {
-        self.world.obstacles().len()
-    }
-
     fn record(&mut self, started: Instant) -> ProgressRecord {
         let (best_cost, objectives) = match &self.best {
             Some(b) => (b.metrics.cost, b.metrics.objectives),
@@ -251,15 +460,16 @@ impl ApaApf {
         }
     }
 
-    /// Takes `e` as the best plan if it is valid and cheaper than the current one.
-    fn offer(&mut self, e: &Evaluation<Candidate>, weights: Weights, started: Instant) -> bool {
+    /// Takes `e` (made with `genes` on `prior`) as the best plan if it is valid and
+    /// cheaper than the current one.
+    fn offer(&mut self, e: &Evaluation<Candidate>, genes: &[f64], prior: Vec<Vec2>, started: Instant) -> bool {
         let Some(m) = e.payload.metrics.as_ref() else { return false };
         if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
             return false;
         }
-        let prior = self.bank.get(e.payload.prior).map(|p| p.points.clone()).unwrap_or_default();
         let plan = Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.scenario.vehicle.dt);
-        self.best = Some(BestPlan { plan, metrics: m.clone(), weights, prior });
+        let weights = self.weights(genes);
+        self.best = Some(BestPlan { plan, metrics: m.clone(), weights, genes: genes.to_vec(), prior });
         let rec = self.record(started);
         if self.first_solution_s.is_none() {
             self.first_solution_s = Some(rec.time_s);
@@ -273,7 +483,7 @@ impl ApaApf {
 
     /// Runs the path generator once; rolls the best-known weights out on a new path.
     fn generate_prior_path(&mut self, started: Instant) {
-        if self.rrt_iterations >= self.config.max_rrt_iterations {
+        if self.rrt_iterations >= self.rrt_limit {
             return;
         }
         self.rrt_iterations += 1;
@@ -290,63 +500,69 @@ impl ApaApf {
         for s in seeds {
             self.bank.remove(s);
         }
-        let n = self.n_obstacles();
-        let weights = match &self.best {
-            Some(b) => b.weights.clone(),
-            None => Weights::apa_default(n),
+        let genes = match &self.best {
+            Some(b) => b.genes.clone(),
+            None => self.default_genes(),
         };
         let points = match self.bank.get(id) {
             Some(p) => p.points.clone(),
             None => return,
         };
-        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &weights, &points, id);
+        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &self.weights(&genes), &points, id);
         self.checks += e.payload.checks;
-        self.offer(&e, weights, started);
+        self.offer(&e, &genes, points, started);
     }
 
     fn absorb_population(&mut self, started: Instant) {
-        let n = self.n_obstacles();
-        let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), weights_from_genes(&b.genes, n)));
+        let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), b.genes.clone()));
         self.checks += self.ga.population().iter().map(|i| i.eval.payload.checks).sum::<u64>();
-        if let Some((e, w)) = best {
-            self.offer(&e, w, started);
+        if let Some((e, genes)) = best {
+            let prior = self.bank.get(e.payload.prior).map(|p| p.points.clone()).unwrap_or_default();
+            self.offer(&e, &genes, prior, started);
         }
     }
 
     /// One GA step (or the initial population), abandoned if `deadline_hit` is set
     /// while it runs, so a time budget is kept without a partial generation.
-    fn evolve(&mut self, started: Instant, abort: &AtomicBool, deadline: Option<Instant>) -> bool {
-        let n = self.n_obstacles();
+    fn evolve(&mut self, started: Instant, deadline: Option<Instant>) -> Evolved {
+        let abort = AtomicBool::new(false);
         let backup = self.ga.clone();
-        let (world, scenario, config, bank) = (&self.world, &self.scenario, &self.config, &self.bank);
+        let (world, scenario, config, bank, inbox) = (&self.world, &self.scenario, &self.config, &self.bank, &self.inbox);
+        let gene_of_index = &self.gene_of_index;
+        let k = self.gene_ids.len();
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
-            if abort.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d) {
+            if abort.load(Ordering::Relaxed) || inbox.pending() || deadline.is_some_and(|d| Instant::now() >= d) {
                 abort.store(true, Ordering::Relaxed);
                 return unevaluated(Status::Timeout);
             }
-            let w = weights_from_genes(genes, n);
+            let w = weights_for(genes, gene_of_index);
             let chosen = bank.select(rng);
             match chosen {
                 Some(p) => evaluate_weights(world, scenario, config, &w, &p.points, p.id),
                 None => unevaluated(Status::NoPriorPath),
             }
         };
+        let stale = self.population_stale;
         if self.ga.generation() == 0 {
-            let seeds = vec![genes_from_weights(&Weights::apa_default(n), n)];
+            let default = genes_from_weights(&Weights::apa_default(k), k);
             let seeds = match &self.best {
-                Some(b) => vec![genes_from_weights(&b.weights, n), seeds[0].clone()],
-                None => seeds,
+                Some(b) => vec![b.genes.clone(), default],
+                None => vec![default],
             };
-            self.ga.initialize(n + 1, &seeds, self.pool.as_ref(), &eval);
+            self.ga.initialize(k + 1, &seeds, self.pool.as_ref(), &eval);
+        } else if stale {
+            // The population was scored in an older world: score it again first.
+            self.ga.reevaluate(self.pool.as_ref(), &eval);
         } else {
             self.ga.step(self.pool.as_ref(), &eval);
         }
         if abort.load(Ordering::Relaxed) {
             self.ga = backup;
-            return false;
+            return if self.inbox.pending() { Evolved::Interrupted } else { Evolved::Deadline };
         }
+        self.population_stale = false;
         self.absorb_population(started);
-        true
+        Evolved::Done
     }
 }
 
@@ -365,10 +581,10 @@ impl Planner for ApaApf {
         if self.world.point_clearance(self.scenario.task.goal.position(), 1.0) <= 0.0 {
             return Status::InvalidGoal;
         }
+        self.drain_updates();
         if self.best.is_some() {
             ts.solved();
         }
-        let abort = AtomicBool::new(false);
         // Fig. 4: the path generator feeds the bank before the first generation.
         if self.ga.generation() == 0 && self.rrt_iterations == 0 {
             self.generate_prior_path(started);
@@ -377,6 +593,7 @@ impl Planner for ApaApf {
             }
         }
         while !ts.done() {
+            self.drain_updates();
             for _ in 0..self.config.rrt_iterations_per_generation {
                 self.generate_prior_path(started);
             }
@@ -387,8 +604,10 @@ impl Planner for ApaApf {
                 }
             }
             let deadline = ts.time_left().map(|left| Instant::now() + left);
-            if !self.evolve(started, &abort, deadline) {
-                break;
+            match self.evolve(started, deadline) {
+                Evolved::Done => {}
+                Evolved::Interrupted => continue,
+                Evolved::Deadline => break,
             }
             let cost = self.best.as_ref().map(|b| b.metrics.cost).unwrap_or(f64::INFINITY);
             ts.iteration(cost);
@@ -397,6 +616,7 @@ impl Planner for ApaApf {
                 self.history.push(rec);
             }
         }
+        self.drain_updates();
         self.solve_time += started.elapsed().as_secs_f64();
         match &self.best {
             Some(_) => Status::Reached,
