@@ -8,8 +8,10 @@
 
 pub mod anytime;
 pub mod apa_apf;
+pub mod background;
 pub mod naive;
 pub mod registry;
+pub mod replanning;
 pub mod rollout;
 pub mod rrt;
 
