@@ -222,3 +222,29 @@ impl Planner for Counting {
         Progress::from([("solves".to_string(), self.solves as f64)])
     }
 }
+
+#[test]
+fn a_handle_on_another_thread_stops_and_outlives_the_planner() {
+    let planner = Counting { stopped: Arc::new(AtomicBool::new(false)), solves: 0, panic_at: None };
+    let bg = BackgroundPlanner::spawn(Box::new(planner), Termination::time_secs(600.0)).unwrap();
+    let handle = bg.handle();
+    let stopper = std::thread::spawn(move || {
+        wait_for_handle(&handle);
+        handle.stop();
+        assert!(handle.wait(Duration::from_secs(10)));
+        handle
+    });
+    let handle = stopper.join().unwrap();
+    assert!(!bg.is_running());
+    let last = bg.snapshot();
+    drop(bg.join().unwrap());
+    assert_eq!(handle.snapshot().slices, last.slices, "the handle still reads the final snapshot");
+}
+
+fn wait_for_handle(handle: &apapf::planner::background::BackgroundHandle) {
+    let started = Instant::now();
+    while handle.snapshot().slices < 2 {
+        assert!(started.elapsed() < Duration::from_secs(10), "no slices published");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}

@@ -83,53 +83,20 @@ impl Shared {
 
 /// A planner solving on its own thread; see the module documentation.
 pub struct BackgroundPlanner {
-    shared: Arc<Shared>,
-    stop: StopFlag,
+    handle: BackgroundHandle,
     worker: Option<JoinHandle<Box<dyn Planner>>>,
     name: String,
 }
 
-impl BackgroundPlanner {
-    /// Starts `planner` on a new thread, solving until `budget` holds (measured over the
-    /// whole background run: time since spawn, iterations summed over slices) or
-    /// [`stop`](Self::stop) is called.
-    pub fn spawn(planner: Box<dyn Planner>, budget: Termination) -> Result<Self> {
-        Self::spawn_with(planner, budget, BackgroundConfig::default())
-    }
+/// A cheap, cloneable view of a [`BackgroundPlanner`] for other threads: read the
+/// snapshot, stop, wait. It stays valid after the planner is joined or dropped.
+#[derive(Clone)]
+pub struct BackgroundHandle {
+    shared: Arc<Shared>,
+    stop: StopFlag,
+}
 
-    /// As [`spawn`](Self::spawn) with explicit settings.
-    pub fn spawn_with(planner: Box<dyn Planner>, budget: Termination, config: BackgroundConfig) -> Result<Self> {
-        if config.slice.is_zero() {
-            return Err(Error::argument("slice", "must be a positive duration"));
-        }
-        validate_budget(&budget)?;
-        let name = planner.name().to_string();
-        let initial = Snapshot {
-            best: planner.best(),
-            progress: planner.progress(),
-            status: Status::Timeout,
-            running: true,
-            elapsed_s: 0.0,
-            slices: 0,
-            error: None,
-        };
-        let shared = Arc::new(Shared { snapshot: Mutex::new(Arc::new(initial)), finished: Condvar::new() });
-        let stop = StopFlag::new();
-        let worker = {
-            let (shared, stop) = (Arc::clone(&shared), stop.clone());
-            std::thread::Builder::new()
-                .name(format!("apapf-{name}"))
-                .spawn(move || run(planner, budget, config, stop, &shared))
-                .map_err(|e| Error::Internal(format!("cannot start the planner thread: {e}")))?
-        };
-        Ok(BackgroundPlanner { shared, stop, worker: Some(worker), name })
-    }
-
-    /// Name of the planner running.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
+impl BackgroundHandle {
     /// The latest snapshot (a pointer copy; never waits for the solver).
     pub fn snapshot(&self) -> Arc<Snapshot> {
         Arc::clone(&self.shared.lock())
@@ -172,6 +139,90 @@ impl BackgroundPlanner {
             Err(poisoned) => poisoned.into_inner().0,
         };
         !guard.running
+    }
+}
+
+impl BackgroundPlanner {
+    /// Starts `planner` on a new thread, solving until `budget` holds (measured over the
+    /// whole background run: time since spawn, iterations summed over slices) or
+    /// [`stop`](Self::stop) is called.
+    pub fn spawn(planner: Box<dyn Planner>, budget: Termination) -> Result<Self> {
+        Self::spawn_with(planner, budget, BackgroundConfig::default())
+    }
+
+    /// As [`spawn`](Self::spawn) with explicit settings.
+    pub fn spawn_with(planner: Box<dyn Planner>, budget: Termination, config: BackgroundConfig) -> Result<Self> {
+        if config.slice.is_zero() {
+            return Err(Error::argument("slice", "must be a positive duration"));
+        }
+        validate_budget(&budget)?;
+        let name = planner.name().to_string();
+        let initial = Snapshot {
+            best: planner.best(),
+            progress: planner.progress(),
+            status: Status::Timeout,
+            running: true,
+            elapsed_s: 0.0,
+            slices: 0,
+            error: None,
+        };
+        let shared = Arc::new(Shared { snapshot: Mutex::new(Arc::new(initial)), finished: Condvar::new() });
+        let stop = StopFlag::new();
+        let worker = {
+            let (shared, stop) = (Arc::clone(&shared), stop.clone());
+            std::thread::Builder::new()
+                .name(format!("apapf-{name}"))
+                .spawn(move || run(planner, budget, config, stop, &shared))
+                .map_err(|e| Error::Internal(format!("cannot start the planner thread: {e}")))?
+        };
+        Ok(BackgroundPlanner { handle: BackgroundHandle { shared, stop }, worker: Some(worker), name })
+    }
+
+    /// Name of the planner running.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// A view for other threads (snapshot, stop, wait).
+    pub fn handle(&self) -> BackgroundHandle {
+        self.handle.clone()
+    }
+
+    /// The latest snapshot (a pointer copy; never waits for the solver).
+    pub fn snapshot(&self) -> Arc<Snapshot> {
+        self.handle.snapshot()
+    }
+
+    /// The best plan after the latest slice.
+    pub fn best(&self) -> Option<Plan> {
+        self.handle.best()
+    }
+
+    pub fn progress(&self) -> Progress {
+        self.handle.progress()
+    }
+
+    pub fn status(&self) -> Status {
+        self.handle.status()
+    }
+
+    pub fn is_running(&self) -> bool {
+        self.handle.is_running()
+    }
+
+    /// The panic message if the planner panicked.
+    pub fn error(&self) -> Option<String> {
+        self.handle.error()
+    }
+
+    /// See [`BackgroundHandle::stop`].
+    pub fn stop(&self) {
+        self.handle.stop();
+    }
+
+    /// Waits up to `timeout` for the worker to finish; true if it has.
+    pub fn wait(&self, timeout: Duration) -> bool {
+        self.handle.wait(timeout)
     }
 
     /// Waits for the worker to finish (it runs on until its budget unless stopped) and
