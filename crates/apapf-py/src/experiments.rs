@@ -10,7 +10,7 @@ use apapf::optimize::bank::PriorPathSource;
 use apapf::planner::anytime::sample_anytime as core_sample_anytime;
 use apapf::planner::apa_apf::{ApaApf, ApaApfConfig};
 use apapf::planner::registry::{self, PlannerOptions};
-use apapf::planner::rrt::{EllipticRrtSource, RrtConfig};
+use apapf::planner::rrt::{EllipticRrtSource, RrtConfig, RrtPlanner};
 use apapf::planner::{Plan, Planner, Progress, Status, Termination};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
@@ -51,15 +51,37 @@ fn check_threads(threads: usize) -> PyResult<()> {
     Ok(())
 }
 
-fn create_planner(name: &str, scenario: &apapf::scenario::Scenario, seed: u64, threads: usize) -> apapf::Result<Box<dyn Planner>> {
-    registry::create(name, scenario, &PlannerOptions { seed, threads })
+/// `margin` (m, `rrt` only) widens the RRT's disc beyond the half-width, as
+/// APA-APF's prior-path generator does (1 m); `None` is the registry's planner.
+fn check_margin(planner: &str, margin: Option<f64>) -> PyResult<()> {
+    if let Some(m) = margin {
+        finite("margin", m)?;
+        if planner != "rrt" {
+            return Err(invalid("margin", format!("applies to the 'rrt' planner only, not '{planner}'")));
+        }
+    }
+    Ok(())
+}
+
+fn create_planner(
+    name: &str,
+    scenario: &apapf::scenario::Scenario,
+    seed: u64,
+    threads: usize,
+    margin: Option<f64>,
+) -> apapf::Result<Box<dyn Planner>> {
+    match margin {
+        Some(margin) => Ok(Box::new(RrtPlanner::new(scenario, seed, RrtConfig { margin, ..RrtConfig::default() })?)),
+        None => registry::create(name, scenario, &PlannerOptions { seed, threads }),
+    }
 }
 
 /// Runs `planner` once, reading its best plan at each of `times` (seconds since the
-/// start, non-decreasing). Returns one dict per time: `{"time_s", "elapsed_s",
+/// start, non-decreasing). `margin` (m, only for `rrt`) widens the RRT's disc beyond
+/// the half-width, as APA-APF's prior-path generator does (1 m). Returns one dict per time: `{"time_s", "elapsed_s",
 /// "status", "poses" ((N, 4) float64, empty without a plan), "progress"}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner, times, seed=0, threads=1))]
+#[pyo3(signature = (scenario, planner, times, seed=0, threads=1, margin=None))]
 fn sample_anytime<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
@@ -67,12 +89,14 @@ fn sample_anytime<'py>(
     times: Vec<f64>,
     seed: u64,
     threads: usize,
+    margin: Option<f64>,
 ) -> PyResult<Bound<'py, PyList>> {
     check_threads(threads)?;
+    check_margin(planner, margin)?;
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
     let samples = without_gil(py, move || {
-        let mut p = create_planner(&name, &scn, seed, threads)?;
+        let mut p = create_planner(&name, &scn, seed, threads, margin)?;
         core_sample_anytime(p.as_mut(), &times)
     })?;
     let out = PyList::empty(py);
@@ -88,10 +112,11 @@ fn sample_anytime<'py>(
     Ok(out)
 }
 
-/// Solves until the first valid plan or `max_time` seconds (paper Fig. 9).
+/// Solves until the first valid plan or `max_time` seconds (paper Fig. 9); `margin`
+/// as for `sample_anytime`.
 /// Returns `{"status", "solved" (bool), "solve_s", "poses", "progress"}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner, seed=0, max_time=10.0, threads=1))]
+#[pyo3(signature = (scenario, planner, seed=0, max_time=10.0, threads=1, margin=None))]
 fn time_to_first_solution<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
@@ -99,15 +124,17 @@ fn time_to_first_solution<'py>(
     seed: u64,
     max_time: f64,
     threads: usize,
+    margin: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     check_threads(threads)?;
+    check_margin(planner, margin)?;
     if !(max_time.is_finite() && max_time > 0.0) {
         return Err(invalid("max_time", format!("must be a positive number of seconds, got {max_time}")));
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
     let (status, solve_s, best, progress) = without_gil(py, move || {
-        let mut p = create_planner(&name, &scn, seed, threads)?;
+        let mut p = create_planner(&name, &scn, seed, threads, margin)?;
         let started = Instant::now();
         let status = p.solve(&Termination::FirstSolution.or(Termination::Time(Duration::from_secs_f64(max_time))));
         Ok((status, started.elapsed().as_secs_f64(), p.best(), p.progress()))
