@@ -48,7 +48,8 @@ def plan(
     scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1
 ) -> dict[str, Any]:
     """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s,
-    history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None)."""
+    history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None),
+    tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None)."""
 
 def evaluate(scenario: Scenario, poses: npt.NDArray[np.float64]) -> dict[str, Any]:
     """Keys: metrics (dict), evaluate_s."""
@@ -57,3 +58,12 @@ def sample_field(
     scenario: Scenario, nx: int = 40, ny: int = 40, prior: npt.NDArray[np.float64] | None = None
 ) -> dict[str, npt.NDArray[Any]]:
     """Keys: xs, ys, attractive, repulsive, directive ((ny, nx, 2)), free ((ny, nx) bool)."""
+
+# --- rrt ---
+def elliptic_rrt_iterations(
+    scenario: Scenario, iterations: int, seed: int = 0, elliptic_limit: bool = True, limit_length: str = "raw",
+    margin: float = 0.0, with_trees: bool = True,
+) -> list[dict[str, Any]]:
+    """One dict per iteration: index, major_axis (None: whole bounds), nodes, samples, collision_checks,
+    path_length, raw_length, best_length (None without a path), path / raw_path ((M, 2) float64 or None),
+    tree ((E, 2, 2) float64 edges, or None without with_trees)."""

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
 
 from ._atomic import atomic_path  # noqa: E402
@@ -34,6 +34,7 @@ PLAN_COLOR = "#1f77b4"
 FOOTPRINT_COLOR = "#ff7f0e"
 START_COLOR = "#2ca02c"
 GOAL_COLOR = "#d62728"
+TREE_COLOR = "#9a9a9a"
 
 
 def shape_patches(shape: dict[str, Any]) -> list[Any]:
@@ -138,6 +139,8 @@ def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
     """Scenario, plan with footprints, start and goal; status and key metrics in the title."""
     fig, ax = plt.subplots(figsize=(9.5, 8))
     draw_scenario(ax, scenario)
+    if getattr(result, "tree", None) is not None:
+        draw_tree(ax, result.tree)
     draw_plan(ax, scenario, result.poses)
     if result.status_location is not None:
         ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, label=result.status.replace("_", " "))
@@ -255,6 +258,93 @@ def convergence_figure(history: np.ndarray, columns: Sequence[str], *, title: st
         ax.text(0.5, 0.5, "no valid plan in the budget", transform=ax.transAxes, ha="center", va="center")
     ax.set_xlabel("solve time (s)")
     ax.set_ylabel("best cost (lower is better)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+# --- RRT trees and the elliptic limit (paper Fig. 6, 7) ---
+
+
+def draw_tree(ax: Axes, edges: np.ndarray, *, color: str = TREE_COLOR, lw: float = 0.4,
+              label: str | None = "search tree") -> None:
+    """A search tree as thin lines under everything else; ``edges`` is ``(E, 2, 2)``
+    (``[parent, child]`` points, as :attr:`apapf.PlanResult.tree`)."""
+    edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
+    if len(edges) == 0:
+        return
+    ax.add_collection(LineCollection(edges, colors=color, linewidths=lw, zorder=1.5, label=label))
+
+
+def draw_ellipse(ax: Axes, f1: Sequence[float], f2: Sequence[float], major_axis: float, *,
+                 color: str = GOAL_COLOR, label: str | None = None) -> None:
+    """The ellipse ``|p - f1| + |p - f2| <= major_axis`` (the sampling limit E_k, paper Fig. 3)."""
+    from matplotlib.patches import Ellipse
+
+    f1, f2 = np.asarray(f1, dtype=float), np.asarray(f2, dtype=float)
+    a = 0.5 * major_axis
+    c = 0.5 * float(np.hypot(*(f2 - f1)))
+    b = math.sqrt(max(a * a - c * c, 0.0))
+    angle = math.degrees(math.atan2(f2[1] - f1[1], f2[0] - f1[0]))
+    ax.add_patch(Ellipse(tuple(0.5 * (f1 + f2)), 2 * a, 2 * b, angle=angle, fill=False, edgecolor=color,
+                         lw=1.3, ls="--", zorder=3, label=label))
+
+
+def elliptic_trees_figure(scenario: Scenario, panels: Sequence[dict[str, Any]]) -> Figure:
+    """Trees of several elliptic-limit iterations side by side (paper Fig. 6): each
+    panel dict has ``iteration`` (1-based), ``tree`` ((E, 2, 2)), ``path`` ((M, 2) or None),
+    ``nodes``, ``major_axis`` (the ellipse it sampled in, None for the whole map),
+    ``path_length`` and optionally ``coverage`` (share of the map inside the ellipse)."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 5.6), squeeze=False)
+    sx, sy, _ = scenario.start
+    goal = (scenario.goal["x"], scenario.goal["y"])
+    for ax, panel in zip(axes[0], panels):
+        draw_scenario(ax, scenario, show_task=False)
+        draw_tree(ax, panel["tree"], lw=0.5, color="#5a7fa8")
+        if panel.get("major_axis") is not None:
+            draw_ellipse(ax, (sx, sy), goal, panel["major_axis"], label="sampling ellipse")
+        if panel.get("path") is not None:
+            p = np.asarray(panel["path"])
+            ax.plot(p[:, 0], p[:, 1], "-", color=FOOTPRINT_COLOR, lw=2.0, zorder=4, label="path (simplified)")
+        ax.plot([sx], [sy], "o", color=START_COLOR, ms=6, zorder=5)
+        ax.plot([goal[0]], [goal[1]], "*", color=GOAL_COLOR, ms=12, zorder=5)
+        length = panel.get("path_length")
+        extra = f", path {length:.0f} m" if isinstance(length, (int, float)) else ", no path"
+        region = "whole map" if panel.get("major_axis") is None else f"ellipse {panel['major_axis']:.0f} m"
+        if panel.get("coverage") is not None:
+            region += f" ({100 * panel['coverage']:.0f} % of the map)"
+        ax.set_title(f"iteration {panel['iteration']}: {panel['nodes']} nodes{extra}\nsampled in: {region}",
+                     fontsize=10)
+        ax.legend(loc="lower right", fontsize=7)
+    fig.suptitle(f"{scenario.name}: RRT with elliptic sampling limits (Fig. 6)")
+    fig.tight_layout()
+    return fig
+
+
+def nodes_per_iteration_figure(curves: Sequence[tuple[str, np.ndarray]], *, title: str) -> Figure:
+    """Mean tree nodes per iteration with a mean +- std band and the quartiles (paper
+    Fig. 7). Each curve is ``(label, nodes)`` with ``nodes`` of shape (runs, iterations)."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (label, nodes) in enumerate(curves):
+        nodes = np.asarray(nodes, dtype=float)
+        it = np.arange(1, nodes.shape[1] + 1)
+        mean, std = nodes.mean(axis=0), nodes.std(axis=0)
+        q1, q3 = np.percentile(nodes, [25, 75], axis=0)
+        color = colors[k % len(colors)]
+        # Later curves dashed and beneath, so identical curves stay visible.
+        style = {"ls": "-" if k == 0 else "--", "marker": "o" if k == 0 else "s", "zorder": 3 - 0.1 * k}
+        ax.plot(it, mean, color=color, lw=1.8 if k == 0 else 1.4, ms=4 if k == 0 else 6, mfc="none" if k else color,
+                label=f"{label}: mean", **style)
+        ax.fill_between(it, mean - std, mean + std, color=color, alpha=0.15, label=f"{label}: mean ± std")
+        ax.plot(it, q1, ":", color=color, lw=1.0)
+        ax.plot(it, q3, ":", color=color, lw=1.0, label=f"{label}: quartiles")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("tree nodes")
+    ax.set_ylim(bottom=0)
+    ax.set_xticks(np.arange(1, max(np.asarray(c[1]).shape[1] for c in curves) + 1))
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)

@@ -30,6 +30,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde::Serialize;
 
+mod rrt;
+
 create_exception!(
     apapf,
     InvalidInputError,
@@ -317,7 +319,7 @@ fn list_planners() -> Vec<(String, String)> {
 /// Returns `{"planner", "status", "status_location" (tuple or None), "poses" ((N, 4)
 /// float64 `[x, y, theta, t]`, empty when there is no plan), "progress" (dict),
 /// "solve_s", "history" ((K, 8) float64 in `HISTORY_COLUMNS` order for apa-apf,
-/// else None)}`.
+/// else None), "tree" ((E, 2, 2) float64 search-tree edges, None without a tree)}`.
 #[pyfunction]
 #[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1))]
 fn plan<'py>(
@@ -336,7 +338,7 @@ fn plan<'py>(
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
-    let (status, best, progress, solve_s, planner_name, history) = without_gil(py, move || {
+    let (status, best, progress, solve_s, planner_name, history, tree) = without_gil(py, move || {
         // APA-APF is built directly (not through the registry's `dyn Planner`) so its
         // anytime curve (progress.csv, Fig. 11) can be read after the solve.
         let mut apa: Option<ApaApf> = None;
@@ -350,9 +352,9 @@ fn plan<'py>(
         let started = Instant::now();
         let status = p.solve(&Termination::time_secs(time));
         let solve_s = started.elapsed().as_secs_f64();
-        let (best, progress, planner_name) = (p.best(), p.progress(), p.name().to_string());
+        let (best, progress, planner_name, tree) = (p.best(), p.progress(), p.name().to_string(), p.tree_edges());
         let history = apa.as_ref().map(|a| history_rows(a.history()));
-        Ok((status, best, progress, solve_s, planner_name, history))
+        Ok((status, best, progress, solve_s, planner_name, history, tree))
     })?;
     let rows = best.map(|b| b.rows()).unwrap_or_default();
     let d = PyDict::new(py);
@@ -362,6 +364,7 @@ fn plan<'py>(
     d.set_item("poses", rows_to_array(py, &rows)?)?;
     d.set_item("progress", progress.into_iter().collect::<Vec<_>>().into_pyobject(py)?.into_any())?;
     d.set_item("solve_s", solve_s)?;
+    d.set_item("tree", if tree.is_empty() { py.None().into_bound(py) } else { rrt::edges_to_array(py, &tree)?.into_any() })?;
     match history {
         Some(h) => {
             let flat: Vec<f64> = h.iter().flatten().copied().collect();
@@ -500,5 +503,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sample_field, m)?)?;
     // Feature modules register their own functions and classes below, one line each.
+    rrt::register(m)?;
     Ok(())
 }

@@ -11,7 +11,7 @@ import importlib
 from types import ModuleType
 
 #: Module names (relative to this package) of the available experiments.
-MODULES: list[str] = []
+MODULES: list[str] = ["fig7"]
 
 
 def load() -> list[ModuleType]:

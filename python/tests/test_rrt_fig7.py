@@ -1,0 +1,139 @@
+"""RRT trees in plans and pictures, the elliptic-limit iterations binding, and
+`apapf experiment fig7` (paper Fig. 6, 7)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+import apapf
+from apapf import _core
+from conftest import is_png, run_cli
+
+
+def test_fig7_writes_exact_csvs_and_pngs(tmp_path):
+    runs, iterations = 3, 3
+    proc = run_cli("experiment", "fig7", "--runs", str(runs), "--iterations", str(iterations),
+                   "--out", str(tmp_path), "--scenario", "trap", "--seed", "4")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("fig7.csv", "fig7_restarts.csv"):
+        text = (tmp_path / name).read_text()
+        assert text.splitlines()[0] == "run,iteration,nodes,path_length"
+        rows = list(csv.DictReader(text.splitlines()))
+        assert len(rows) == runs * iterations
+        assert sorted((int(r["run"]), int(r["iteration"])) for r in rows) == [
+            (r, k) for r in range(1, runs + 1) for k in range(1, iterations + 1)
+        ]
+        assert all(int(r["nodes"]) > 0 for r in rows)
+        # trap is solvable: every iteration has a path, at least the start-goal distance long
+        s = apapf.load_scenario("trap")
+        distance = math.hypot(s.goal["x"] - s.start[0], s.goal["y"] - s.start[1])
+        assert all(float(r["path_length"]) >= distance - 1e-6 for r in rows)
+    assert is_png(tmp_path / "fig7.png") and is_png(tmp_path / "fig6.png")
+    assert "iteration 2 / iteration 1" in (tmp_path / "fig7_summary.md").read_text().lower()
+
+
+def test_fig7_is_reproducible_for_one_seed(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out in (a, b):
+        proc = run_cli("experiment", "fig7", "--runs", "2", "--iterations", "2", "--out", str(out),
+                       "--scenario", "open", "--seed", "9")
+        assert proc.returncode == 0, proc.stderr
+    assert (a / "fig7.csv").read_text() == (b / "fig7.csv").read_text()
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--runs", "0"], "--runs"),
+    (["--iterations", "x"], "--iterations"),
+    (["--scenario", "no-such-scenario"], "no-such-scenario"),
+])
+def test_fig7_bad_input_exits_1_with_one_line(tmp_path, args, needle):
+    proc = run_cli("experiment", "fig7", "--out", str(tmp_path), *args)
+    assert proc.returncode == 1, (proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("apapf: error: ") and needle in lines[0], proc.stderr
+    assert not (tmp_path / "fig7.csv").exists()
+
+
+def test_elliptic_iterations_best_length_and_region_follow_the_paths(trap):
+    its = _core.elliptic_rrt_iterations(trap._inner, 6, seed=3, elliptic_limit=True, limit_length="raw")
+    assert [it["index"] for it in its] == list(range(6))
+    assert its[0]["major_axis"] is None  # C_0: the whole bounds
+    best = math.inf
+    smallest_raw = math.inf
+    sx, sy, _ = trap.start
+    gx, gy = trap.goal["x"], trap.goal["y"]
+    for k, it in enumerate(its):
+        assert it["nodes"] > 0 and it["path"] is not None
+        # The best length so far is the shortest simplified path so far: it never increases.
+        best = min(best, it["path_length"])
+        assert it["best_length"] == pytest.approx(best, abs=1e-9)
+        assert it["path_length"] <= it["raw_length"] + 1e-9
+        if k > 0:
+            # C_k is the ellipse of the shortest raw path so far (confocal ellipses nest) ...
+            assert it["major_axis"] == pytest.approx(max(smallest_raw, math.hypot(gx - sx, gy - sy)))
+            # ... and every node of this iteration's tree lies inside it.
+            pts = it["tree"].reshape(-1, 2)
+            focal = np.hypot(pts[:, 0] - sx, pts[:, 1] - sy) + np.hypot(pts[:, 0] - gx, pts[:, 1] - gy)
+            assert np.all(focal <= it["major_axis"] * (1 + 1e-9) + 1e-9)
+        smallest_raw = min(smallest_raw, it["raw_length"])
+        assert it["tree"].shape == (it["nodes"] - 1, 2, 2) and it["tree"].dtype == np.float64
+    bests = [it["best_length"] for it in its]
+    assert all(b <= a for a, b in zip(bests, bests[1:]))
+
+
+def test_plain_restarts_never_restrict_and_trees_can_be_left_out(trap):
+    its = _core.elliptic_rrt_iterations(trap._inner, 3, seed=1, elliptic_limit=False, with_trees=False)
+    assert all(it["major_axis"] is None and it["tree"] is None for it in its)
+
+
+def test_elliptic_iterations_reject_bad_arguments(trap):
+    with pytest.raises(apapf.InvalidInputError, match="limit_length"):
+        _core.elliptic_rrt_iterations(trap._inner, 2, limit_length="longest")
+    with pytest.raises(apapf.InvalidInputError, match="iterations"):
+        _core.elliptic_rrt_iterations(trap._inner, 0)
+    with pytest.raises(apapf.InvalidInputError, match="margin"):
+        _core.elliptic_rrt_iterations(trap._inner, 1, margin=float("nan"))
+
+
+@pytest.mark.parametrize("planner", ["rrt", "rrt-star", "informed-rrt-star"])
+def test_rrt_family_plans_carry_their_tree(trap, planner):
+    result = apapf.plan(trap, planner=planner, seed=2, time=0.3)
+    assert result.reached
+    tree = result.tree
+    assert tree is not None and tree.ndim == 3 and tree.shape[1:] == (2, 2) and len(tree) > 0
+    assert np.all(np.isfinite(tree))
+    x0, y0, x1, y1 = trap.bounds
+    pts = tree.reshape(-1, 2)
+    assert np.all((pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1))
+
+
+def test_planners_without_a_tree_give_none(trap):
+    assert apapf.plan(trap, planner="naive-apf", time=0.2).tree is None
+
+
+def test_plan_cli_with_rrt_still_writes_plan_json_and_png(tmp_path):
+    proc = run_cli("plan", "trap", "--planner", "rrt", "--time", "0.3", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "plan.json").read_text())
+    assert doc["planner"] == "rrt" and doc["status"] == "reached" and len(doc["poses"]) >= 2
+    assert is_png(tmp_path / "plan.png")
+
+
+def test_plan_figure_draws_the_tree_under_the_path(trap):
+    from matplotlib.collections import LineCollection
+
+    from apapf import plotting
+
+    result = apapf.plan(trap, planner="rrt", seed=0, time=0.2)
+    fig = plotting.plan_figure(trap, result)
+    ax = fig.axes[0]
+    trees = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_label() == "search tree"]
+    assert len(trees) == 1 and len(trees[0].get_segments()) == len(result.tree)
+    path_lines = [ln for ln in ax.lines if ln.get_label() == "plan"]
+    assert path_lines and all(ln.get_zorder() > trees[0].get_zorder() for ln in path_lines)
+    plotting.plt.close(fig)
