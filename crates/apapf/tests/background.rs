@@ -248,3 +248,22 @@ fn wait_for_handle(handle: &apapf::planner::background::BackgroundHandle) {
         std::thread::sleep(Duration::from_millis(2));
     }
 }
+
+#[test]
+fn the_first_plan_is_published_before_the_first_generation_ends() {
+    let s = builtin::load("paper-city:seed=1").unwrap();
+    // Default population: a generation takes far longer than the first plan.
+    let bg = BackgroundPlanner::spawn(Box::new(ApaApf::new(&s, 3, ApaApfConfig::default()).unwrap()), Termination::time_secs(600.0)).unwrap();
+    let started = Instant::now();
+    let first = loop {
+        let snap = bg.snapshot();
+        if snap.best.is_some() {
+            break snap;
+        }
+        assert!(started.elapsed() < Duration::from_secs(60), "no plan within 60 s");
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    bg.stop();
+    assert_eq!(first.progress["generations"], 0.0, "published at the first solution, not after a generation");
+    assert!(bg.wait(Duration::from_secs(30)));
+}

@@ -16,7 +16,10 @@
 //! the result would depend on timing. Each slice therefore runs `Iterations(k)`
 //! (or until the stop flag or the budget holds), with `k` adapted so a slice lasts
 //! about [`BackgroundConfig::slice`]. Splitting an iteration budget into slices
-//! gives the same plan as one foreground `solve` with that budget.
+//! gives the same plan as one foreground `solve` with that budget. Until a first
+//! valid plan exists, slices of budgets that count no iterations also end at the
+//! first solution, so APA-APF's fast first plan is readable long before its first
+//! generation ends.
 
 use super::{Plan, Planner, Progress, Status, StopFlag, Termination, TerminationState};
 use crate::error::{Error, Result};
@@ -287,9 +290,19 @@ fn slice_conditions(t: &Termination, out: &mut Vec<Termination>) {
     }
 }
 
-/// The termination of the next slice.
-fn slice_termination(budget: &Termination, state: &TerminationState<'_>, stop: &StopFlag, iterations: u64) -> Termination {
+/// The termination of the next slice; `until_first_solution` also ends it as soon as a
+/// first valid plan exists, so that plan is published at once.
+fn slice_termination(
+    budget: &Termination,
+    state: &TerminationState<'_>,
+    stop: &StopFlag,
+    iterations: u64,
+    until_first_solution: bool,
+) -> Termination {
     let mut conditions = vec![Termination::Flag(stop.clone())];
+    if until_first_solution {
+        conditions.push(Termination::FirstSolution);
+    }
     let iterations = iterations_left(budget, state.iterations()).map_or(iterations, |left| left.min(iterations));
     conditions.push(Termination::Iterations(iterations));
     if let Some(left) = state.time_left() {
@@ -318,11 +331,17 @@ fn run(mut planner: Box<dyn Planner>, budget: Termination, config: BackgroundCon
     // Cost convergence is judged on the best cost after every iteration, which the
     // worker only sees between slices: one iteration per slice keeps it exact.
     let adapt = !contains_cost_convergence(&budget);
+    // APA-APF finds its first plan within milliseconds, long before its first
+    // generation ends: a slice that ends at the first solution publishes it at once.
+    // Only where iterations are not counted: such a slice may end before its
+    // iterations, and the count would be off.
+    let early_first_plan = adapt && iterations_left(&budget, 0).is_none();
+    let mut solved = planner.best().is_some_and(|p| p.status.is_success());
     let mut per_slice: u64 = 1;
     let mut last = shared.lock().as_ref().clone();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         while !stop.is_set() && !state.done() {
-            let term = slice_termination(&budget, &state, &stop, per_slice);
+            let term = slice_termination(&budget, &state, &stop, per_slice, early_first_plan && !solved);
             let requested = iterations_left(&term, 0).unwrap_or(per_slice);
             let slice_started = Instant::now();
             let status = planner.solve(&term);
@@ -331,7 +350,7 @@ fn run(mut planner: Box<dyn Planner>, budget: Termination, config: BackgroundCon
             // A slice that changed nothing means the planner has nothing left to do
             // (naive APF after its one rollout): finish instead of spinning.
             let idle = last.slices > 0 && best == last.best && progress == last.progress;
-            let solved = best.as_ref().is_some_and(|p| p.status.is_success());
+            solved = best.as_ref().is_some_and(|p| p.status.is_success());
             let cost = best_cost(&progress);
             for _ in 0..requested {
                 state.iteration(cost);
@@ -387,7 +406,7 @@ mod tests {
         state.iteration(f64::INFINITY);
         state.iteration(f64::INFINITY);
         let stop = StopFlag::new();
-        let t = slice_termination(&budget, &state, &stop, 8);
+        let t = slice_termination(&budget, &state, &stop, 8, false);
         assert_eq!(iterations_left(&t, 0), Some(3), "never past the budget's iterations");
         let Termination::AnyOf(v) = &t else { panic!("any-of expected") };
         assert!(v.iter().any(|c| matches!(c, Termination::FirstSolution)));
@@ -399,11 +418,12 @@ mod tests {
     fn slice_carries_the_time_left() {
         let budget = Termination::Time(Duration::from_secs(100));
         let state = budget.start();
-        let t = slice_termination(&budget, &state, &StopFlag::new(), 4);
+        let t = slice_termination(&budget, &state, &StopFlag::new(), 4, true);
         let Termination::AnyOf(v) = &t else { panic!("any-of expected") };
         let left = v.iter().find_map(|c| if let Termination::Time(d) = c { Some(*d) } else { None });
         assert!(left.is_some_and(|d| d <= Duration::from_secs(100) && d > Duration::from_secs(99)));
         assert_eq!(iterations_left(&t, 0), Some(4));
+        assert!(v.iter().any(|c| matches!(c, Termination::FirstSolution)), "asked to end at the first plan");
     }
 
     #[test]
