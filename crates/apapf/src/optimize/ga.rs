@@ -279,6 +279,14 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         self.generation = 1;
     }
 
+    /// Adds one gene with `value` to every individual (a new obstacle's weight); the
+    /// evaluations are stale afterwards, so call [`GeneticAlgorithm::reevaluate`].
+    pub fn append_gene(&mut self, value: f64) {
+        for ind in &mut self.population {
+            ind.genes.push(value);
+        }
+    }
+
     /// Replaces the evaluation of the whole population (after the world changed),
     /// keeping the genes.
     pub fn reevaluate<F>(&mut self, pool: Option<&rayon::ThreadPool>, eval: &F)

@@ -26,6 +26,7 @@ use crate::geometry::{Pose, Vec2};
 use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::ga::{Evaluation, GaConfig, GeneticAlgorithm};
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
+use crate::planner::repair::detours_around;
 use crate::planner::rrt::{EllipticRrtSource, RrtConfig};
 use crate::scenario::Scenario;
 use crate::world::{ObstacleId, World, WorldUpdate};
@@ -130,7 +131,8 @@ pub struct ReplanRecord {
     /// Whether a valid plan exists after the update.
     pub valid: bool,
     /// How it was found: `still valid`, `best weights` (reactive roll-out on the same
-    /// prior path), `bank` (another banked path), `rrt` (a new prior path), `none`.
+    /// prior path), `repaired path` (the same path bent around the obstacle), `bank`
+    /// (another banked path), `rrt` (a new prior path), `none`.
     pub method: &'static str,
     /// Bank paths removed because they now collide.
     pub invalidated: usize,
@@ -328,6 +330,19 @@ impl ApaApf {
     pub fn apply_update(&mut self, update: &WorldUpdate) -> Result<ReplanRecord> {
         let t0 = Instant::now();
         update.apply(&mut self.world)?;
+        if let WorldUpdate::Add(o) = update {
+            // The new obstacle gets its own repulsive gene, starting at the mean.
+            let mean = {
+                let g: Vec<f64> = self.best.as_ref().map(|b| b.genes.clone()).unwrap_or_else(|| self.default_genes());
+                let known = &g[1.min(g.len())..];
+                if known.is_empty() { 1.3 } else { known.iter().sum::<f64>() / known.len() as f64 }
+            };
+            self.gene_ids.push(o.id);
+            self.ga.append_gene(mean);
+            if let Some(b) = self.best.as_mut() {
+                b.genes.push(mean);
+            }
+        }
         self.gene_of_index = self
             .world
             .obstacles()
@@ -349,19 +364,56 @@ impl ApaApf {
                 latency = Some(t0.elapsed());
             }
         }
-        let genes = old.as_ref().map(|b| b.genes.clone()).unwrap_or_else(|| self.default_genes());
+        let mut genes = old.as_ref().map(|b| b.genes.clone()).unwrap_or_else(|| self.default_genes());
+        genes.resize(self.gene_ids.len() + 1, genes.last().copied().unwrap_or(1.3));
+        // The changed obstacle's gene: its repulsion is what has to bend the plan, so
+        // the reactive roll-out tries it at its value and then stronger (log10 steps).
+        let changed_gene = self.gene_ids.iter().position(|g| *g == update.obstacle_id()).map(|g| g + 1);
+        let radius = 0.5 * self.scenario.vehicle.width + self.config.rrt.margin;
         if self.best.is_none() {
             if let Some(b) = old.as_ref().filter(|b| b.prior.len() >= 2) {
-                let w = self.weights(&genes);
-                let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, &b.prior, PathId(u64::MAX));
-                self.checks += e.payload.checks;
-                if self.offer(&e, &genes, b.prior.clone(), t0) {
-                    method = "best weights";
-                    latency = Some(t0.elapsed());
+                // The same prior path, then the same path bent around the changed
+                // obstacle (see `planner::repair`), each with the obstacle's gene at its
+                // value and one decade stronger.
+                let mut priors = vec![b.prior.clone()];
+                if let Some(i) = self.world.index_of(update.obstacle_id()) {
+                    let shape = self.world.obstacles()[i].shape.clone();
+                    let detours = detours_around(&self.world, &b.prior, &shape, radius, 0.5, 6.0);
+                    let blocked = b.prior.windows(2).any(|w| self.world.segment_collides(w[0], w[1], radius));
+                    // A path through the obstacle is worth bending before it is retried.
+                    if blocked {
+                        priors = detours.into_iter().chain(priors).collect();
+                    } else {
+                        priors.extend(detours);
+                    }
+                }
+                let base = changed_gene.map(|g| genes[g]).unwrap_or(0.0);
+                let steps: &[f64] = if changed_gene.is_some() { &[0.0, 1.0] } else { &[0.0] };
+                'attempts: for prior in &priors {
+                    for step in steps {
+                        let mut g = genes.clone();
+                        if let Some(k) = changed_gene {
+                            g[k] = base + step;
+                        }
+                        let w = self.weights(&g);
+                        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, prior, PathId(u64::MAX));
+                        self.checks += e.payload.checks;
+                        if self.offer(&e, &g, prior.clone(), t0) {
+                            latency = Some(t0.elapsed());
+                            genes = g;
+                            method = if *prior == b.prior {
+                                "best weights"
+                            } else {
+                                // Keep the repaired path for the GA too.
+                                let _ = self.bank.insert(prior.clone());
+                                "repaired path"
+                            };
+                            break 'attempts;
+                        }
+                    }
                 }
             }
         }
-        let radius = 0.5 * self.scenario.vehicle.width + self.config.rrt.margin;
         let invalidated = self.bank.invalidate_in(&self.world, radius).len();
         if self.best.is_none() {
             let w = self.weights(&genes);

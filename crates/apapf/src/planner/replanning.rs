@@ -1,0 +1,138 @@
+//! The paper's reaction experiment (section V, Fig. 10): put a new obstacle on the
+//! current plan at a random point and measure the time until a valid plan exists
+//! again, for APA-APF's reactive replanning and for RRT replanning from scratch,
+//! on the same scenario in the same run.
+
+use super::apa_apf::{ApaApf, ApaApfConfig};
+use super::rrt::{RrtConfig, RrtPlanner};
+use super::{Planner, Termination};
+use crate::error::{Error, Result};
+use crate::geometry::{Pose, Shape};
+use crate::optimize::ga::individual_seed;
+use crate::scenario::Scenario;
+use crate::world::{Obstacle, WorldUpdate};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// Parameters of [`obstacle_on_plan_trials`].
+#[derive(Clone, Debug)]
+pub struct ReplanTrialConfig {
+    pub trials: usize,
+    pub seed: u64,
+    /// GA generations run before the obstacle is dropped (after the first plan).
+    pub warm_generations: u64,
+    /// The dropped obstacle: a parked car, `[length, width]` in metres.
+    pub obstacle_size: [f64; 2],
+    /// Where on the plan (fraction of its poses) the obstacle may land.
+    pub plan_fraction: (f64, f64),
+    /// Give up on RRT after this many seconds.
+    pub rrt_time_limit: f64,
+    pub planner: ApaApfConfig,
+}
+
+impl Default for ReplanTrialConfig {
+    fn default() -> Self {
+        ReplanTrialConfig {
+            trials: 20,
+            seed: 0,
+            warm_generations: 1,
+            obstacle_size: [4.5, 2.0],
+            plan_fraction: (0.2, 0.8),
+            rrt_time_limit: 5.0,
+            planner: ApaApfConfig::default(),
+        }
+    }
+}
+
+/// One measurement: `method` is `apa-apf` or `rrt`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplanTrial {
+    pub trial: usize,
+    pub method: &'static str,
+    pub latency_ms: f64,
+    /// A valid plan (APA-APF: collision-free, drivable, reaching the goal; RRT: a
+    /// collision-free path for the vehicle's width) exists after the change.
+    pub valid: bool,
+    /// How APA-APF answered (see `ReplanRecord::method`); empty for RRT.
+    pub how: &'static str,
+    /// The dropped obstacle's pose (centre and heading).
+    pub obstacle: Pose,
+}
+
+/// Runs the Fig. 10 protocol `config.trials` times on `scenario`.
+///
+/// # Errors
+/// When the scenario is invalid or APA-APF finds no plan to drop an obstacle on.
+pub fn obstacle_on_plan_trials(scenario: &Scenario, config: &ReplanTrialConfig) -> Result<Vec<ReplanTrial>> {
+    let mut out = Vec::with_capacity(2 * config.trials);
+    let (lo, hi) = config.plan_fraction;
+    if !(0.0..=1.0).contains(&lo) || !(lo..=1.0).contains(&hi) {
+        return Err(Error::argument("plan_fraction", "must satisfy 0 <= lo <= hi <= 1"));
+    }
+    for trial in 0..config.trials {
+        let seed = individual_seed(config.seed, trial as u64, 0);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut apa = ApaApf::new(scenario, seed, config.planner.clone())?;
+        apa.solve(&Termination::FirstSolution.or(Termination::time_secs(30.0)));
+        apa.solve(&Termination::Iterations(config.warm_generations));
+        let plan = apa.best().ok_or_else(|| Error::argument("scenario", "APA-APF found no plan to drop an obstacle on"))?;
+        // A point of the plan away from the start and the goal.
+        let n = plan.poses.len();
+        let a = ((lo * n as f64) as usize).min(n - 1);
+        let b = ((hi * n as f64) as usize).clamp(a + 1, n);
+        let pose = plan.poses[rng.random_range(a..b)];
+        let centre = scenario.vehicle.footprint().center(&pose);
+        let id = apa.world().fresh_id();
+        let car = Shape::Rectangle { center: [centre.x, centre.y], size: config.obstacle_size, angle: pose.theta };
+        let obstacle = Obstacle::new(id.0, car);
+
+        let record = apa.apply_update(&WorldUpdate::Add(obstacle.clone()))?;
+        out.push(ReplanTrial {
+            trial,
+            method: "apa-apf",
+            latency_ms: 1e3 * record.latency_s,
+            valid: record.valid,
+            how: record.method,
+            obstacle: Pose::new(centre.x, centre.y, pose.theta),
+        });
+
+        let mut changed = scenario.clone();
+        changed.world.add(obstacle)?;
+        let t0 = Instant::now();
+        let mut rrt = RrtPlanner::new(&changed, seed, RrtConfig::default())?;
+        let status = rrt.solve(&Termination::FirstSolution.or(Termination::time_secs(config.rrt_time_limit)));
+        out.push(ReplanTrial {
+            trial,
+            method: "rrt",
+            latency_ms: 1e3 * t0.elapsed().as_secs_f64(),
+            valid: status.is_success(),
+            how: "",
+            obstacle: Pose::new(centre.x, centre.y, pose.theta),
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::ga::GaConfig;
+    use crate::scenario::builtin;
+
+    #[test]
+    fn both_methods_measured_per_trial() {
+        let s = builtin::load("paper-city:seed=1").unwrap();
+        let config = ReplanTrialConfig {
+            trials: 2,
+            warm_generations: 0,
+            planner: ApaApfConfig { ga: GaConfig { population: 10, elites: 1, ..GaConfig::default() }, ..ApaApfConfig::default() },
+            ..ReplanTrialConfig::default()
+        };
+        let t = obstacle_on_plan_trials(&s, &config).unwrap();
+        assert_eq!(t.len(), 4);
+        assert_eq!(t.iter().filter(|r| r.method == "apa-apf").count(), 2);
+        assert!(t.iter().all(|r| r.latency_ms.is_finite() && r.latency_ms >= 0.0));
+        assert!(t.iter().filter(|r| r.method == "rrt").all(|r| r.valid));
+    }
+}
