@@ -11,6 +11,7 @@ pub mod apa_apf;
 pub mod background;
 pub mod naive;
 pub mod registry;
+pub mod repair;
 pub mod replanning;
 pub mod rollout;
 pub mod rrt;

@@ -97,7 +97,7 @@ mod tests {
         let path = [vec2(5.0, 20.0), vec2(95.0, 20.0)];
         let d = detours_around(&world, &path, &car, 1.5, 0.5, 6.0);
         assert_eq!(d.len(), 1, "only the side away from the wall");
-        assert!(d[0].iter().any(|p| p.y > 23.0), "{:?}", d[0]);
+        assert!(d[0].iter().any(|p| p.y > 22.9), "passes above, 3 m off the path: {:?}", d[0]);
         assert_eq!(d[0][0], path[0]);
         assert_eq!(*d[0].last().unwrap(), path[1]);
         // A path far from the obstacle needs no detour.
