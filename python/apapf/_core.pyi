@@ -67,3 +67,24 @@ def elliptic_rrt_iterations(
     """One dict per iteration: index, major_axis (None: whole bounds), nodes, samples, collision_checks,
     path_length, raw_length, best_length (None without a path), path / raw_path ((M, 2) float64 or None),
     tree ((E, 2, 2) float64 edges, or None without with_trees)."""
+
+# --- experiments ---
+def sample_anytime(
+    scenario: Scenario, planner: str, times: list[float], seed: int = 0, threads: int = 1,
+    margin: float | None = None,
+) -> list[dict[str, Any]]:
+    """One dict per time: time_s, elapsed_s, status, poses ((N, 4) float64), progress."""
+
+def time_to_first_solution(
+    scenario: Scenario, planner: str, seed: int = 0, max_time: float = 10.0, threads: int = 1,
+    margin: float | None = None,
+) -> dict[str, Any]:
+    """Keys: status, solved, solve_s, poses ((N, 4) float64), progress."""
+
+def rrt_prior_path(scenario: Scenario, seed: int = 0, margin: float = 1.0) -> dict[str, Any]:
+    """Keys: raw_path, path ((K, 2) float64 or None), raw_length, length, nodes, samples."""
+
+def apa_apf_result(
+    scenario: Scenario, seed: int = 0, time: float = 1.0, threads: int = 1, prior_seed: int | None = None
+) -> dict[str, Any]:
+    """Keys: status, poses ((N, 4) float64), prior ((M, 2) or None), prior_length, weights, metrics, progress."""

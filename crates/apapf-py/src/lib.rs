@@ -30,6 +30,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde::Serialize;
 
+mod experiments;
 mod rrt;
 
 create_exception!(
@@ -504,5 +505,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sample_field, m)?)?;
     // Feature modules register their own functions and classes below, one line each.
     rrt::register(m)?;
+    experiments::register(m)?;
     Ok(())
 }
