@@ -10,6 +10,72 @@ pub struct DirectiveForce {
     ends: Vec<Vec2>,
     inv_len: Vec<f64>,
     units: Vec<Vec2>,
+    grid: MidpointGrid,
+}
+
+/// Uniform grid over the segments' midpoints, for an exact pruned search of eq. 5.
+///
+/// Since `|s - a| + |s - b| >= 2 |s - m|` (m the midpoint), eq. 3 gives
+/// `d(s, l_i) >= 2 |s - m_i| / len_i >= 2 |s - m_i| / max_len`: once every cell
+/// within distance `g` of `s` has been visited, no unvisited segment can beat a best
+/// distance below `2 g / max_len`.
+#[derive(Clone, Debug, PartialEq)]
+struct MidpointGrid {
+    origin: Vec2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Segments of cell `c` (row-major, `iy * nx + ix`) are
+    /// `segments[cell_start[c]..cell_start[c + 1]]`, in increasing index order.
+    cell_start: Vec<u32>,
+    segments: Vec<u32>,
+    max_len: f64,
+    /// Largest absolute coordinate of the grid, for the rounding margin.
+    scale: f64,
+}
+
+/// Points this many rings or more outside the grid use the linear scan: the
+/// segments are then all at similar distances and pruning saves little.
+const MAX_OUTSIDE_RINGS: i64 = 8;
+
+impl MidpointGrid {
+    fn new(starts: &[Vec2], ends: &[Vec2]) -> Self {
+        let n = starts.len();
+        let mids: Vec<Vec2> = starts.iter().zip(ends).map(|(&a, &b)| (a + b) * 0.5).collect();
+        let max_len = starts.iter().zip(ends).map(|(&a, &b)| (b - a).length()).fold(0.0, f64::max);
+        let lo = mids.iter().fold(Vec2::splat(f64::INFINITY), |m, &p| m.min(p));
+        let hi = mids.iter().fold(Vec2::splat(f64::NEG_INFINITY), |m, &p| m.max(p));
+        let extent = hi - lo;
+        // Cells about one segment long, but not more than ~32 per segment.
+        let max_cells = (32 * n).max(1024) as f64;
+        let mut cell = max_len.max(1e-9);
+        if ((extent.x / cell).floor() + 1.0) * ((extent.y / cell).floor() + 1.0) > max_cells {
+            cell = cell.max((extent.x * extent.y / max_cells).sqrt()).max(extent.x.max(extent.y) / max_cells);
+        }
+        let nx = ((extent.x / cell).floor() as usize + 1).max(1);
+        let ny = ((extent.y / cell).floor() as usize + 1).max(1);
+        let cell_of = |p: Vec2| {
+            let ix = (((p.x - lo.x) / cell).floor().max(0.0) as usize).min(nx - 1);
+            let iy = (((p.y - lo.y) / cell).floor().max(0.0) as usize).min(ny - 1);
+            iy * nx + ix
+        };
+        let mut cell_start = vec![0u32; nx * ny + 1];
+        for &m in &mids {
+            cell_start[cell_of(m) + 1] += 1;
+        }
+        for c in 0..nx * ny {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut fill = cell_start.clone();
+        let mut segments = vec![0u32; n];
+        for (i, &m) in mids.iter().enumerate() {
+            let c = cell_of(m);
+            segments[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        let scale = lo.abs().max(hi.abs()).max_element() + extent.max_element();
+        MidpointGrid { origin: lo, cell, nx, ny, cell_start, segments, max_len, scale }
+    }
 }
 
 impl DirectiveForce {
@@ -26,7 +92,7 @@ impl DirectiveForce {
     /// long as L > 2 l, so the vehicle would be directed straight on. Equal short
     /// pieces put the region boundary on the corner's bisector (paper Fig. 2).
     pub fn subdivided(path: &[Vec2], max_segment: f64) -> Option<Self> {
-        let mut f = DirectiveForce { starts: vec![], ends: vec![], inv_len: vec![], units: vec![] };
+        let (mut starts, mut ends, mut inv_len, mut units) = (vec![], vec![], vec![], vec![]);
         for w in path.windows(2) {
             let d = w[1] - w[0];
             let len = d.length();
@@ -39,17 +105,17 @@ impl DirectiveForce {
             for k in 0..pieces {
                 let a = w[0] + d * (k as f64 / pieces as f64);
                 let b = if k + 1 == pieces { w[1] } else { w[0] + d * ((k + 1) as f64 / pieces as f64) };
-                f.starts.push(a);
-                f.ends.push(b);
-                f.inv_len.push(1.0 / piece);
-                f.units.push(unit);
+                starts.push(a);
+                ends.push(b);
+                inv_len.push(1.0 / piece);
+                units.push(unit);
             }
         }
-        if f.starts.is_empty() {
-            None
-        } else {
-            Some(f)
+        if starts.is_empty() || starts.len() > u32::MAX as usize {
+            return None;
         }
+        let grid = MidpointGrid::new(&starts, &ends);
+        Some(DirectiveForce { starts, ends, inv_len, units, grid })
     }
 
     pub fn segment_count(&self) -> usize {
@@ -63,7 +129,90 @@ impl DirectiveForce {
 
     /// Index of the nearest segment (eq. 5); ties go to the later segment, so a
     /// vehicle on a vertex is directed onward.
+    ///
+    /// Visits the midpoint grid in rings around `s` and stops once the bound of
+    /// [`MidpointGrid`] rules out every unvisited segment (with a margin for
+    /// rounding), so the result is the linear scan's, bit for bit.
     pub fn nearest_segment(&self, s: Vec2) -> usize {
+        let g = &self.grid;
+        if !(s.x.is_finite() && s.y.is_finite()) {
+            return self.nearest_segment_linear(s);
+        }
+        let fx = ((s.x - g.origin.x) / g.cell).floor();
+        let fy = ((s.y - g.origin.y) / g.cell).floor();
+        let (nx, ny) = (g.nx as i64, g.ny as i64);
+        let limit = (nx + ny + MAX_OUTSIDE_RINGS) as f64;
+        if !(fx.abs() <= limit && fy.abs() <= limit) {
+            return self.nearest_segment_linear(s);
+        }
+        let (cx, cy) = (fx as i64, fy as i64);
+        let outside = |c: i64, n: i64| (-c).max(c - (n - 1)).max(0);
+        let first_ring = outside(cx, nx).max(outside(cy, ny));
+        if first_ring > MAX_OUTSIDE_RINGS {
+            return self.nearest_segment_linear(s);
+        }
+        // Absolute rounding margin on distances (m) and relative one on eq. 3.
+        let margin = 1e-9 * (1.0 + g.scale + s.abs().max_element());
+        let mut best = usize::MAX;
+        let mut best_d = f64::INFINITY;
+        let visit_cell = |ix: i64, iy: i64, best: &mut usize, best_d: &mut f64| {
+            let c = (iy * nx + ix) as usize;
+            for &i in &g.segments[g.cell_start[c] as usize..g.cell_start[c + 1] as usize] {
+                let i = i as usize;
+                let d = self.elliptic_distance(s, i);
+                // The linear scan's tie rule: the later segment wins.
+                if d < *best_d || (d == *best_d && i > *best) {
+                    *best_d = d;
+                    *best = i;
+                }
+            }
+        };
+        let mut k = first_ring;
+        loop {
+            // Ring k: cells at Chebyshev distance k from (cx, cy), clipped to the grid.
+            let (x0, x1) = ((cx - k).max(0), (cx + k).min(nx - 1));
+            let (y0, y1) = ((cy - k).max(0), (cy + k).min(ny - 1));
+            for iy in [cy - k, cy + k] {
+                if (0..ny).contains(&iy) {
+                    for ix in x0..=x1 {
+                        visit_cell(ix, iy, &mut best, &mut best_d);
+                    }
+                }
+                if k == 0 {
+                    break;
+                }
+            }
+            for ix in [cx - k, cx + k] {
+                if k > 0 && (0..nx).contains(&ix) {
+                    for iy in (cy - k + 1).max(y0)..=(cy + k - 1).min(y1) {
+                        visit_cell(ix, iy, &mut best, &mut best_d);
+                    }
+                }
+            }
+            if cx - k <= 0 && cy - k <= 0 && cx + k >= nx - 1 && cy + k >= ny - 1 {
+                break; // every cell visited
+            }
+            // Every unvisited midpoint lies outside the square of rings 0..=k.
+            let left = g.origin.x + (cx - k) as f64 * g.cell;
+            let right = g.origin.x + (cx + k + 1) as f64 * g.cell;
+            let bottom = g.origin.y + (cy - k) as f64 * g.cell;
+            let top = g.origin.y + (cy + k + 1) as f64 * g.cell;
+            let gap = (s.x - left).min(right - s.x).min(s.y - bottom).min(top - s.y) - margin;
+            if best != usize::MAX && 2.0 * gap / g.max_len > best_d * (1.0 + 1e-9) {
+                break;
+            }
+            k += 1;
+        }
+        if best == usize::MAX {
+            self.nearest_segment_linear(s)
+        } else {
+            best
+        }
+    }
+
+    /// Eq. 5 by a scan over all segments: the reference [`Self::nearest_segment`]
+    /// must agree with, and its fallback far from the path.
+    fn nearest_segment_linear(&self, s: Vec2) -> usize {
         let mut best = 0;
         let mut best_d = f64::INFINITY;
         for i in 0..self.starts.len() {
@@ -109,6 +258,7 @@ impl DirectiveForce {
 mod tests {
     use super::*;
     use crate::geometry::vec2;
+    use proptest::prelude::*;
 
     #[test]
     fn nearest_segment_by_elliptic_distance() {
@@ -131,6 +281,54 @@ mod tests {
         let f = DirectiveForce::subdivided(&path, 5.0).unwrap();
         assert_eq!(f.at(past), vec2(0.0, 1.0));
         assert_eq!(f.segment_count(), 40 + 8);
+    }
+
+    /// Small-integer coordinates make exact ties (a point on a vertex, a path that
+    /// doubles back over itself) common, so the tie rule is exercised too.
+    fn lattice_path() -> impl Strategy<Value = Vec<Vec2>> {
+        prop::collection::vec((-20i32..20, -20i32..20), 2..14).prop_map(|v| v.into_iter().map(|(x, y)| vec2(x as f64, y as f64)).collect())
+    }
+
+    fn real_path() -> impl Strategy<Value = Vec<Vec2>> {
+        prop::collection::vec((-300.0..300.0f64, -300.0..300.0f64), 2..14).prop_map(|v| v.into_iter().map(|(x, y)| vec2(x, y)).collect())
+    }
+
+    fn agrees_with_linear_scan(path: &[Vec2], max_segment: f64, points: &[Vec2]) -> Result<(), TestCaseError> {
+        let Some(f) = DirectiveForce::subdivided(path, max_segment) else { return Ok(()) };
+        for &p in points.iter().chain(path).chain(&f.starts) {
+            prop_assert_eq!(f.nearest_segment(p), f.nearest_segment_linear(p), "point {:?}, {} segments", p, f.segment_count());
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #[test]
+        fn pruned_search_is_the_linear_scan_on_lattices(
+            path in lattice_path(),
+            max_segment in prop_oneof![Just(f64::INFINITY), Just(1.0), Just(2.5), Just(5.0)],
+            points in prop::collection::vec((-60i32..60, -60i32..60), 1..40),
+        ) {
+            let points: Vec<Vec2> = points.into_iter().map(|(x, y)| vec2(x as f64 * 0.5, y as f64 * 0.5)).collect();
+            agrees_with_linear_scan(&path, max_segment, &points)?;
+        }
+
+        #[test]
+        fn pruned_search_is_the_linear_scan_on_real_paths(
+            path in real_path(),
+            max_segment in prop_oneof![Just(f64::INFINITY), 0.5..20.0f64],
+            points in prop::collection::vec((-1500.0..1500.0f64, -1500.0..1500.0f64), 1..40),
+        ) {
+            let points: Vec<Vec2> = points.into_iter().map(|(x, y)| vec2(x, y)).collect();
+            agrees_with_linear_scan(&path, max_segment, &points)?;
+        }
+    }
+
+    #[test]
+    fn non_finite_points_fall_back_to_the_linear_scan() {
+        let f = DirectiveForce::subdivided(&[vec2(0.0, 0.0), vec2(30.0, 0.0), vec2(30.0, 30.0)], 5.0).unwrap();
+        for p in [vec2(f64::NAN, 0.0), vec2(f64::INFINITY, 1.0), vec2(1e300, -1e300)] {
+            assert_eq!(f.nearest_segment(p), f.nearest_segment_linear(p), "{p:?}");
+        }
     }
 
     #[test]
