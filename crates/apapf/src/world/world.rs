@@ -5,7 +5,7 @@ use parry2d_f64::bounding_volume::Aabb;
 use parry2d_f64::math::Pose as PPose;
 use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d_f64::query;
-use parry2d_f64::shape::SharedShape;
+use parry2d_f64::shape::{Cuboid, SharedShape};
 use serde::{Deserialize, Serialize};
 
 /// Axis-aligned world limits in metres. Leaving them counts as a collision.
@@ -68,6 +68,10 @@ struct Collider {
     pose: PPose,
     shape: SharedShape,
     aabb: Aabb,
+    /// The shape if it is a rectangle: footprint-rectangle contacts then call parry's
+    /// GJK for two cuboids directly (statically dispatched, the same arithmetic as
+    /// `query::contact`, which reaches the same function through `dyn SupportMap`).
+    cuboid: Option<Cuboid>,
 }
 
 /// Bounds plus obstacles, with the spatial index used by all queries.
@@ -111,7 +115,8 @@ impl World {
     fn collider(o: &Obstacle) -> Result<Collider> {
         let (pose, shape) = o.shape.to_parry()?;
         let aabb = shape.compute_aabb(&pose);
-        Ok(Collider { pose, shape, aabb })
+        let cuboid = shape.as_cuboid().copied();
+        Ok(Collider { pose, shape, aabb, cuboid })
     }
 
     fn rebuild_index(&mut self) {
@@ -238,7 +243,18 @@ impl World {
         let aabb = self.query_aabb(fp, pose, radius);
         for i in self.bvh.intersect_aabb(&aabb) {
             let c = &self.colliders[i as usize];
-            if let Ok(Some(ct)) = query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius) {
+            let contact = match &c.cuboid {
+                // What `query::contact` does for two cuboids, without the dynamic dispatch.
+                Some(cuboid) => {
+                    let pos12 = place.inv_mul(&c.pose);
+                    query::details::contact_support_map_support_map(&pos12, fp.shape(), cuboid, radius).map(|mut ct| {
+                        ct.transform_by_mut(&place, &c.pose);
+                        ct
+                    })
+                }
+                None => query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).ok().flatten(),
+            };
+            if let Some(ct) = contact {
                 let away = -ct.normal1;
                 let away = if away.is_finite() && away.length_squared() > 0.0 { away } else { Vec2::new(1.0, 0.0) };
                 f(Proximity { index: i as usize, distance: ct.dist, on_footprint: ct.point1, on_obstacle: ct.point2, away });
@@ -335,6 +351,42 @@ mod tests {
         for p in seen {
             assert!((p.on_footprint - p.on_obstacle).length() - p.distance.abs() < 1e-6);
             assert!(p.away.dot(p.on_footprint - p.on_obstacle) > 0.0);
+        }
+    }
+
+    #[test]
+    fn cuboid_contacts_are_query_contact_bit_for_bit() {
+        let obstacles = (0..40)
+            .map(|i| {
+                let (x, y) = (5.0 + (i % 8) as f64 * 12.0, 5.0 + (i / 8) as f64 * 18.0);
+                let shape = match i % 3 {
+                    0 => Shape::Rectangle { center: [x, y], size: [6.0, 3.0], angle: 0.0 },
+                    1 => Shape::Rectangle { center: [x, y], size: [4.0, 7.0], angle: 0.1 * i as f64 },
+                    _ => Shape::Circle { center: [x, y], radius: 2.0 },
+                };
+                Obstacle::new(i, shape)
+            })
+            .collect();
+        let w = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), obstacles).unwrap();
+        let fp = Footprint::new(4.5, 2.0, 1.2);
+        for k in 0..3000 {
+            let pose = Pose::new((k % 97) as f64 * 1.03, (k / 30) as f64 * 1.01, k as f64 * 0.61);
+            let radius = [0.0, 2.0, 10.0][k % 3];
+            let mut got = vec![];
+            w.for_each_near(&fp, &pose, radius, |p| got.push(p));
+            let place = fp.placement(&pose);
+            let mut i = 0;
+            for j in w.bvh.intersect_aabb(&w.query_aabb(&fp, &pose, radius)) {
+                let c = &w.colliders[j as usize];
+                if let Ok(Some(ct)) = query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius) {
+                    let p = got[i];
+                    assert_eq!(p.index, j as usize);
+                    assert_eq!(p.distance.to_bits(), ct.dist.to_bits());
+                    assert_eq!((p.on_footprint, p.on_obstacle), (ct.point1, ct.point2));
+                    i += 1;
+                }
+            }
+            assert_eq!(i, got.len(), "pose {pose:?}");
         }
     }
 
