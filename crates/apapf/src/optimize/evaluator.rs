@@ -132,6 +132,26 @@ fn menger(a: Vec2, b: Vec2, c: Vec2) -> f64 {
     2.0 * (b - a).perp_dot(c - a).abs() / denom
 }
 
+fn squared_distance(a: &Pose, b: &Pose) -> f64 {
+    (a.position() - b.position()).length_squared()
+}
+
+/// A lower bound on the (capped) clearance at `p`, from the clearance `c_q` computed
+/// at a nearby pose `q`: moving the footprint from `q` to `p` moves none of its points
+/// farther than `|p - q| + |theta_p - theta_q| * reach` (`reach` = farthest footprint
+/// point from the pose's reference point), and signed distance, bounds distance and
+/// the cap all change by at most that much. The tolerance covers the queries'
+/// rounding (parry's GJK converges to ~1e-7 relative), so a pose whose bound exceeds
+/// the running minimum is provably not the minimum and need not be queried.
+fn clearance_lower_bound(q: &Pose, c_q: f64, p: &Pose, reach: f64) -> f64 {
+    if !(p.is_finite() && q.is_finite() && c_q.is_finite()) {
+        return f64::NEG_INFINITY;
+    }
+    let motion = squared_distance(q, p).sqrt() + angle_diff(p.theta, q.theta).abs() * reach;
+    let tolerance = 1e-4 + 1e-5 * c_q.abs();
+    c_q - motion - tolerance
+}
+
 /// Scores `poses` in the scenario's own world.
 pub fn evaluate(scenario: &Scenario, poses: &[Pose]) -> Metrics {
     evaluate_in(&scenario.world, scenario, poses, &EvaluatorConfig::default())
@@ -148,14 +168,26 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
     let mut min_c = cap;
     let mut sum_c = 0.0;
     let mut safety = 0.0;
+    let mut resampled_c = Vec::with_capacity(rs.len());
     for p in &rs {
         let c = world.clearance(&fp, p, cap);
         min_c = min_c.min(c);
         sum_c += c;
         safety += (-config.safety_decay * c.max(0.0)).exp();
+        resampled_c.push(c);
     }
+    // The input poses count for the minimum too. Most lie within a fraction of the
+    // spacing of a resampled pose whose clearance already proves they cannot lower it.
+    let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
+    let mut near = 0usize;
     for p in poses {
-        min_c = min_c.min(world.clearance(&fp, p, cap));
+        while near + 1 < rs.len() && squared_distance(&rs[near + 1], p) <= squared_distance(&rs[near], p) {
+            near += 1;
+        }
+        let bound = (near..(near + 2).min(rs.len())).map(|j| clearance_lower_bound(&rs[j], resampled_c[j], p, reach)).fold(f64::NEG_INFINITY, f64::max);
+        if !(bound > min_c) {
+            min_c = min_c.min(world.clearance(&fp, p, cap));
+        }
     }
     let n = rs.len().max(1) as f64;
     let collision_free = !poses.is_empty() && min_c > 0.0 && poses.iter().all(|p| p.is_finite());
@@ -224,6 +256,61 @@ mod tests {
             Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(90.0, 50.0, 2.0) },
         )
         .unwrap()
+    }
+
+    /// The minimum over every resampled and every input pose, each queried.
+    fn reference_min_clearance(s: &Scenario, poses: &[Pose], spacing: f64, cap: f64) -> f64 {
+        let fp = s.vehicle.footprint();
+        let (rs, _) = resample(poses, spacing);
+        rs.iter().chain(poses).map(|p| s.world.clearance(&fp, p, cap)).fold(cap, f64::min)
+    }
+
+    #[test]
+    fn skipping_input_poses_keeps_the_exact_min_clearance() {
+        use rand::{RngExt, SeedableRng};
+        let s = scenario();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut skipped_any = false;
+        for k in 0..60 {
+            // Wandering plans near the obstacle (some touching it), with kinks and
+            // random headings, evaluated at spacings that do and do not match the steps.
+            let mut p = Pose::new(rng.random_range(20.0..80.0), rng.random_range(55.0..75.0), rng.random_range(-3.0..3.0));
+            let mut poses = vec![p];
+            let step = [0.5, 0.5, 2.0, 7.0][k % 4];
+            for _ in 0..rng.random_range(2..80) {
+                let kappa = if rng.random_bool(0.1) { rng.random_range(-2.0..2.0) } else { rng.random_range(-0.2..0.2) };
+                p = drive_arc(&p, kappa, step);
+                if rng.random_bool(0.05) {
+                    p.theta += rng.random_range(-1.5..1.5);
+                }
+                poses.push(p);
+            }
+            let spacing = [0.5, 0.37, 3.0][k % 3];
+            let config = EvaluatorConfig { spacing: Some(spacing), ..Default::default() };
+            let m = evaluate_in(&s.world, &s, &poses, &config);
+            let expected = reference_min_clearance(&s, &poses, spacing, config.clearance_cap);
+            assert_eq!(m.min_clearance.to_bits(), expected.to_bits(), "plan {k}: {} vs {expected}", m.min_clearance);
+            let (rs, _) = resample(&poses, spacing);
+            let fp = s.vehicle.footprint();
+            let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
+            skipped_any |= poses.iter().any(|p| rs.iter().any(|q| clearance_lower_bound(q, s.world.clearance(&fp, q, 20.0), p, reach) > expected));
+        }
+        assert!(skipped_any, "the test should exercise the skip");
+    }
+
+    #[test]
+    fn clearance_lower_bound_holds() {
+        use rand::{RngExt, SeedableRng};
+        let s = scenario();
+        let fp = s.vehicle.footprint();
+        let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..2000 {
+            let q = Pose::new(rng.random_range(5.0..95.0), rng.random_range(5.0..95.0), rng.random_range(-7.0..7.0));
+            let p = Pose::new(q.x + rng.random_range(-1.0..1.0), q.y + rng.random_range(-1.0..1.0), q.theta + rng.random_range(-0.5..0.5));
+            let (cq, cp) = (s.world.clearance(&fp, &q, 20.0), s.world.clearance(&fp, &p, 20.0));
+            assert!(clearance_lower_bound(&q, cq, &p, reach) <= cp, "{q:?} -> {p:?}: {cq} vs {cp}");
+        }
     }
 
     #[test]
