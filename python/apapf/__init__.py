@@ -326,10 +326,14 @@ def plan(
     raw = _core.plan(scn._inner, str(planner), seed, time, threads)
     poses = raw["poses"]
     metrics, evaluate_s = _evaluate_raw(scn, poses)
-    timing = {"solve_s": raw["solve_s"], "evaluate_s": evaluate_s}
+    return _plan_result(raw, seed, metrics, {"solve_s": raw["solve_s"], "evaluate_s": evaluate_s})
+
+
+def _plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing: dict[str, float]) -> PlanResult:
+    """A :class:`PlanResult` from a core result dict (``plan``, ``AnytimePlanner.best``)."""
     loc = raw.get("status_location")
     return PlanResult(
-        poses=poses,
+        poses=raw["poses"],
         status=raw["status"],
         status_location=None if loc is None else (float(loc[0]), float(loc[1])),
         metrics=metrics,
@@ -393,3 +397,9 @@ def sample_field(
     if prior is not None and not isinstance(prior, np.ndarray):
         prior = np.asarray(prior, dtype=np.float64)
     return dict(_core.sample_field(scn._inner, nx, ny, prior))
+
+
+# Background planning builds on the helpers above, so it is imported last.
+from .anytime import AnytimePlanner  # noqa: E402
+
+__all__ += ["AnytimePlanner"]

@@ -350,3 +350,36 @@ def nodes_per_iteration_figure(curves: Sequence[tuple[str, np.ndarray]], *, titl
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+# --- directive field of a prior path (apapf field --prior) ---
+
+
+def directive_figure(scenario: Scenario, samples: dict[str, np.ndarray], prior: np.ndarray) -> Figure:
+    """The directive force of a prior path (paper Fig. 8e): at each free sample, the
+    direction of the prior-path segment nearest under the elliptic distance of eq. 3
+    (its magnitude is the constant weight gamma, eq. 5), with the prior path drawn."""
+    x0, y0, x1, y1 = scenario.bounds
+    fig, ax = plt.subplots(figsize=(9.5, min(9.0, max(3.5, 7.5 * (y1 - y0) / max(x1 - x0, 1e-9) + 1.0))))
+    draw_scenario(ax, scenario, show_task=False)
+    xs, ys, free = samples["xs"], samples["ys"], samples["free"]
+    X, Y = np.meshgrid(xs, ys)
+    U, V = samples["directive"][..., 0], samples["directive"][..., 1]
+    mag = np.hypot(U, V)
+    shown = free & (mag > 0)
+    step = min(xs[1] - xs[0], ys[1] - ys[0])
+    ax.quiver(X[shown], Y[shown], U[shown] / mag[shown], V[shown] / mag[shown], color="#4c72b0",
+              angles="xy", scale_units="xy", scale=1.0 / (0.85 * step), pivot="mid",
+              width=0.0035, headwidth=3.5, headlength=4.0, headaxislength=3.5)
+    prior = np.asarray(prior, dtype=float)
+    ax.plot(prior[:, 0], prior[:, 1], "-o", color="#c44e52", lw=2.0, ms=4, label="prior path")
+    draw_task(ax, scenario)
+    ax.set_title(f"{scenario.name}: directive force along the prior path (Fig. 8e)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
+    fig.tight_layout()
+    return fig
+
+
+def save_directive_png(scenario: Scenario, samples: dict[str, np.ndarray], prior: np.ndarray,
+                       path: str | os.PathLike[str]) -> None:
+    save_figure(directive_figure(scenario, samples, prior), path)

@@ -30,6 +30,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde::Serialize;
 
+mod background;
 mod experiments;
 mod rrt;
 
@@ -504,6 +505,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sample_field, m)?)?;
     // Feature modules register their own functions and classes below, one line each.
+    background::register(m)?;
     rrt::register(m)?;
     experiments::register(m)?;
     Ok(())

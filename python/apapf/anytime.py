@@ -1,0 +1,147 @@
+"""Planning in the background: start a planner for a budget, keep working (or
+driving) meanwhile, and read the best plan so far whenever you like (the anytime
+use of APA-APF, paper Fig. 4).
+
+The planner runs on a Rust thread that never holds the GIL, so Python threads,
+including the one that started it, run at full speed while it solves.
+
+Example:
+    >>> import apapf
+    >>> with apapf.AnytimePlanner("trap", planner="apa-apf", seed=1) as planner:
+    ...     planner.start(time=0.5)
+    ...     result = planner.join()
+    >>> result.status
+    'reached'
+"""
+
+from __future__ import annotations
+
+import math
+from types import TracebackType
+from typing import Any
+
+from . import InvalidInputError, PlanResult, Scenario, _check_int, _core, _plan_result, load_scenario
+
+__all__ = ["AnytimePlanner"]
+
+
+def _check_seconds(name: str, value: Any, *, allow_zero: bool) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise InvalidInputError(f"{name}: must be a number of seconds or None, got {value!r}")
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: must be a number of seconds or None, got {value!r}") from None
+    if not math.isfinite(seconds) or seconds < 0 or (seconds == 0 and not allow_zero):
+        bound = "non-negative" if allow_zero else "positive"
+        raise InvalidInputError(f"{name}: must be a {bound} number of seconds or None, got {value!r}")
+    return seconds
+
+
+class AnytimePlanner:
+    """A planner solving on a background thread.
+
+    Args:
+        scenario: a :class:`~apapf.Scenario` or anything :func:`~apapf.load_scenario` accepts.
+        planner: planner name (see :func:`~apapf.list_planners`); ``apa-apf`` by default.
+        seed: seed of every random choice.
+        threads: worker threads of planners that parallelise (the genetic algorithm).
+
+    ``start(time)`` returns at once; ``best()`` gives the best plan so far as a
+    :class:`~apapf.PlanResult` (None before the first one), ``progress()`` the named
+    progress values; ``stop()`` asks it to finish after its current iteration (one
+    generation for APA-APF); ``wait()`` and ``join()`` wait for the end. Starting
+    again after the end continues the same search. As a context manager it stops
+    and joins the run on exit.
+
+    Raises:
+        InvalidInputError (a ValueError): bad scenario, planner, seed or threads; the
+            message names the argument.
+    """
+
+    def __init__(self, scenario: Scenario | str, planner: str = "apa-apf", seed: int = 0, threads: int = 1):
+        self.scenario = load_scenario(scenario)
+        if not isinstance(planner, str):
+            raise InvalidInputError(f"planner: must be a planner name, got {planner!r}")
+        self.seed = _check_int("seed", seed, 0)
+        threads = _check_int("threads", threads, 1)
+        self._inner = _core.AnytimePlanner(self.scenario._inner, planner, self.seed, threads)
+
+    @property
+    def planner(self) -> str:
+        return self._inner.planner
+
+    def start(self, time: float | None = None) -> None:
+        """Starts solving for ``time`` seconds (None: until :meth:`stop`); returns at once.
+
+        Raises:
+            InvalidInputError: ``time`` is not a positive number or None.
+            RuntimeError: it is already running.
+        """
+        self._inner.start(_check_seconds("time", time, allow_zero=False))
+
+    def best(self) -> PlanResult | None:
+        """The best plan so far, scored by the shared evaluator; None before the first.
+        ``timing["solve_s"]`` is the time solved so far. Never waits for the solver."""
+        return self._result(self._inner.best())
+
+    def progress(self) -> dict[str, float]:
+        """Named progress values after the latest slice (``best cost``, ``generations``,
+        ``evaluations``, ``bank size``, ... for APA-APF)."""
+        return dict(self._inner.progress())
+
+    @property
+    def running(self) -> bool:
+        """True while the background thread is solving."""
+        return self._inner.running
+
+    @property
+    def elapsed(self) -> float:
+        """Seconds since the latest start, as of the latest published state."""
+        return self._inner.elapsed
+
+    @property
+    def status(self) -> str | None:
+        """Status of the planner's latest slice (e.g. ``invalid_start``); None before a start."""
+        return self._inner.status
+
+    def stop(self) -> None:
+        """Asks the planner to finish after its current iteration; returns at once."""
+        self._inner.stop()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Waits up to ``timeout`` seconds (None: no limit) for the end; True if it ended."""
+        return self._inner.wait(_check_seconds("timeout", timeout, allow_zero=True))
+
+    def join(self) -> PlanResult | None:
+        """Waits for the end of the run and returns its best plan (None if there is none).
+
+        Raises:
+            RuntimeError: the planner failed with an internal error (a bug in apapf).
+        """
+        return self._result(self._inner.join())
+
+    def _result(self, raw: dict[str, Any] | None) -> PlanResult | None:
+        if raw is None:
+            return None
+        timing = {"solve_s": float(raw["solve_s"]), "evaluate_s": float(raw["evaluate_s"])}
+        return _plan_result(raw, self.seed, dict(raw["metrics"]), timing)
+
+    def __enter__(self) -> AnytimePlanner:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.stop()
+        if exc_type is None:
+            self._inner.join()
+        else:
+            # Do not hide the original exception behind a second one.
+            self._inner.wait(None)
+
+    def __repr__(self) -> str:
+        return (f"AnytimePlanner(scenario={self.scenario.name!r}, planner={self.planner!r}, "
+                f"seed={self.seed}, running={self.running})")
