@@ -574,16 +574,21 @@ impl ApaApf {
         }
     }
 
-    /// One GA step (or the initial population), abandoned if `deadline_hit` is set
-    /// while it runs, so a time budget is kept without a partial generation.
-    fn evolve(&mut self, started: Instant, deadline: Option<Instant>) -> Evolved {
+    /// One GA step (or the initial population), abandoned when the deadline passes, a
+    /// stop flag is set or world updates arrive while it runs, so a budget is kept
+    /// without a partial generation.
+    fn evolve(&mut self, started: Instant, deadline: Option<Instant>, flags: &[super::StopFlag]) -> Evolved {
         let abort = AtomicBool::new(false);
         let backup = self.ga.clone();
         let (world, scenario, config, bank, inbox) = (&self.world, &self.scenario, &self.config, &self.bank, &self.inbox);
         let gene_of_index = &self.gene_of_index;
         let k = self.gene_ids.len();
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
-            if abort.load(Ordering::Relaxed) || inbox.pending() || deadline.is_some_and(|d| Instant::now() >= d) {
+            if abort.load(Ordering::Relaxed)
+                || inbox.pending()
+                || deadline.is_some_and(|d| Instant::now() >= d)
+                || flags.iter().any(|f| f.is_set())
+            {
                 abort.store(true, Ordering::Relaxed);
                 return unevaluated(Status::Timeout);
             }
@@ -634,6 +639,8 @@ impl Planner for ApaApf {
             return Status::InvalidGoal;
         }
         self.drain_updates();
+        // A stop request ends even a generation in progress (it is then discarded).
+        let flags = ts.flags();
         if self.best.is_some() {
             ts.solved();
         }
@@ -656,7 +663,7 @@ impl Planner for ApaApf {
                 }
             }
             let deadline = ts.time_left().map(|left| Instant::now() + left);
-            match self.evolve(started, deadline) {
+            match self.evolve(started, deadline, &flags) {
                 Evolved::Done => {}
                 Evolved::Interrupted => continue,
                 Evolved::Deadline => break,

@@ -106,6 +106,20 @@ impl TerminationState<'_> {
         left(self.cond, self.elapsed())
     }
 
+    /// The stop flags inside the condition, so long work can poll them in between.
+    pub fn flags(&self) -> Vec<StopFlag> {
+        fn collect(c: &Termination, out: &mut Vec<StopFlag>) {
+            match c {
+                Termination::Flag(f) => out.push(f.clone()),
+                Termination::AnyOf(v) => v.iter().for_each(|c| collect(c, out)),
+                _ => {}
+            }
+        }
+        let mut out = Vec::new();
+        collect(self.cond, &mut out);
+        out
+    }
+
     /// True when the condition holds.
     pub fn done(&self) -> bool {
         self.holds(self.cond)
