@@ -181,3 +181,26 @@ def save_fig11(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str],
     ax_b.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def save_fig10(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> None:
+    """Replanning latency after an obstacle lands on the plan (paper Fig. 10): the
+    distribution per method (box plot with the single trials as dots, log axis),
+    valid replans only; invalid ones are counted in the labels."""
+    methods = (("apa-apf", "APA-APF reactive", APA_COLOR), ("rrt", "RRT from scratch", RRT_COLOR))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    data, labels = [], []
+    for i, (m, label, color) in enumerate(methods):
+        v = [r["latency_ms"] for r in rows if r["method"] == m and r["valid"]]
+        bad = sum(1 for r in rows if r["method"] == m and not r["valid"])
+        data.append(v if v else [math.nan])
+        labels.append(f"{label}\n({len(v)} valid, {bad} failed)")
+        ax.plot(np.full(len(v), i + 1) + np.linspace(-0.15, 0.15, len(v)) if v else [], v, ".", color=color, alpha=0.7)
+    ax.boxplot(data, showfliers=False)
+    ax.set_xticks([1, 2], labels)
+    ax.set_yscale("log")
+    ax.set_ylabel("time until a valid plan exists (ms, log)")
+    ax.set_title("Fig. 10: obstacle dropped on the current plan")
+    ax.grid(True, which="both", axis="y", alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)

@@ -31,6 +31,7 @@ use pyo3::types::{PyDict, PyList};
 use serde::Serialize;
 
 mod background;
+mod dynamic;
 mod experiments;
 mod rrt;
 
@@ -505,6 +506,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sample_field, m)?)?;
     // Feature modules register their own functions and classes below, one line each.
+    dynamic::register(m)?;
     background::register(m)?;
     rrt::register(m)?;
     experiments::register(m)?;

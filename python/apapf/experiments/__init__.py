@@ -11,7 +11,7 @@ import importlib
 from types import ModuleType
 
 #: Module names (relative to this package) of the available experiments.
-MODULES: list[str] = ["fig7", "fig8", "fig9", "fig11"]
+MODULES: list[str] = ["fig7", "fig8", "fig9", "fig10", "fig11"]
 
 
 def load() -> list[ModuleType]:
