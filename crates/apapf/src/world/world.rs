@@ -252,6 +252,12 @@ impl World {
                         ct
                     })
                 }
+                // parry panics on a composite shape (a non-convex polygon) with a
+                // negative prediction, which `clearance` passes for a footprint already
+                // outside the bounds: ask with 0 and keep only contacts that deep.
+                None if radius < 0.0 && c.shape.as_composite_shape().is_some() => {
+                    query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), 0.0).ok().flatten().filter(|ct| ct.dist <= radius)
+                }
                 None => query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).ok().flatten(),
             };
             if let Some(ct) = contact {
@@ -388,6 +394,19 @@ mod tests {
             }
             assert_eq!(i, got.len(), "pose {pose:?}");
         }
+    }
+
+    #[test]
+    fn clearance_outside_the_bounds_next_to_a_polygon_does_not_panic() {
+        let u = Shape::Polygon { points: vec![[1.0, 10.0], [7.0, 10.0], [7.0, 16.0], [5.0, 16.0], [5.0, 12.0], [3.0, 12.0], [3.0, 16.0], [1.0, 16.0]] };
+        let w = World::new(Bounds::new(0.0, 0.0, 50.0, 50.0), vec![Obstacle::new(0, u)]).unwrap();
+        let fp = Footprint::new(4.0, 2.0, 0.0);
+        // Centre 0.5 m inside the left bound: corners 1.5 m outside; the U is 0.5 m away.
+        let c = w.clearance(&fp, &Pose::new(0.5, 13.0, 0.0), 20.0);
+        assert!((c + 1.5).abs() < 1e-9, "{c}");
+        // Overlapping the U's left arm deeper than the bounds violation.
+        let c = w.clearance(&fp, &Pose::new(1.8, 14.0, 0.0), 20.0);
+        assert!(c < -0.2, "{c}");
     }
 
     #[test]
