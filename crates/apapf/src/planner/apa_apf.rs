@@ -18,7 +18,7 @@
 //! Repulsive genes belong to obstacle ids, not positions, so removing an obstacle
 //! does not shift every other obstacle's weight; new obstacles get the mean weight.
 
-use super::rollout::{rollout_in, RolloutConfig};
+use super::rollout::{rollout_after, RolloutConfig};
 use super::{Plan, Planner, Progress, Status, Termination};
 use crate::error::Result;
 use crate::field::Weights;
@@ -240,7 +240,50 @@ fn evaluate_weights(
     prior: &[Vec2],
     prior_id: PathId,
 ) -> Evaluation<Candidate> {
-    let r = rollout_in(world, scenario, scenario.task.start, weights, Some(prior), &config.rollout);
+    evaluate_weights_after(world, scenario, config, weights, prior, prior_id, &[scenario.task.start], 0.0)
+}
+
+/// The longest prefix of `poses` whose footprints all stay farther than `margin`
+/// metres from `shape`'s bounding box, and the steering angle at its last pose
+/// (recovered from the arc into it). At least the first pose.
+fn unchanged_prefix(poses: &[Pose], shape: &crate::geometry::Shape, scenario: &Scenario, margin: f64) -> (Vec<Pose>, f64) {
+    let Ok((pose, parry)) = shape.to_parry() else { return (poses[..1.min(poses.len())].to_vec(), 0.0) };
+    let aabb = parry.compute_aabb(&pose);
+    let fp = scenario.vehicle.footprint();
+    let reach = fp.bounding_radius() + margin;
+    let far = |p: &Pose| {
+        let c = fp.center(p);
+        let dx = (aabb.mins.x - c.x).max(c.x - aabb.maxs.x).max(0.0);
+        let dy = (aabb.mins.y - c.y).max(c.y - aabb.maxs.y).max(0.0);
+        dx.hypot(dy) > reach
+    };
+    let n = poses.iter().take_while(|p| far(p)).count().max(1).min(poses.len());
+    let steer = if n >= 2 {
+        let (a, b) = (poses[n - 2], poses[n - 1]);
+        let chord = b.position() - a.position();
+        let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
+        let c = chord.length();
+        if c > 0.0 { (scenario.vehicle.wheelbase * 2.0 * alpha.sin() / c).atan() } else { 0.0 }
+    } else {
+        0.0
+    };
+    (poses[..n].to_vec(), steer)
+}
+
+/// As [`evaluate_weights`], continuing after the driven `prefix` (see
+/// [`super::rollout::rollout_after`]).
+#[allow(clippy::too_many_arguments)]
+fn evaluate_weights_after(
+    world: &World,
+    scenario: &Scenario,
+    config: &ApaApfConfig,
+    weights: &Weights,
+    prior: &[Vec2],
+    prior_id: PathId,
+    prefix: &[Pose],
+    steer: f64,
+) -> Evaluation<Candidate> {
+    let r = rollout_after(world, scenario, prefix, steer, weights, Some(prior), &config.rollout);
     let goal = scenario.task.goal.position();
     let metrics = if r.status.is_success() { Some(evaluate_in(world, scenario, &r.poses, &config.evaluator)) } else { None };
     let valid = metrics.as_ref().is_some_and(|m| m.is_valid() && m.drivable);
@@ -354,9 +397,17 @@ impl ApaApf {
         let old = self.best.take();
         let mut method = "none";
         let mut latency = None;
+        // The changed obstacle alone, to test the old plan against it cheaply: a plan
+        // valid before an Add/Move is invalid now exactly when it hits that obstacle.
+        let changed_shape = self.world.index_of(update.obstacle_id()).map(|i| self.world.obstacles()[i].shape.clone());
+        let alone = changed_shape
+            .as_ref()
+            .and_then(|shape| World::new(*self.world.bounds(), vec![crate::world::Obstacle { id: update.obstacle_id(), shape: shape.clone() }]).ok());
+        let fp = self.scenario.vehicle.footprint();
         if let Some(b) = &old {
-            let m = evaluate_in(&self.world, &self.scenario, &b.plan.poses, &self.config.evaluator);
-            if m.is_valid() && m.drivable {
+            let hit = alone.as_ref().is_some_and(|w| b.plan.poses.iter().any(|p| w.collides(&fp, p)));
+            let m = if hit { None } else { Some(evaluate_in(&self.world, &self.scenario, &b.plan.poses, &self.config.evaluator)) };
+            if let Some(m) = m.filter(|m| m.is_valid() && m.drivable) {
                 let mut kept = b.clone();
                 kept.metrics = m;
                 self.best = Some(kept);
@@ -389,6 +440,14 @@ impl ApaApf {
                 }
                 let base = changed_gene.map(|g| genes[g]).unwrap_or(0.0);
                 let steps: &[f64] = if changed_gene.is_some() { &[0.0, 1.0] } else { &[0.0] };
+                // The old plan up to well before the obstacle is what the new field
+                // would drive again (forces there are unchanged: the obstacle is beyond
+                // the repulsion cut-off and the path repair starts later), so the
+                // roll-out continues from there instead of from the start.
+                let (prefix, steer) = match &changed_shape {
+                    Some(shape) => unchanged_prefix(&b.plan.poses, shape, &self.scenario, self.config.rollout.field.cutoff + 15.0),
+                    None => (vec![self.scenario.task.start], 0.0),
+                };
                 'attempts: for prior in &priors {
                     for step in steps {
                         let mut g = genes.clone();
@@ -396,7 +455,7 @@ impl ApaApf {
                             g[k] = base + step;
                         }
                         let w = self.weights(&g);
-                        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, prior, PathId(u64::MAX));
+                        let e = evaluate_weights_after(&self.world, &self.scenario, &self.config, &w, prior, PathId(u64::MAX), &prefix, steer);
                         self.checks += e.payload.checks;
                         if self.offer(&e, &g, prior.clone(), t0) {
                             latency = Some(t0.elapsed());
@@ -714,4 +773,160 @@ impl Planner for ApaApf {
         p.insert("time to first solution".into(), self.first_solution_s.unwrap_or(f64::INFINITY));
         p
     }
+}
+
+/// Re-rooting for closed-loop driving (`crate::sim`): the vehicle moves along the
+/// plan while the optimiser runs, so the planner's start must follow it.
+impl ApaApf {
+    /// Moves the start of the task to `pose` (the vehicle's current pose) without
+    /// rebuilding the planner, so the GA population, the genes and the bank survive.
+    ///
+    /// - The best plan keeps its suffix from the plan pose nearest `pose` (the
+    ///   driven prefix is dropped; that pose is replaced by `pose`) if the suffix is
+    ///   still valid and drivable in the current world; else the best weights are
+    ///   rolled out at once from `pose` on the re-anchored prior path, then on the
+    ///   bank's shortest paths (as in [`ApaApf::apply_update`]).
+    /// - Every bank path is re-anchored: its vertices up to the point nearest the
+    ///   vehicle are replaced by `pose` and a point `lookahead` metres further along
+    ///   the path (2 vehicle lengths), so the directive force (eq. 3-5) pulls ahead,
+    ///   never back to where the vehicle was. Re-anchored paths that now collide are
+    ///   dropped; the bank's start -> goal seed moves to the new start.
+    /// - The prior-path generator starts over from the new start (its elliptic limit
+    ///   is only justified by a path from the old one), and the population is marked
+    ///   stale, so the next generation re-scores it from `pose`.
+    ///
+    /// Returns what happened, as a [`ReplanRecord`] with cause `re-root` (not added
+    /// to [`ApaApf::replans`], which lists world changes).
+    ///
+    /// # Errors
+    /// When `pose` is not finite; nothing changes then.
+    pub fn set_start(&mut self, pose: Pose) -> Result<ReplanRecord> {
+        if !pose.is_finite() {
+            return Err(crate::Error::argument("start", format!("must be finite, got ({}, {}, {})", pose.x, pose.y, pose.theta)));
+        }
+        let t0 = Instant::now();
+        self.scenario.task.start = pose;
+        let here = pose.position();
+        let goal = self.scenario.task.goal.position();
+        let lookahead = 2.0 * self.scenario.vehicle.length;
+        let radius = 0.5 * self.scenario.vehicle.width + self.config.rrt.margin;
+
+        let mut bank = PriorPathBank::with_capacity(here, goal, self.config.bank_capacity)?;
+        let mut any = false;
+        for p in self.bank.paths().iter().filter(|p| !p.is_seed) {
+            if let Some(points) = reanchored(&p.points, here, lookahead) {
+                any |= matches!(bank.insert(points), Ok(crate::optimize::bank::Insertion::Added { .. }));
+            }
+        }
+        if any {
+            let seeds: Vec<PathId> = bank.paths().iter().filter(|p| p.is_seed).map(|p| p.id).collect();
+            for s in seeds {
+                bank.remove(s);
+            }
+        }
+        let invalidated = bank.invalidate_in(&self.world, radius).len();
+        self.bank = bank;
+        self.population_stale = true;
+
+        let old = self.best.take();
+        let mut method = "none";
+        if let Some(b) = &old {
+            let nearest = b
+                .plan
+                .poses
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i, (p.position() - here).length()))
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+                .map(|(i, _)| i);
+            if let Some(k) = nearest.filter(|&k| k + 1 < b.plan.poses.len()) {
+                let mut poses = b.plan.poses[k..].to_vec();
+                poses[0] = pose;
+                let m = evaluate_in(&self.world, &self.scenario, &poses, &self.config.evaluator);
+                if m.is_valid() && m.drivable {
+                    let prior = reanchored(&b.prior, here, lookahead).unwrap_or_else(|| vec![here, goal]);
+                    let plan = Plan::from_poses("apa-apf", Status::Reached, poses, self.scenario.vehicle.dt);
+                    self.best = Some(BestPlan { plan, metrics: m, weights: b.weights.clone(), genes: b.genes.clone(), prior });
+                    method = "still valid";
+                }
+            }
+        }
+        if self.best.is_none() {
+            let mut genes = old.as_ref().map(|b| b.genes.clone()).unwrap_or_else(|| self.default_genes());
+            genes.resize(self.gene_ids.len() + 1, genes.last().copied().unwrap_or(1.3));
+            let w = self.weights(&genes);
+            let mut priors: Vec<(PathId, Vec<Vec2>, &'static str)> = Vec::new();
+            if let Some(p) = old.as_ref().and_then(|b| reanchored(&b.prior, here, lookahead)) {
+                priors.push((PathId(u64::MAX), p, "best weights"));
+            }
+            priors.extend(self.bank.paths().iter().take(8).map(|p| (p.id, p.points.clone(), "bank")));
+            for (id, points, how) in priors {
+                let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, &points, id);
+                self.checks += e.payload.checks;
+                if self.offer(&e, &genes, points, t0) {
+                    method = how;
+                    break;
+                }
+            }
+        }
+        if self.best.is_none() {
+            // No plan from here yet: let the path generator search from the new start.
+            self.rrt_limit = self.rrt_limit.max(self.rrt_iterations + self.config.max_rrt_iterations);
+        }
+        Ok(ReplanRecord {
+            cause: "re-root".into(),
+            latency_s: t0.elapsed().as_secs_f64(),
+            valid: self.best.is_some(),
+            method,
+            invalidated,
+            error: None,
+        })
+    }
+
+    /// The scenario the planner works on (its start follows [`ApaApf::set_start`]).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+}
+
+/// `points` re-anchored at `here` (see [`ApaApf::set_start`]): `here`, the point
+/// `lookahead` metres past the projection of `here` on the polyline, then the
+/// remaining vertices. `None` for fewer than two points.
+fn reanchored(points: &[Vec2], here: Vec2, lookahead: f64) -> Option<Vec<Vec2>> {
+    if points.len() < 2 {
+        return None;
+    }
+    let mut best = (f64::INFINITY, 0usize, points[0]);
+    for (i, w) in points.windows(2).enumerate() {
+        let (d, q) = crate::geometry::point_segment_distance(here, w[0], w[1]);
+        if d < best.0 {
+            best = (d, i, q);
+        }
+    }
+    let (_, mut i, mut q) = best;
+    let mut left = lookahead;
+    // Walk `lookahead` metres along the path from the projection.
+    loop {
+        let next = points[i + 1];
+        let seg = (next - q).length();
+        if seg >= left {
+            q += (next - q) * (left / seg.max(1e-12));
+            break;
+        }
+        left -= seg;
+        q = next;
+        i += 1;
+        if i + 1 >= points.len() {
+            break;
+        }
+    }
+    let mut out = vec![here];
+    if (q - here).length() > 1e-9 {
+        out.push(q);
+    }
+    out.extend(points[(i + 1).min(points.len())..].iter().copied().filter(|p| (*p - q).length() > 1e-9));
+    if out.len() < 2 {
+        out.push(*points.last()?);
+    }
+    Some(out)
 }

@@ -70,6 +70,27 @@ pub fn rollout_in(
     prior: Option<&[Vec2]>,
     config: &RolloutConfig,
 ) -> Rollout {
+    rollout_after(world, scenario, &[start], 0.0, weights, prior, config)
+}
+
+/// Continues a plan: the vehicle has driven `prefix` (non-empty; its last pose is
+/// where the rollout starts, with steering angle `steer`) and the field takes over
+/// from there. The returned poses start with `prefix`; local-minimum detection and
+/// the step limit count from the end of the prefix. Reactive replanning uses it to
+/// keep the part of the old plan that a new obstacle cannot have changed.
+pub fn rollout_after(
+    world: &World,
+    scenario: &Scenario,
+    prefix: &[Pose],
+    steer: f64,
+    weights: &Weights,
+    prior: Option<&[Vec2]>,
+    config: &RolloutConfig,
+) -> Rollout {
+    let Some(&start) = prefix.last() else {
+        return Rollout { poses: Vec::new(), status: Status::InvalidStart, min_clearance: f64::NEG_INFINITY, checks: 0 };
+    };
+    let offset = prefix.len() - 1;
     let vehicle = &scenario.vehicle;
     let goal = &scenario.task.goal;
     let directive = prior.and_then(|p| DirectiveForce::subdivided(p, config.field.directive_max_segment));
@@ -91,9 +112,9 @@ pub fn rollout_in(
     let osc_n = ((config.oscillation_window / step).ceil() as usize).max(2);
     let stall_n = ((config.stall_window / step).ceil() as usize).max(2);
 
-    let mut state = VehicleState::new(start);
-    let mut poses = Vec::with_capacity(max_steps.min(100_000) + 1);
-    poses.push(start);
+    let mut state = VehicleState { pose: start, steer: steer.clamp(-vehicle.max_steer, vehicle.max_steer) };
+    let mut poses = Vec::with_capacity(offset + max_steps.min(100_000) + 1);
+    poses.extend_from_slice(prefix);
     let mut checks = 0u64;
     let (mut force, mut clearance) = field.force(&start);
     checks += 1;
@@ -140,9 +161,11 @@ pub fn rollout_in(
             last_progress_step = k;
         }
         let stalled = k - last_progress_step >= stall_n;
-        let oscillating = k >= osc_n && (p - poses[k - osc_n].position()).length() < config.oscillation_ratio * config.oscillation_window;
+        let oscillating =
+            k >= osc_n && (p - poses[offset + k - osc_n].position()).length() < config.oscillation_ratio * config.oscillation_window;
         if stalled || oscillating {
-            let m = poses[k.saturating_sub(osc_n)..].iter().fold(Vec2::ZERO, |a, q| a + q.position()) / (poses.len() - k.saturating_sub(osc_n)) as f64;
+            let from = offset + k.saturating_sub(osc_n);
+            let m = poses[from..].iter().fold(Vec2::ZERO, |a, q| a + q.position()) / (poses.len() - from) as f64;
             return Rollout { poses, status: Status::LocalMinimum { x: m.x, y: m.y }, min_clearance, checks };
         }
     }
