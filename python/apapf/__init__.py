@@ -180,18 +180,33 @@ def list_vehicles() -> list[tuple[str, str]]:
     return list(_core.list_vehicles())
 
 
-def load_scenario(spec_or_path: str | os.PathLike[str] | Scenario) -> Scenario:
+def load_scenario(spec_or_path: str | os.PathLike[str] | Scenario, **map_options: Any) -> Scenario:
     """Loads a scenario.
 
     Args:
         spec_or_path: a built-in name with optional parameters (``"trap"``,
-            ``"paper-city:seed=7"``; see :func:`list_scenarios`), or the path of a
-            ``.toml`` / ``.json`` scenario file. A :class:`Scenario` is returned as is.
+            ``"paper-city:seed=7"``; see :func:`list_scenarios`), the path of a
+            ``.toml`` / ``.json`` scenario file, or a map: a MovingAI ``.map`` or a
+            ROS map ``.yaml`` (``docs/maps.md``). A :class:`Scenario` is returned as is.
+        **map_options: for maps only (see :func:`apapf.maps.map_scenario`):
+            ``resolution`` (MovingAI m/cell), ``scen`` + ``task`` (a ``.scen`` file and
+            0-based task number), ``start`` ``(x, y, theta)`` + ``goal`` ``(x, y)``
+            (required for ROS maps), ``vehicle`` (default ``paper-car`` for MovingAI,
+            ``small-robot`` for ROS), ``unknown`` (ROS: ``"blocked"`` default or ``"free"``).
+            The map is parsed once per process and reused for further tasks.
 
     Raises:
         InvalidInputError: unknown name, unreadable or invalid file; the message
             names the file, the field and the reason.
     """
+    from . import maps
+
+    if maps.is_map_path(spec_or_path):
+        return maps.map_scenario(spec_or_path, **map_options)
+    if map_options:
+        raise InvalidInputError(
+            f"{', '.join(sorted(map_options))}: only apply to map files (.map, .yaml), not to {spec_or_path!r}"
+        )
     if isinstance(spec_or_path, Scenario):
         return spec_or_path
     if isinstance(spec_or_path, os.PathLike):

@@ -33,7 +33,9 @@ use serde::Serialize;
 mod background;
 mod dynamic;
 mod experiments;
+mod maps;
 mod rrt;
+mod validity;
 
 create_exception!(
     apapf,
@@ -510,5 +512,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     background::register(m)?;
     rrt::register(m)?;
     experiments::register(m)?;
+    maps::register(m)?;
+    validity::register(m)?;
     Ok(())
 }
