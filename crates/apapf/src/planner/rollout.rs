@@ -172,3 +172,32 @@ pub fn rollout_after(
     let status = if goal.contains(&state.pose) { Status::Reached } else { Status::StepLimit };
     Rollout { poses, status, min_clearance, checks }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::builtin;
+
+    #[test]
+    fn continuing_after_a_prefix_of_a_rollout_drives_the_same_plan() {
+        let s = builtin::load("open").unwrap();
+        let w = Weights::naive_default(s.world.obstacles().len());
+        let cfg = RolloutConfig::default();
+        let full = rollout(&s, &w, None, &cfg);
+        assert!(full.status.is_success());
+        let k = full.poses.len() / 3;
+        // The steering angle at pose k, from the arc that led into it.
+        let (a, b) = (full.poses[k - 1], full.poses[k]);
+        let chord = b.position() - a.position();
+        let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
+        let steer = (s.vehicle.wheelbase * 2.0 * alpha.sin() / chord.length()).atan();
+        let cont = rollout_after(&s.world, &s, &full.poses[..=k], steer, &w, None, &cfg);
+        assert_eq!(cont.status, full.status);
+        assert_eq!(cont.poses.len(), full.poses.len());
+        assert_eq!(&cont.poses[..=k], &full.poses[..=k], "the prefix is kept as it is");
+        for (p, q) in cont.poses.iter().zip(&full.poses) {
+            assert!((p.position() - q.position()).length() < 1e-6, "{p:?} vs {q:?}");
+        }
+        assert_eq!(rollout_after(&s.world, &s, &[], 0.0, &w, None, &cfg).status, Status::InvalidStart);
+    }
+}
