@@ -70,10 +70,18 @@ def _require() -> None:
 # Vehicle.
 
 
+def _friction_steer_limit(p, speed: float) -> float:
+    """Largest steering angle whose lateral acceleration ``v^2 tan(delta) / L`` stays
+    inside the friction circle ``a_max`` at constant speed (the drivability checker
+    rejects sharper KS transitions), with a 5 % margin."""
+    return 0.95 * math.atan((p.a + p.b) * p.longitudinal.a_max / max(speed, 1e-9) ** 2)
+
+
 def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
     """The ego vehicle as an apapf vehicle dict: CommonRoad vehicle type 2 (BMW 320i)
     from commonroad-vehicle-models. Wheelbase is ``a + b``; the rear axle sits ``b``
-    behind the centre, so the rear overhang is ``l / 2 - b``."""
+    behind the centre, so the rear overhang is ``l / 2 - b``; the steering limit is the
+    smaller of the mechanical one and the friction-circle one at ``speed``."""
     from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
 
     p = parameters_vehicle2()
@@ -83,7 +91,7 @@ def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
         "width": float(p.w),
         "wheelbase": float(p.a + p.b),
         "rear_overhang": float(p.l / 2 - p.b),
-        "max_steer": float(min(p.steering.max, -p.steering.min)),
+        "max_steer": float(min(p.steering.max, -p.steering.min, _friction_steer_limit(p, speed))),
         "max_steer_rate": float(min(p.steering.v_max, -p.steering.v_min)),
         "speed": float(speed),
         "dt": float(dt),
@@ -496,8 +504,8 @@ def to_trajectory(result: PlanResult | np.ndarray, dt: float, *, initial_time_st
 
     Each state has the vehicle-centre ``position`` (rear axle + ``b`` along the
     heading), ``orientation``, ``velocity`` (step length / dt), ``steering_angle``
-    ``atan(wheelbase * curvature)`` of the step that leaves it (the last state repeats
-    the previous one) and ``time_step`` from ``initial_time_step`` on.
+    ``atan(wheelbase * curvature)`` with the mean curvature of the steps before and after
+    it and ``time_step`` from ``initial_time_step`` on.
 
     Args:
         result: a :class:`PlanResult` or an ``(N, 4)`` ``[x, y, theta, t]`` array.
@@ -518,8 +526,10 @@ def to_trajectory(result: PlanResult | np.ndarray, dt: float, *, initial_time_st
     turn = np.diff(xyz[:, 2])
     # Curvature of each step's arc; a zero-length step keeps the previous steering.
     kappa = np.divide(turn, step, out=np.zeros_like(turn), where=step > 1e-9)
-    steer = np.arctan(v["wheelbase"] * kappa)
-    steer = np.append(steer, steer[-1])
+    # Steering at a state: mean curvature of the steps on either side, as the planner
+    # turns the wheel at a bounded rate (the KS model then ramps it linearly between states).
+    kappa_at = np.concatenate([[kappa[0]], (kappa[:-1] + kappa[1:]) / 2, [kappa[-1]]])
+    steer = np.arctan(v["wheelbase"] * kappa_at)
     speed = np.append(step / dt, step[-1] / dt)
     states = []
     for k, (x, y, th) in enumerate(xyz):
