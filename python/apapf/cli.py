@@ -106,6 +106,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--goal", type=_goal, help="goal position x,y (m)")
     pl.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     pl.add_argument("--no-png", action="store_true", help="skip plan.png")
+    pl.add_argument("--export", type=_export_formats, metavar="csv,path",
+                    help="also write DIR/plan.csv (x,y,theta,t) and/or DIR/path.json (nav_msgs/Path shape)")
+    pl.add_argument("--frame", default="map", help="frame_id of path.json (default map)")
+    _add_map_options(pl)
 
     d = sub.add_parser("demo", help="naive APF vs RRT vs APA-APF on paper-city; figures, summary.md, index.html")
     d.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
@@ -126,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "JSON ([[x, y], ...]) of points")
     f.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the --prior rrt path (default 0)")
     f.add_argument("--out", required=True, metavar="DIR")
+    _add_map_options(f)
+
+    _add_batch_parser(sub)
 
     from apapf import experiments
 
@@ -135,7 +142,23 @@ def build_parser() -> argparse.ArgumentParser:
         e = ex_sub.add_parser(module.NAME, help=module.HELP)
         module.add_arguments(e)
         e.set_defaults(experiment_run=module.run)
+
+    # Peer benchmarks (apapf.peers; OMPL is imported only when an OMPL planner runs).
+    from apapf.peers import bench as peers_bench
+
+    bn = sub.add_parser("bench", help="benchmarks against peer planners (OMPL)")
+    bn_sub = bn.add_subparsers(dest="bench", metavar="NAME", parser_class=_Parser)
+    bp = bn_sub.add_parser(peers_bench.NAME, help=peers_bench.HELP)
+    peers_bench.add_arguments(bp)
+    bp.set_defaults(bench_run=peers_bench.run)
     return p
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    run = getattr(args, "bench_run", None)
+    if run is None:
+        raise UsageError("bench: name a benchmark (see `apapf bench --help`)")
+    return run(args)
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
@@ -146,6 +169,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def _scenario(args: argparse.Namespace) -> apapf.Scenario:
+    from . import maps
+
+    if maps.is_map_path(args.scenario):
+        return _map_scenario(args)
+    _reject_map_options(args)
     scn = apapf.load_scenario(args.scenario)
     if getattr(args, "vehicle", None):
         scn = scn.with_vehicle(args.vehicle)
@@ -197,6 +225,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     write_text_atomic(out / "plan.json", plan_json_text(doc))
     if result.history is not None:
         write_text_atomic(out / "progress.csv", progress_csv_text(result.history))
+    if args.export:
+        from .export import write_exports
+
+        write_exports(result, out, args.export, frame=args.frame)
     if not args.no_png:
         from . import plotting
 
@@ -369,7 +401,107 @@ COMMANDS = {
     "field": cmd_field,
     "demo": cmd_demo,
     "experiment": cmd_experiment,
+    "bench": cmd_bench,
 }
+
+
+# --- Real maps (MovingAI, ROS map_server), export and batch runs (issue 6) ---
+
+def _export_formats(text: str) -> list[str]:
+    from .export import parse_formats
+
+    try:
+        return parse_formats(text)
+    except apapf.InvalidInputError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("export: ")) from None
+
+
+def _positive_metres(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres per cell, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of metres per cell, got {text!r}")
+    return v
+
+
+def _add_map_options(p: argparse.ArgumentParser) -> None:
+    from .maps import DEFAULT_RESOLUTION
+
+    g = p.add_argument_group("maps (SCENARIO is a MovingAI .map or a ROS map .yaml; see docs/maps.md)")
+    g.add_argument("--resolution", type=_positive_metres, metavar="M",
+                   help=f"MovingAI metres per cell (default {DEFAULT_RESOLUTION:g})")
+    g.add_argument("--scen", metavar="FILE", help="MovingAI .scen file of the task (with --task)")
+    g.add_argument("--task", type=_nonneg_int, metavar="K", help="task number in --scen, 0-based in file order")
+    g.add_argument("--unknown", choices=("blocked", "free"),
+                   help="ROS maps: unknown cells are blocked (default) or free")
+
+
+_MAP_OPTIONS = ("resolution", "scen", "task", "unknown")
+
+
+def _reject_map_options(args: argparse.Namespace) -> None:
+    given = [f"--{k}" for k in _MAP_OPTIONS if getattr(args, k, None) is not None]
+    if given:
+        raise UsageError(f"{', '.join(given)}: only for map scenarios (.map, .yaml), not {args.scenario!r}")
+
+
+def _map_scenario(args: argparse.Namespace) -> apapf.Scenario:
+    """The scenario of a map SCENARIO: a .scen task, or --start/--goal; the vehicle
+    goes in before the task is built (the start heading depends on it)."""
+    return apapf.load_scenario(
+        args.scenario, resolution=args.resolution, scen=args.scen, task=args.task, start=args.start,
+        goal=args.goal, vehicle=args.vehicle, unknown=args.unknown,
+    )
+
+
+def _add_batch_parser(sub) -> None:
+    b = sub.add_parser("batch", help="plan every task of a MovingAI .scen bucket range; results.csv + summary")
+    b.add_argument("map", metavar="MAP", help="MovingAI .map file")
+    b.add_argument("--scen", required=True, metavar="FILE", help="MovingAI .scen file")
+    b.add_argument("--buckets", metavar="A-B", help="inclusive bucket range (default: all)")
+    b.add_argument("--limit", type=_positive_int, metavar="N", help="at most N tasks (the first N in file order)")
+    b.add_argument("--planner", default="apa-apf", help="planner name (default apa-apf)")
+    b.add_argument("--time", type=_positive_float, default=1.0, help="time budget per task in seconds (default 1)")
+    b.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of every task (default 0)")
+    b.add_argument("--resolution", type=_positive_metres, metavar="M", help="metres per cell (default 2)")
+    b.add_argument("--vehicle", help="vehicle preset (default paper-car)")
+    b.add_argument("--jobs", type=_positive_int, default=1, help="worker processes (default 1)")
+    b.add_argument("--executor", choices=("local",), default="local",
+                   help="where tasks run: local worker processes (the only choice for now)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder for results.csv")
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    from . import batch, maps
+
+    if maps.map_kind(args.map) != "movingai":
+        raise UsageError(f"batch: MAP must be a MovingAI .map file, got {args.map!r}")
+    if args.planner not in {name for name, _ in apapf.list_planners()}:
+        raise UsageError(f"--planner: unknown planner {args.planner!r} (see `apapf planners`)")
+    if args.vehicle is not None:
+        apapf._core.vehicle_preset(args.vehicle)  # an unknown name fails here, not in every task
+    buckets = maps.parse_buckets(args.buckets) if args.buckets else None
+    tasks = batch.select_tasks(maps.load_scen(args.scen), buckets, args.limit)
+    if not tasks:
+        raise UsageError(f"--buckets {args.buckets}: no task of {args.scen} is in that range")
+    out = _out_dir(args.out)
+    on_done, close = batch.progress_callback(len(tasks), f"{Path(args.map).stem} {args.planner}")
+    try:
+        rows = batch.run_batch(
+            args.map, tasks, planner=args.planner, time=args.time, seed=args.seed, resolution=args.resolution,
+            vehicle=args.vehicle, jobs=args.jobs, executor=args.executor, on_done=on_done,
+        )
+    finally:
+        close()
+    path = batch.write_results(rows, out)
+    print(batch.summary_table(rows))
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+COMMANDS["batch"] = cmd_batch
 
 
 def _one_line(message: object) -> str:

@@ -1,0 +1,117 @@
+"""Plan export for other tools: CSV (``x,y,theta,t``) and a JSON document shaped
+like ROS ``nav_msgs/Path`` (issue 6, item 5).
+
+``nav_msgs/Path`` is ``{header, poses: [geometry_msgs/PoseStamped]}``; each pose has
+a ``position`` (z = 0) and an ``orientation`` quaternion for the yaw ``theta``
+(rotation about z: ``(0, 0, sin(theta/2), cos(theta/2))``). Stamps follow ROS 2
+(``{"sec", "nanosec"}``): the path's stamp is ``stamp`` (seconds, default 0) and
+pose ``i`` is stamped ``stamp + t_i``, the plan's own time.
+
+Example:
+    >>> import numpy as np
+    >>> poses = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.5, np.pi / 2, 0.2]])
+    >>> print(plan_csv(poses), end="")
+    x,y,theta,t
+    0.0,0.0,0.0,0.0
+    1.0,0.5,1.5707963267948966,0.2
+    >>> doc = nav_path_dict(poses)
+    >>> doc["header"]["frame_id"], round(doc["poses"][1]["pose"]["orientation"]["w"], 6)
+    ('map', 0.707107)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._atomic import write_text_atomic
+from ._core import InvalidInputError
+
+#: Formats accepted by ``apapf plan --export`` and :func:`write_exports`, with their file names.
+EXPORT_FILES = {"csv": "plan.csv", "path": "path.json"}
+
+
+def _poses(result: Any) -> np.ndarray:
+    """The ``(N, 4)`` ``[x, y, theta, t]`` rows of a PlanResult or an array."""
+    poses = getattr(result, "poses", result)
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] not in (3, 4):
+        raise InvalidInputError(f"poses: expected shape (N, 3) or (N, 4), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError("poses: every value must be finite")
+    if arr.shape[1] == 3:
+        arr = np.column_stack([arr, np.zeros(len(arr))])
+    return arr
+
+
+def plan_csv(result: Any) -> str:
+    """CSV text ``x,y,theta,t`` (m, m, rad, s), one row per pose, full precision."""
+    lines = ["x,y,theta,t"]
+    lines += [",".join(repr(float(v)) for v in row) for row in _poses(result)]
+    return "\n".join(lines) + "\n"
+
+
+def yaw_quaternion(theta: float) -> dict[str, float]:
+    """Quaternion ``{x, y, z, w}`` of a rotation by ``theta`` about z."""
+    half = 0.5 * float(theta)
+    return {"x": 0.0, "y": 0.0, "z": math.sin(half), "w": math.cos(half)}
+
+
+def _stamp(seconds: float) -> dict[str, int]:
+    sec = math.floor(seconds)
+    nanosec = int(round((seconds - sec) * 1e9))
+    if nanosec >= 1_000_000_000:  # rounding carried into the next second
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return {"sec": int(sec), "nanosec": nanosec}
+
+
+def nav_path_dict(result: Any, frame: str = "map", stamp: float = 0.0) -> dict[str, Any]:
+    """The plan as a ``nav_msgs/Path``-shaped dict (see the module docs)."""
+    if not isinstance(frame, str) or not frame:
+        raise InvalidInputError(f"frame: must be a non-empty string, got {frame!r}")
+    stamp = float(stamp)
+    if not math.isfinite(stamp) or stamp < 0:
+        raise InvalidInputError(f"stamp: must be a non-negative number of seconds, got {stamp!r}")
+    poses = []
+    for x, y, theta, t in _poses(result):
+        poses.append({
+            "header": {"frame_id": frame, "stamp": _stamp(stamp + t)},
+            "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": yaw_quaternion(theta)},
+        })
+    return {"header": {"frame_id": frame, "stamp": _stamp(stamp)}, "poses": poses}
+
+
+def nav_path_json(result: Any, frame: str = "map", stamp: float = 0.0) -> str:
+    """The plan as ``nav_msgs/Path``-shaped JSON text (see :func:`nav_path_dict`)."""
+    return json.dumps(nav_path_dict(result, frame, stamp), indent=1, allow_nan=False) + "\n"
+
+
+def parse_formats(text: str) -> list[str]:
+    """``"csv,path"`` -> ``["csv", "path"]``; unknown names are an error."""
+    names = [n.strip() for n in str(text).split(",") if n.strip()]
+    bad = [n for n in names if n not in EXPORT_FILES]
+    if not names or bad:
+        raise InvalidInputError(
+            f"export: expected a comma-separated list of {', '.join(EXPORT_FILES)}, got {text!r}"
+        )
+    return list(dict.fromkeys(names))
+
+
+def write_exports(result: Any, out: str | os.PathLike[str], formats: list[str], frame: str = "map") -> list[Path]:
+    """Writes each format's file (:data:`EXPORT_FILES`) into ``out``, each whole or not
+    at all; returns the paths written."""
+    out = Path(out)
+    texts = {"csv": lambda: plan_csv(result), "path": lambda: nav_path_json(result, frame)}
+    written = []
+    for name in formats:
+        if name not in texts:
+            raise InvalidInputError(f"export: unknown format {name!r} (expected one of {', '.join(EXPORT_FILES)})")
+        path = out / EXPORT_FILES[name]
+        write_text_atomic(path, texts[name]())
+        written.append(path)
+    return written
