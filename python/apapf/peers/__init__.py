@@ -1,0 +1,3 @@
+"""Peer planners side by side with ours: OMPL 2.x through :mod:`apapf.peers.ompl_adapter`
+(same footprint validity check, same budget, same evaluator) and the ``apapf bench peers``
+benchmark in :mod:`apapf.peers.bench`. Importing this package does not import OMPL."""
