@@ -37,9 +37,10 @@ from ._atomic import write_text_atomic
 
 __all__ = ["DEFAULT_MAX_SPEED", "check", "load", "to_trajectory", "vehicle_parameters", "write_solution"]
 
-#: Upper clip of the planning speed (m/s): CommonRoad's highway speeds (20-30 m/s)
-#: give steps of 2-3 m at dt 0.1 s, coarse for a potential-field planner on 3.5 m lanes.
-DEFAULT_MAX_SPEED = 10.0
+#: Upper clip of the planning speed (m/s). Keeping the scenario's own speed matters:
+#: traffic in the dynamic obstacles moves at it, and the drivability checker wants the
+#: trajectory to start at the initial state's velocity (within 2 m/s).
+DEFAULT_MAX_SPEED = 30.0
 #: Lower clip of the planning speed (m/s): apapf plans at a constant positive speed.
 MIN_SPEED = 1.0
 #: Margin (m) around the lanelets' bounding box that makes the world bounds.
@@ -294,6 +295,7 @@ def load(
     *,
     max_speed: float = DEFAULT_MAX_SPEED,
     margin: float = DEFAULT_MARGIN,
+    offroad: bool = True,
 ) -> tuple[Scenario, dict[str, Any]]:
     """Loads a CommonRoad XML scenario as an apapf scenario.
 
@@ -303,6 +305,9 @@ def load(
         max_speed: the planning speed is the initial velocity clipped to
             ``[MIN_SPEED, max_speed]`` m/s (apapf drives at a constant speed).
         margin: metres added around the lanelets' bounding box for the world bounds.
+        offroad: make everything off the lanelets an obstacle (default). ``False``
+            keeps only the scenario's obstacles, for maps such as ZAM_Loading_Bay whose
+            parking bays are not lanelets but bounded by ROAD_BOUNDARY obstacles.
 
     Returns:
         ``(scenario, info)``; ``info`` holds ``path, dt, planning_problem_id,
@@ -324,7 +329,7 @@ def load(
     path = Path(path)
     scenario, problems = _read(path)
     try:
-        doc, info = _convert(scenario, problems, planning_problem, max_speed, margin)
+        doc, info = _convert(scenario, problems, planning_problem, max_speed, margin, offroad)
     except InvalidInputError:
         raise
     except (ValueError, KeyError, AttributeError, TypeError) as e:
@@ -335,7 +340,7 @@ def load(
     return scn, info
 
 
-def _convert(scenario, problems, planning_problem, max_speed, margin):
+def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     from shapely.geometry import box
 
     pp_ids = sorted(problems.planning_problem_dict)
@@ -360,10 +365,10 @@ def _convert(scenario, problems, planning_problem, max_speed, margin):
     road = _drivable_area(scenario)
     minx, miny, maxx, maxy = road.bounds
     bounds = {"min": [minx - margin, miny - margin], "max": [maxx + margin, maxy + margin]}
-    offroad = box(minx - margin, miny - margin, maxx + margin, maxy + margin).difference(road)
+    offroad_area = box(minx - margin, miny - margin, maxx + margin, maxy + margin).difference(road)
     obstacles: list[dict[str, Any]] = []
     ids: dict[int, Any] = {}
-    road_parts = _polygon_parts(offroad)
+    road_parts = _polygon_parts(offroad_area) if offroad else []
     if road_parts:
         obstacles.append({"id": 1, "type": "compound", "parts": road_parts} if len(road_parts) > 1 else {"id": 1, **road_parts[0]})
         ids[1] = "road"
@@ -379,6 +384,15 @@ def _convert(scenario, problems, planning_problem, max_speed, margin):
         ids[d["id"]] = d["commonroad_id"]
 
     goal, goal_source = _goal(scenario, problem, centre0, speed, dt, b)
+    if offroad:
+        from shapely.geometry import Point
+
+        for what, (x, y) in (("start", centre0), ("goal", _goal_centre(goal, b))):
+            if not road.contains(Point(x, y)):
+                raise ValueError(
+                    f"the {what} ({x:.2f}, {y:.2f}) is off the lanelets, inside the off-road obstacle; "
+                    "load with offroad=False to plan among the scenario's obstacles only"
+                )
     doc = {
         "name": str(scenario.scenario_id),
         "bounds": bounds,
@@ -407,6 +421,14 @@ def _convert(scenario, problems, planning_problem, max_speed, margin):
         "document": doc,
     }
     return doc, info
+
+
+def _goal_centre(goal: dict[str, Any], b: float) -> tuple[float, float]:
+    """The vehicle centre at the goal (the goal point is the rear axle)."""
+    th = goal.get("heading")
+    if th is None:
+        return goal["x"], goal["y"]
+    return goal["x"] + b * math.cos(th), goal["y"] + b * math.sin(th)
 
 
 def _dynamic(scenario, dt: float, first_id: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
