@@ -13,11 +13,13 @@
 //! ```
 
 mod connectivity;
+mod drive;
 mod open;
 mod paper_city;
 mod trap;
 
 pub use connectivity::{free_space_connected, FreeSpaceRaster, MAX_RASTER_CELLS};
+pub use drive::{city_drive, list_scripted, street_drive, DriveScript};
 pub use open::{open, OPEN_SIZE};
 pub use paper_city::{
     paper_city, CITY_COVERAGE, CITY_GOAL_TOLERANCE, CITY_SIZE, MAX_STREET_WIDTH, MIN_STREET_WIDTH,
@@ -115,6 +117,10 @@ fn parse_spec(spec: &str) -> Result<(&str, Vec<(&str, &str)>)> {
 /// `Error::Invalid` with field `scenario` for an unknown name, an unknown or
 /// repeated parameter, or a bad value (the message lists what is known).
 pub fn load(spec: &str) -> Result<Scenario> {
+    // The scripted driving scenarios (`list_scripted`) load here too, without their script.
+    if let Some(script) = load_script(spec)? {
+        return Ok(script.scenario);
+    }
     let (name, params) = parse_spec(spec)?;
     let builtin = BUILTINS.iter().find(|b| b.name == name).ok_or_else(|| {
         Error::argument(
@@ -157,6 +163,34 @@ pub fn load(spec: &str) -> Result<Scenario> {
             "built-in '{name}' is listed but has no constructor"
         ))),
     }
+}
+
+/// Loads a scripted driving scenario (`street-drive`, `city-drive[:seed=N]`, see
+/// [`list_scripted`]) with its events and hidden obstacles; `None` for any other
+/// spec. They are kept out of [`list`] and [`is_builtin`] (whose answers other code
+/// and tests pin), but [`load`] loads their scenarios.
+///
+/// # Errors
+/// As [`load`].
+pub fn load_script(spec: &str) -> Result<Option<DriveScript>> {
+    let (name, params) = parse_spec(spec)?;
+    if name == "street-drive" || name == "city-drive" {
+        let known: &[&str] = if name == "city-drive" { &["seed"] } else { &[] };
+        if let Some((k, _)) = params.iter().find(|(k, _)| !known.contains(k)) {
+            return Err(Error::argument("scenario", format!("unknown parameter '{k}' for built-in scenario '{name}'")));
+        }
+        return load_drive(spec).map(Some);
+    }
+    Ok(None)
+}
+
+fn load_drive(spec: &str) -> Result<DriveScript> {
+    let (name, params) = parse_spec(spec)?;
+    let seed = match params.iter().find(|(k, _)| *k == "seed") {
+        Some((_, v)) => v.parse::<u64>().map_err(|_| Error::argument("scenario", format!("seed must be a non-negative integer, got '{v}'")))?,
+        None => 1,
+    };
+    if name == "street-drive" { street_drive() } else { city_drive(seed) }
 }
 
 #[cfg(test)]

@@ -1,0 +1,266 @@
+//! The simulation loop (see the module docs of [`crate::sim`]).
+
+use super::{
+    AppliedEvent, HiddenObstacle, PlanningBudget, SimConfig, SimLog, SimPlan, SimReplan, SimSettings, SimStatus,
+};
+use crate::error::{Error, Result};
+use crate::geometry::{Pose, Vec2};
+use crate::io::Event;
+use crate::planner::apa_apf::{ApaApf, ReplanRecord};
+use crate::planner::{Planner, Termination};
+use crate::scenario::Scenario;
+use crate::world::{MoveTarget, Obstacle, World, WorldUpdate};
+use std::collections::BTreeMap;
+
+/// Tolerance when comparing event times with the simulation clock (s).
+const TIME_EPS: f64 = 1e-9;
+
+/// Drives the scenario's vehicle from its start to its goal in closed loop with
+/// APA-APF (see the module docs for the cycle).
+///
+/// # Arguments
+/// * `scenario` - the prior map (what the planner knows at the start), vehicle and task.
+/// * `events` - scripted world changes, in time order (as loaded from a scenario file).
+/// * `hidden` - obstacles of the true world that are not on the prior map; the
+///   sensor reveals them.
+/// * `seed` - the planner's seed; with [`PlanningBudget::Generations`] one seed gives
+///   one log (timing aside, see [`SimConfig::record_timing`]).
+///
+/// # Errors
+/// A bad configuration, a hidden obstacle whose id is already used (or that overlaps
+/// the start pose), or events out of time order.
+///
+/// # Example
+/// ```no_run
+/// use apapf::sim::{simulate, SimConfig};
+/// let s = apapf::scenario::builtin::load("street-drive")?;
+/// let log = simulate(&s, &[], &[], &SimConfig::default(), 0)?;
+/// println!("{}: {} after {:.1} s", log.scenario, log.status.as_str(), log.time_s);
+/// # Ok::<(), apapf::Error>(())
+/// ```
+pub fn simulate(scenario: &Scenario, events: &[Event], hidden: &[Obstacle], config: &SimConfig, seed: u64) -> Result<SimLog> {
+    config.validate()?;
+    scenario.validate()?;
+    if events.windows(2).any(|w| w[1].time < w[0].time) || events.iter().any(|e| !(e.time.is_finite() && e.time >= 0.0)) {
+        return Err(Error::argument("events", "event times must be finite, >= 0 and in increasing order"));
+    }
+    let vehicle = &scenario.vehicle;
+    let fp = vehicle.footprint();
+    let mut truth = scenario.world.clone();
+    for (i, o) in hidden.iter().enumerate() {
+        truth.add(o.clone()).map_err(|e| e.in_field(&format!("hidden[{i}]")))?;
+    }
+    if truth.collides(&fp, &scenario.task.start) {
+        return Err(Error::argument("hidden", "a hidden obstacle overlaps the vehicle at the start"));
+    }
+    let steps_per_cycle = ((config.cycle_s / vehicle.dt).round() as usize).max(1);
+    let cycle = steps_per_cycle as f64 * vehicle.dt;
+    let mut planner = ApaApf::new(scenario, seed, config.planner.clone())?;
+
+    let mut log = SimLog {
+        scenario: scenario.name.clone(),
+        seed,
+        settings: SimSettings {
+            cycle_s: cycle,
+            budget: config.budget,
+            sensor: config.sensor,
+            max_time_s: config.max_time_s,
+            stuck_cycles: config.stuck_cycles,
+            population: config.planner.ga.population,
+        },
+        vehicle: vehicle.clone(),
+        status: SimStatus::Timeout,
+        reason: String::new(),
+        time_s: 0.0,
+        cycles: 0,
+        distance_m: 0.0,
+        stopped_cycles: 0,
+        trajectory: vec![row(0.0, &scenario.task.start)],
+        events: Vec::new(),
+        replans: Vec::new(),
+        plans: Vec::new(),
+        hidden: hidden.iter().map(|o| HiddenObstacle { obstacle: o.clone(), revealed_at: None }).collect(),
+        final_obstacles: Vec::new(),
+        planner_progress: BTreeMap::new(),
+    };
+    let timing = config.record_timing;
+    let note = |log: &mut SimLog, time: f64, cause: String, r: &ReplanRecord| {
+        log.replans.push(SimReplan {
+            time,
+            cause,
+            latency_ms: timing.then_some(r.latency_s * 1e3),
+            valid: r.valid,
+            method: r.method.to_string(),
+            invalidated: r.invalidated,
+        });
+    };
+
+    let mut t = 0.0;
+    let mut pose = scenario.task.start;
+    let mut next_event = 0;
+    let mut still = 0usize;
+    let budget = match config.budget {
+        PlanningBudget::Generations(n) => Termination::Iterations(n),
+        PlanningBudget::WallClock(s) => Termination::time_secs(s),
+    };
+    let (status, reason) = 'run: loop {
+        // 1. Scripted events (true world first; the planner when it may know).
+        while next_event < events.len() && events[next_event].time <= t + TIME_EPS {
+            let e = &events[next_event];
+            next_event += 1;
+            let id = e.obstacle_id();
+            let known = matches!(e.action, WorldUpdate::Add(_)) || planner.world().index_of(id).is_some();
+            let mut applied = AppliedEvent {
+                time: t,
+                scheduled: e.time,
+                action: action_name(&e.action).into(),
+                id: id.0,
+                obstacle: None,
+                known_to_planner: false,
+                error: None,
+            };
+            // A move to a point becomes the moved shape, so the planner gets exactly
+            // the true world's obstacle.
+            let resolved = resolve(&truth, &e.action);
+            match resolved.and_then(|u| u.apply(&mut truth).map(|_| u)) {
+                Err(err) => applied.error = Some(err.to_string()),
+                Ok(update) => {
+                    applied.obstacle = truth.index_of(id).map(|i| truth.obstacles()[i].clone());
+                    if known {
+                        applied.known_to_planner = true;
+                        let r = planner.apply_update(&update)?;
+                        note(&mut log, t, format!("event {}", update.describe()), &r);
+                    }
+                }
+            }
+            log.events.push(applied);
+        }
+        // 2. Sensing: true-world obstacles the planner does not know yet.
+        let unseen: Vec<Obstacle> =
+            truth.obstacles().iter().filter(|o| planner.world().index_of(o.id).is_none()).cloned().collect();
+        for o in unseen {
+            if config.sensor.sees(vehicle, &pose, &o.shape) {
+                let update = WorldUpdate::Add(o.clone());
+                let r = planner.apply_update(&update)?;
+                note(&mut log, t, format!("sensor {}", update.describe()), &r);
+                if let Some(h) = log.hidden.iter_mut().find(|h| h.obstacle.id == o.id && h.revealed_at.is_none()) {
+                    h.revealed_at = Some(t);
+                }
+            }
+        }
+        // 3. Ends.
+        if truth.collides(&fp, &pose) {
+            break 'run (SimStatus::Collision, format!("an obstacle appeared on the vehicle at ({:.2}, {:.2}) at t = {t:.2} s", pose.x, pose.y));
+        }
+        if scenario.task.goal.contains(&pose) {
+            break 'run (SimStatus::Reached, format!("goal reached at t = {t:.2} s"));
+        }
+        if t >= config.max_time_s - TIME_EPS {
+            break 'run (SimStatus::Timeout, format!("time limit {} s reached {:.1} m from the goal", config.max_time_s, (pose.position() - scenario.task.goal.position()).length()));
+        }
+        // 4. Plan for the cycle budget.
+        let planned = planner.solve(&budget);
+        log.cycles += 1;
+        let plan = planner.best();
+        if let Some(p) = &plan {
+            if (log.cycles - 1) % config.plan_every_cycles == 0 {
+                log.plans.push(SimPlan { time: t, points: thin(&p.positions(), config.plan_point_spacing_m) });
+            }
+        }
+        // 5. Drive one cycle along the plan.
+        let mut driven = 0usize;
+        let mut blocked: Option<String> = None;
+        match &plan {
+            None => blocked = Some(format!("no valid plan (planner status: {})", planned.as_str())),
+            Some(p) => {
+                for next in p.poses.iter().skip(1).take(steps_per_cycle) {
+                    if planner.world().collides(&fp, next) {
+                        blocked = Some(format!("the next pose ({:.2}, {:.2}) would touch a known obstacle", next.x, next.y));
+                        break;
+                    }
+                    if truth.collides(&fp, next) {
+                        pose = *next;
+                        t += vehicle.dt;
+                        log.trajectory.push(row(t, &pose));
+                        break 'run (SimStatus::Collision, format!("hit an obstacle the planner did not know at ({:.2}, {:.2}), t = {t:.2} s", next.x, next.y));
+                    }
+                    log.distance_m += (next.position() - pose.position()).length();
+                    pose = *next;
+                    t += vehicle.dt;
+                    driven += 1;
+                    log.trajectory.push(row(t, &pose));
+                    if scenario.task.goal.contains(&pose) {
+                        break;
+                    }
+                }
+            }
+        }
+        if driven == 0 {
+            // Standing still for the cycle.
+            t += cycle;
+            log.trajectory.push(row(t, &pose));
+            log.stopped_cycles += 1;
+            still += 1;
+            let why = blocked.unwrap_or_else(|| "the plan ends here".into());
+            if still >= config.stuck_cycles {
+                break 'run (
+                    SimStatus::Stopped,
+                    format!("stopped at ({:.2}, {:.2}) for {still} cycles: {why}", pose.x, pose.y),
+                );
+            }
+        } else {
+            still = 0;
+        }
+        // 6. Re-root the planner at the vehicle.
+        if driven > 0 && !scenario.task.goal.contains(&pose) {
+            let r = planner.set_start(pose)?;
+            if r.method != "still valid" {
+                note(&mut log, t, r.cause.clone(), &r);
+            }
+        }
+    };
+    log.status = status;
+    log.reason = reason;
+    log.time_s = t;
+    log.final_obstacles = truth.obstacles().to_vec();
+    log.planner_progress = planner.progress().into_iter().filter(|(k, v)| !k.contains("time") && v.is_finite()).collect();
+    Ok(log)
+}
+
+fn row(t: f64, p: &Pose) -> [f64; 4] {
+    [t, p.x, p.y, p.theta]
+}
+
+fn action_name(u: &WorldUpdate) -> &'static str {
+    match u {
+        WorldUpdate::Add(_) => "add",
+        WorldUpdate::Move { .. } => "move",
+        WorldUpdate::Remove { .. } => "remove",
+    }
+}
+
+/// `update` with a move to a point turned into the moved shape in `world`.
+fn resolve(world: &World, update: &WorldUpdate) -> Result<WorldUpdate> {
+    match update {
+        WorldUpdate::Move { id, target: MoveTarget::To(p) } => {
+            let i = world.index_of(*id).ok_or_else(|| Error::argument("id", format!("no obstacle with id {id} to move")))?;
+            let s = &world.obstacles()[i].shape;
+            Ok(WorldUpdate::Move { id: *id, target: MoveTarget::Shape(s.translated(*p - s.center())) })
+        }
+        other => Ok(other.clone()),
+    }
+}
+
+/// Points of `points` at least `spacing` apart (first and last kept).
+fn thin(points: &[Vec2], spacing: f64) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    let mut last: Option<Vec2> = None;
+    for (i, p) in points.iter().enumerate() {
+        let keep = i + 1 == points.len() || last.is_none_or(|l| (*p - l).length() >= spacing);
+        if keep {
+            out.push([p.x, p.y]);
+            last = Some(*p);
+        }
+    }
+    out
+}
