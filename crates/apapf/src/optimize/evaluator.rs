@@ -7,7 +7,7 @@
 //! 45 degrees off the chord is treated as a kink, i.e. a straight chord), and points
 //! are taken every `spacing` metres along it.
 
-use crate::geometry::{angle_diff, Pose, Vec2};
+use crate::geometry::{angle_diff, wrap_angle, Pose, Vec2};
 use crate::scenario::Scenario;
 use crate::vehicle::drive_arc;
 use crate::world::World;
@@ -58,6 +58,10 @@ pub struct Metrics {
     pub collision_free: bool,
     /// Whether the last pose is inside the goal region.
     pub reaches_goal: bool,
+    /// Direction changes (forward <-> reverse) along the plan; curvature and
+    /// smoothness are measured within each direction, not across a cusp.
+    #[serde(default)]
+    pub cusps: usize,
 }
 
 impl Metrics {
@@ -87,16 +91,25 @@ pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
         }
         let heading = chord.y.atan2(chord.x);
         let alpha = angle_diff(heading, a.theta);
+        // A chord pointing backwards (more than 135 degrees off the heading) is the
+        // vehicle reversing (Reeds-Shepp plans): the arc is fitted in the reversed
+        // frame and the samples keep the vehicle's heading.
+        let reversing = alpha.abs() > 3.0 * std::f64::consts::FRAC_PI_4;
+        let frame = if reversing { Pose::new(a.x, a.y, wrap_angle(a.theta + std::f64::consts::PI)) } else { a };
+        let alpha = angle_diff(heading, frame.theta);
         let (start, kappa, len) = if alpha.abs() < 1e-9 {
-            (a, 0.0, c)
+            (frame, 0.0, c)
         } else if alpha.abs() > std::f64::consts::FRAC_PI_4 {
             (Pose::new(a.x, a.y, heading), 0.0, c)
         } else {
-            (a, 2.0 * alpha.sin() / c, c * alpha / alpha.sin())
+            (frame, 2.0 * alpha.sin() / c, c * alpha / alpha.sin())
         };
         let mut u = (spacing - carry).max(0.0);
         while u < len - 1e-9 {
-            let p = drive_arc(&start, kappa, u);
+            let mut p = drive_arc(&start, kappa, u);
+            if reversing && start == frame {
+                p.theta = wrap_angle(p.theta + std::f64::consts::PI);
+            }
             // A sample a rounding error away from the previous one would make a
             // near-degenerate triple and a false curvature spike.
             if (p.position() - out.last().expect("non-empty").position()).length() > 1e-6 {
@@ -195,6 +208,8 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
     let mut smoothness = 0.0;
     let mut max_k: f64 = 0.0;
     let mut sum_k2 = 0.0;
+    let mut cusps = 0usize;
+    let mut curvature_triples = 0usize;
     for t in rs.windows(3) {
         let (a, b, c) = (t[0].position(), t[1].position(), t[2].position());
         let la = (b - a).length();
@@ -202,6 +217,12 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
         if la < 1e-9 || lb < 1e-9 {
             continue;
         }
+        if (b - a).dot(c - b) < 0.0 {
+            // The motion reverses here (a cusp): no curvature to measure across it.
+            cusps += 1;
+            continue;
+        }
+        curvature_triples += 1;
         // OMPL PathGeometric::smoothness: angle at b between (a - b) and (c - b).
         let cos = ((a - b).dot(c - b) / (la * lb)).clamp(-1.0, 1.0);
         let angle = cos.acos();
@@ -215,7 +236,7 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
     let drivable = max_k <= kmax * 1.01 + 1e-9;
     let start = scenario.task.start.position();
     let reference = (scenario.task.goal.position() - start).length().max(1.0);
-    let mean_k2 = if rs.len() >= 3 { sum_k2 / (rs.len() - 2) as f64 } else { 0.0 };
+    let mean_k2 = if curvature_triples > 0 { sum_k2 / curvature_triples as f64 } else { 0.0 };
     let objectives = [length / reference, safety / n, mean_k2 / (kmax * kmax)];
     let w = config.cost_weights;
     let cost = w[0] * objectives[0] + w[1] * objectives[1] + w[2] * objectives[2];
@@ -232,6 +253,7 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
         objectives,
         collision_free,
         reaches_goal,
+        cusps,
     }
 }
 
@@ -372,6 +394,21 @@ mod tests {
             let m = evaluate(&s, &poses);
             assert!((m.max_curvature - 0.05).abs() < 1e-3, "n={n}: {}", m.max_curvature);
         }
+    }
+
+    #[test]
+    fn a_reversing_manoeuvre_is_drivable_with_one_cusp() {
+        // Forward along +x, then back along the same line with the heading kept +x.
+        let s = scenario();
+        let mut poses: Vec<Pose> = (0..=40).map(|i| Pose::new(20.0 + 0.5 * i as f64, 50.0, 0.0)).collect();
+        poses.extend((1..=20).map(|i| Pose::new(40.0 - 0.5 * i as f64, 50.0, 0.0)));
+        let m = evaluate(&s, &poses);
+        assert_eq!(m.cusps, 1, "{m:?}");
+        assert!(m.drivable && m.max_curvature < 1e-9, "{m:?}");
+        assert!((m.length - 30.0).abs() < 1e-9);
+        assert!(m.smoothness < 1e-9);
+        // A forward-only plan has none.
+        assert_eq!(evaluate(&s, &poses[..=40]).cusps, 0);
     }
 
     #[test]
