@@ -22,6 +22,6 @@ mod tree;
 pub use basic::{EllipticRrt, LimitLength, RrtConfig, RrtIteration, RrtPlanner, RrtSearch, RrtStep, SearchState};
 pub use sampling::{Ellipse, SamplingRegion};
 pub use simplify::{line_of_sight_reduce, random_shortcuts, simplify_path, Simplified};
-pub use source::EllipticRrtSource;
+pub use source::{prior_path_radius, EllipticRrtSource};
 pub use star::{InformedRrtStarPlanner, RrtStarConfig, RrtStarPlanner, StarSearch};
 pub use tree::Tree;

@@ -9,6 +9,15 @@ use crate::world::World;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// Disc radius prior paths are planned for: the vehicle's half-width plus `margin`,
+/// or plus the largest margin that still fits at both the start and the goal.
+pub fn prior_path_radius(scenario: &Scenario, margin: f64) -> f64 {
+    let half = 0.5 * scenario.vehicle.width;
+    let room = |p: Vec2| scenario.world.point_clearance(p, half + margin + 1.0) - half;
+    let fits = room(scenario.task.start.position()).min(room(scenario.task.goal.position()));
+    half + margin.min(fits - 1e-3).max(0.0)
+}
+
 /// Each `next_path` call runs one elliptic-limit iteration and returns its
 /// (simplified) path. The ellipses are kept while start, goal and bounds stay the
 /// same and the shortest path found still is collision-free; when a world change
@@ -34,10 +43,14 @@ impl EllipticRrtSource {
         Ok(EllipticRrtSource { radius, config, rng: ChaCha8Rng::seed_from_u64(seed), rrt: None, last: None })
     }
 
-    /// A source for the scenario's vehicle: radius = half-width + `config.margin`.
+    /// A source for the scenario's vehicle: radius = half-width + margin, where the
+    /// margin is `config.margin` or, when the start or the goal lies closer to a wall
+    /// than that (a task on a narrow grid street), the largest margin that still fits
+    /// at both ends, so the search can begin at all.
     pub fn for_scenario(scenario: &Scenario, config: RrtConfig, seed: u64) -> Result<Self> {
-        let radius = 0.5 * scenario.vehicle.width + config.margin;
-        Self::new(radius, config, seed)
+        let radius = prior_path_radius(scenario, config.margin);
+        let margin = radius - 0.5 * scenario.vehicle.width;
+        Self::new(radius, RrtConfig { margin, ..config }, seed)
     }
 
     /// The last iteration run (nodes, samples, tree), for drawing and statistics.
