@@ -72,6 +72,10 @@ impl Metrics {
     }
 }
 
+/// Most samples taken on one segment (a 500 km segment at 0.5 m); longer segments
+/// are sampled more coarsely.
+pub const MAX_SAMPLES_PER_SEGMENT: f64 = 1e6;
+
 /// Resamples `poses` along their joining arcs every `spacing` metres (first and
 /// last pose kept). Returns the resampled poses and the total arc length.
 pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
@@ -104,6 +108,15 @@ pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
         } else {
             (frame, 2.0 * alpha.sin() / c, c * alpha / alpha.sin())
         };
+        if !len.is_finite() {
+            // Coordinates so large the chord overflows: nothing to sample (such a plan
+            // leaves any world's bounds and is reported colliding).
+            total += len;
+            continue;
+        }
+        // At most MAX_SAMPLES_PER_SEGMENT samples on one segment, so a hostile
+        // 1e300 m segment cannot loop or allocate without bound.
+        let spacing = spacing.max(len / MAX_SAMPLES_PER_SEGMENT);
         let mut u = (spacing - carry).max(0.0);
         while u < len - 1e-9 {
             let mut p = drive_arc(&start, kappa, u);

@@ -9,6 +9,10 @@ use crate::scenario::Scenario;
 use crate::vehicle::{TransferFunction, VehicleState};
 use crate::world::World;
 
+/// Cap of the default step limit, so a huge world or a tiny vehicle step cannot make
+/// one rollout run (practically) forever; an explicit `max_steps` is not capped.
+pub const MAX_ROLLOUT_STEPS: usize = 1_000_000;
+
 /// Limits and local-minimum detection of a rollout.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RolloutConfig {
@@ -108,7 +112,7 @@ pub fn rollout_after(
         cum.push(cum.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
     }
     let ref_len = cum.last().copied().unwrap_or(0.0);
-    let max_steps = config.max_steps.unwrap_or_else(|| (3.0 * (ref_len + 50.0) / step).ceil() as usize);
+    let max_steps = config.max_steps.unwrap_or_else(|| ((3.0 * (ref_len + 50.0) / step).ceil() as usize).min(MAX_ROLLOUT_STEPS));
     let osc_n = ((config.oscillation_window / step).ceil() as usize).max(2);
     let stall_n = ((config.stall_window / step).ceil() as usize).max(2);
 

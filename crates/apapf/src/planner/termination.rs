@@ -39,8 +39,10 @@ pub enum Termination {
 }
 
 impl Termination {
+    /// A time budget in seconds: NaN or negative is no time, infinite or too large for
+    /// a `Duration` is no limit (instead of `Duration::from_secs_f64`'s panic).
     pub fn time_secs(s: f64) -> Self {
-        Termination::Time(Duration::from_secs_f64(s.max(0.0)))
+        Termination::Time(Duration::try_from_secs_f64(s.max(0.0)).unwrap_or(Duration::MAX))
     }
 
     /// `self` or `other`.

@@ -300,7 +300,10 @@ impl World {
             let solid = query::PointQuery::project_point(c.shape.as_ref(), &c.pose, p, true);
             let d = if solid.is_inside {
                 let boundary = query::PointQuery::project_point(c.shape.as_ref(), &c.pose, p, false);
-                -(boundary.point - p).length()
+                let depth = (boundary.point - p).length();
+                // At a ball's exact centre parry's boundary projection is NaN (no
+                // direction), which `min` would ignore: the point is still inside.
+                if depth.is_finite() { -depth } else { 0.0 }
             } else {
                 (solid.point - p).length()
             };
