@@ -134,6 +134,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_batch_parser(sub)
 
+    # --- sim (closed-loop driving simulation, issue 5) ---
+    sm = sub.add_parser("sim", help="closed-loop driving simulation; writes DIR/sim.json and DIR/sim.gif")
+    sm.add_argument("scenario", metavar="SCENARIO",
+                    help="scripted built-in (street-drive, city-drive[:seed=N]), a scenario file with [[events]], "
+                         "or any built-in")
+    sm.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    sm.add_argument("--seed", type=_nonneg_int, default=0, help="planner seed (default 0)")
+    budget = sm.add_mutually_exclusive_group()
+    budget.add_argument("--cycles-generations", type=_positive_int, default=2, metavar="N",
+                        help="GA generations per cycle: deterministic (default 2)")
+    budget.add_argument("--wall-clock", type=_positive_float, metavar="S", help="seconds of planning per cycle instead")
+    sm.add_argument("--cycle", type=_positive_float, default=0.2, help="planning/control cycle in seconds (default 0.2)")
+    sm.add_argument("--max-time", type=_positive_float, default=300.0, help="simulated time limit in seconds (default 300)")
+    sm.add_argument("--sensor-range", type=_positive_float, default=25.0, help="sensor range in metres (default 25)")
+    sm.add_argument("--sensor-fov", type=_positive_float, default=2.1, help="sensor field of view in radians (default 2.1)")
+    sm.add_argument("--population", type=_positive_int, default=40, help="GA population (default 40)")
+    sm.add_argument("--frames", type=_positive_int, default=120, help="animation frames at most (default 120)")
+    sm.add_argument("--no-timing", action="store_true",
+                    help="write latency_ms as null, so deterministic runs give identical sim.json")
+    sm.add_argument("--no-animation", action="store_true", help="skip sim.gif")
+    sm.add_argument("--mp4", action="store_true", help="also write sim.mp4 (when ffmpeg is on PATH)")
+
     from apapf import experiments
 
     ex = sub.add_parser("experiment", help="reproduce a figure of the paper (CSV + PNG)")
@@ -393,6 +415,12 @@ def _json_points(spec: str, text: str) -> list[tuple[float, float]]:
     return points
 
 
+def cmd_sim(args: argparse.Namespace) -> int:
+    from .sim import run_sim_command
+
+    return run_sim_command(args)
+
+
 COMMANDS = {
     "scenarios": cmd_scenarios,
     "planners": cmd_planners,
@@ -401,6 +429,7 @@ COMMANDS = {
     "field": cmd_field,
     "demo": cmd_demo,
     "experiment": cmd_experiment,
+    "sim": cmd_sim,
     "bench": cmd_bench,
 }
 

@@ -35,6 +35,7 @@ mod dynamic;
 mod experiments;
 mod maps;
 mod rrt;
+mod sim;
 mod validity;
 
 create_exception!(
@@ -514,5 +515,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     experiments::register(m)?;
     maps::register(m)?;
     validity::register(m)?;
+    sim::register(m)?;
     Ok(())
 }
