@@ -188,14 +188,16 @@ fn independent_collides(s: &Scenario, pose: &Pose) -> bool {
     })
 }
 
-/// Poses every `step` metres on the straight chords between plan poses (heading
-/// interpolated too); within millimetres of the evaluator's arcs for 0.5 m steps.
-fn densify(poses: &[Pose], step: f64) -> Vec<Pose> {
+/// Poses every `step` metres on the straight chords between plan poses. With
+/// `turn`, the heading is interpolated too (within millimetres of the evaluator's arcs
+/// for 0.5 m rollout steps); without, it stays the segment's first heading (the
+/// evaluator's model of a polyline whose headings follow its segments).
+fn densify(poses: &[Pose], step: f64, turn: bool) -> Vec<Pose> {
     let mut out = vec![poses[0]];
     for w in poses.windows(2) {
         let (a, b) = (w[0], w[1]);
         let n = (((b.position() - a.position()).length() / step).ceil() as usize).max(1);
-        let dtheta = apapf::geometry::angle_diff(b.theta, a.theta);
+        let dtheta = if turn { apapf::geometry::angle_diff(b.theta, a.theta) } else { 0.0 };
         for k in 1..=n {
             let t = k as f64 / n as f64;
             let p = a.position() + (b.position() - a.position()) * t;
@@ -204,6 +206,10 @@ fn densify(poses: &[Pose], step: f64) -> Vec<Pose> {
     }
     out
 }
+
+/// Half the evaluator's 0.5 m sample spacing, plus the footprint corners' sweep
+/// from heading changes between samples (at most ~0.05 m for 0.5 m steps).
+const SAMPLING_MARGIN: f64 = 0.3;
 
 proptest! {
     #![proptest_config(cases(64))]
@@ -239,8 +245,10 @@ proptest! {
         assert_same_metrics(&evaluate(&s, &poses), &evaluate(&moved, &moved_poses), &s, poses.last().unwrap())?;
     }
 
-    /// A plan the evaluator calls valid (with a margin above the chord-vs-arc error)
-    /// overlaps nothing at any pose 5 cm apart; a plan with an input pose that
+    /// A plan the evaluator calls valid with clearance above SAMPLING_MARGIN overlaps
+    /// nothing at any pose 5 cm apart (the evaluator checks poses every 0.5 m, so a
+    /// clearance below ~0.3 m does not rule out grazing between two samples: found
+    /// at 400 cases, min clearance 0.108 m; see docs/reliability.md); a plan with an input pose that
     /// overlaps something under the independent check is never collision-free.
     #[test]
     fn a_valid_plan_is_collision_free_under_an_independent_check(
@@ -250,26 +258,35 @@ proptest! {
         let poses = rollout_plan(&s, attractive, repulsive);
         prop_assume!(poses.len() >= 2);
         let m = evaluate(&s, &poses);
-        if m.is_valid() && m.min_clearance > 0.05 {
-            for p in densify(&poses, 0.05) {
+        if m.is_valid() && m.min_clearance > SAMPLING_MARGIN {
+            for p in densify(&poses, 0.05, true) {
                 prop_assert!(!independent_collides(&s, &p), "valid plan overlaps at {p:?} (min clearance {})", m.min_clearance);
             }
         }
-        // A hand-drawn wobbly polyline: often colliding, sometimes not.
+        // A hand-drawn wobbly polyline: often colliding, sometimes not. Its input
+        // poses have arbitrary headings (checked exactly at the poses); the densified
+        // check uses headings along the segments, as the evaluator's polyline model.
         let n = wobble.len();
-        let line: Vec<Pose> = wobble.iter().enumerate().map(|(i, (dy, th))| {
+        let points: Vec<Vec2> = wobble.iter().enumerate().map(|(i, (dy, _))| {
             let t = i as f64 / (n - 1) as f64;
             let start = s.task.start.position();
             let goal = s.task.goal.position();
-            let p = start + (goal - start) * t;
-            Pose::new(p.x, p.y + if i == 0 { 0.0 } else { *dy }, *th)
+            start + (goal - start) * t + vec2(0.0, if i == 0 { 0.0 } else { *dy })
+        }).collect();
+        let odd: Vec<Pose> = points.iter().zip(&wobble).map(|(p, (_, th))| Pose::new(p.x, p.y, *th)).collect();
+        if odd.iter().any(|p| independent_collides(&s, p)) {
+            prop_assert!(!evaluate(&s, &odd).collision_free, "an input pose overlaps but the evaluator says collision-free");
+        }
+        let line: Vec<Pose> = points.iter().enumerate().map(|(i, p)| {
+            let d = if i + 1 < n { points[i + 1] - *p } else { *p - points[i - 1] };
+            Pose::new(p.x, p.y, d.y.atan2(d.x))
         }).collect();
         let lm = evaluate(&s, &line);
         if line.iter().any(|p| independent_collides(&s, p)) {
             prop_assert!(!lm.collision_free, "an input pose overlaps but the evaluator says collision-free");
         }
-        if lm.collision_free && lm.min_clearance > 0.05 {
-            for p in densify(&line, 0.05) {
+        if lm.collision_free && lm.min_clearance > SAMPLING_MARGIN {
+            for p in densify(&line, 0.05, false) {
                 prop_assert!(!independent_collides(&s, &p), "collision-free polyline overlaps at {p:?}");
             }
         }
