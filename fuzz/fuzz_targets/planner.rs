@@ -58,7 +58,14 @@ fuzz_target!(|data: &[u8]| {
     assert!(r.poses.len() <= 301 + 1, "{} poses for 300 steps", r.poses.len());
     let _ = evaluate(&scenario, &r.poses);
 
-    let poses: Vec<Pose> = (0..(mode as usize % 8)).map(|_| Pose::new(n.next(), n.next(), n.next())).collect();
+    // Bit 6 keeps the raw numbers (NaN, 1e308: up to a million samples per segment,
+    // slow); otherwise they are folded into the world box (NaN and inf stay so).
+    let raw = mode & 0x40 != 0;
+    let mut coord = |m: f64| {
+        let v = n.next();
+        if raw { v } else { v.rem_euclid(m) }
+    };
+    let poses: Vec<Pose> = (0..(mode as usize % 8)).map(|_| Pose::new(coord(100.0), coord(60.0), coord(7.0))).collect();
     let m = evaluate(&scenario, &poses);
     if poses.iter().any(|p| !p.is_finite()) {
         assert!(!m.collision_free, "non-finite poses reported collision-free");
