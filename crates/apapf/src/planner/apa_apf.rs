@@ -27,7 +27,7 @@ use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::ga::{Evaluation, GaConfig, GeneticAlgorithm};
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
 use crate::planner::repair::detours_around;
-use crate::planner::rrt::{EllipticRrtSource, RrtConfig};
+use crate::planner::rrt::{prior_path_radius, EllipticRrtSource, RrtConfig};
 use crate::scenario::Scenario;
 use crate::world::{ObstacleId, World, WorldUpdate};
 use rand_chacha::ChaCha8Rng;
@@ -420,7 +420,7 @@ impl ApaApf {
         // The changed obstacle's gene: its repulsion is what has to bend the plan, so
         // the reactive roll-out tries it at its value and then stronger (log10 steps).
         let changed_gene = self.gene_ids.iter().position(|g| *g == update.obstacle_id()).map(|g| g + 1);
-        let radius = 0.5 * self.scenario.vehicle.width + self.config.rrt.margin;
+        let radius = prior_path_radius(&self.scenario, self.config.rrt.margin);
         if self.best.is_none() {
             if let Some(b) = old.as_ref().filter(|b| b.prior.len() >= 2) {
                 // The same prior path, then the same path bent around the changed
@@ -809,7 +809,7 @@ impl ApaApf {
         let here = pose.position();
         let goal = self.scenario.task.goal.position();
         let lookahead = 2.0 * self.scenario.vehicle.length;
-        let radius = 0.5 * self.scenario.vehicle.width + self.config.rrt.margin;
+        let radius = prior_path_radius(&self.scenario, self.config.rrt.margin);
 
         let mut bank = PriorPathBank::with_capacity(here, goal, self.config.bank_capacity)?;
         let mut any = false;
