@@ -263,3 +263,15 @@ fn regression_goal_at_the_exact_centre_of_a_circle_is_inside_it() {
     assert!(w.point_clearance(vec2(50.0, 30.0), 20.0) <= 0.0);
     assert_message(scenario_error(Pose::new(10.0, 30.0, 0.0), [50.0, 30.0]), "goal: goal (50, 30) is inside an obstacle");
 }
+
+#[test]
+fn regression_prior_path_with_a_far_vertex_does_not_exhaust_memory() {
+    // Found by the `planner` fuzz target (oom-21fcefda...): a prior-path vertex at
+    // -5e62 m made DirectiveForce::subdivided cut the segment into ~1e62 pieces.
+    let s = ok_scenario();
+    let prior = [vec2(10.0, 30.0), vec2(-5.019593403392826e62, -5.019593403422758e62), vec2(90.0, 30.0)];
+    let t = Instant::now();
+    let r = rollout(&s, &Weights::apa_default(1), Some(&prior), &RolloutConfig { max_steps: Some(300), ..RolloutConfig::default() });
+    assert!(r.poses.len() <= 301);
+    assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
+}

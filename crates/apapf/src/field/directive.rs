@@ -38,6 +38,10 @@ struct MidpointGrid {
 /// segments are then all at similar distances and pruning saves little.
 const MAX_OUTSIDE_RINGS: i64 = 8;
 
+/// Most pieces one prior-path segment is cut into by [`DirectiveForce::subdivided`]
+/// (100 km at 1 m pieces).
+pub const MAX_PIECES_PER_SEGMENT: usize = 100_000;
+
 impl MidpointGrid {
     fn new(starts: &[Vec2], ends: &[Vec2]) -> Self {
         let n = starts.len();
@@ -91,6 +95,7 @@ impl DirectiveForce {
     /// segment L to a short one l, the long one stays nearest (to first order) as
     /// long as L > 2 l, so the vehicle would be directed straight on. Equal short
     /// pieces put the region boundary on the corner's bisector (paper Fig. 2).
+    /// At most [`MAX_PIECES_PER_SEGMENT`] pieces per segment (longer pieces beyond).
     pub fn subdivided(path: &[Vec2], max_segment: f64) -> Option<Self> {
         let (mut starts, mut ends, mut inv_len, mut units) = (vec![], vec![], vec![], vec![]);
         for w in path.windows(2) {
@@ -99,7 +104,12 @@ impl DirectiveForce {
             if !(len > 1e-9 && len.is_finite()) {
                 continue;
             }
-            let pieces = if max_segment.is_finite() && max_segment > 0.0 { (len / max_segment).ceil().max(1.0) as usize } else { 1 };
+            // Capped: a hostile vertex 1e62 m away must not ask for 1e62 pieces.
+            let pieces = if max_segment.is_finite() && max_segment > 0.0 {
+                ((len / max_segment).ceil().max(1.0) as usize).min(MAX_PIECES_PER_SEGMENT)
+            } else {
+                1
+            };
             let unit = d / len;
             let piece = len / pieces as f64;
             for k in 0..pieces {
