@@ -172,9 +172,10 @@ def test_reached_street_plans_are_collision_free_by_shapely(street_runs):
 
 
 def test_failures_on_the_buildable_sample_are_tight_endpoints(street_runs):
-    """Every no_prior_path of the buildable sample has a start or goal closer to a wall
-    than the RRT disc, except at most one long task per map (RRT found no path in the
-    budget): the reason the plain sample misses 90 %."""
+    """Every failure of the buildable sample is a no_prior_path with a start or goal
+    closer to a wall than the RRT disc, except at most one long task per map (RRT found
+    no path in the budget). Since the prior-path margin shrinks to what fits at the
+    ends, such failures are rare; this pins that the rest are explained."""
     for name, run in street_runs.items():
         walls = None
         unexplained = []
@@ -189,9 +190,6 @@ def test_failures_on_the_buildable_sample_are_tight_endpoints(street_runs):
         assert len(unexplained) <= 1, f"{name}: failures not explained by endpoint clearance: {unexplained}"
 
 
-@pytest.mark.xfail(strict=True, reason="core: APA-APF's prior-path RRT needs half-width + 1 m clearance at start "
-                                       "and goal; many MovingAI cells next to walls at 2 m/cell lack it "
-                                       "(no_prior_path). Remove this mark when the core relaxes the end discs.")
 def test_apa_apf_solves_90_percent_of_the_buildable_street_sample(street_runs):
     valid = total = 0
     for run in street_runs.values():
