@@ -2,9 +2,10 @@
 
 Runs, on ``paper-city`` (seed 0), naive APF (paper eq. 2; expected to be caught
 by a local minimum or to collide), an RRT prior path (a geometric polyline) and
-APA-APF (a short budget for its first valid plan, then a longer anytime run),
-and writes figures, ``results.json`` (the raw numbers), ``summary.md`` and
-``index.html`` stating what happened with the numbers of this run.
+APA-APF (a short budget for its first valid plan, then a longer anytime run), then
+a short simulated drive (``city-drive``: paper-city seed 1 with a car that appears
+on the plan), and writes figures, ``results.json`` (the raw numbers),
+``summary.md`` and ``index.html`` stating what happened with the numbers of this run.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ SCENARIO = "paper-city:seed=0"
 DEFAULT_BUDGET_S = 10.0
 FIRST_PLAN_BUDGET_S = 0.05
 RRT_BUDGET_S = 0.2
+DRIVE_SCENARIO = "city-drive"
+DRIVE_SECONDS = 20.0
 
 #: Runs shown in the summary table, in order: (key in results.json, label).
 RUNS = (
@@ -46,7 +49,7 @@ COLUMNS = (
     ("solve_s", "solve time (s)"),
 )
 
-FIGURES = ("overview.png", "naive.png", "rrt.png", "apa_apf.png", "convergence.png")
+FIGURES = ("overview.png", "naive.png", "rrt.png", "apa_apf.png", "convergence.png", "drive.png", "drive.gif")
 
 
 def format_value(v: Any) -> str:
@@ -126,7 +129,7 @@ def run_demo(out: str | os.PathLike[str], *, budget: float = DEFAULT_BUDGET_S, s
     scn = apapf.load_scenario(SCENARIO)
     results: dict[str, Any] = {"scenario": scn.name, "seed": seed, "threads": threads, "runs": {}}
     plans: dict[str, apapf.PlanResult] = {}
-    with _stages(8, progress) as stage:
+    with _stages(9, progress) as stage:
         stage("naive APF")
         plans["naive"] = apapf.plan(scn, "naive-apf", seed=seed, time=1.0)
         stage("RRT prior path")
@@ -153,11 +156,39 @@ def run_demo(out: str | os.PathLike[str], *, budget: float = DEFAULT_BUDGET_S, s
         results["history"] = apapf._json_safe(history.tolist()) if history is not None else None
         if history is not None:
             plotting.save_figure(plotting.convergence_figure(history, apapf.HISTORY_COLUMNS), out / "convergence.png")
+        stage("simulated drive")
+        results["drive"] = _drive(out, seed)
         stage("summary")
         write_text_atomic(out / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n")
         write_text_atomic(out / "summary.md", summary_markdown(results))
         write_text_atomic(out / "index.html", index_html(results, [f for f in FIGURES if (out / f).exists()]))
     return results
+
+
+def _drive(out: Path, seed: int) -> dict[str, Any]:
+    """A short closed-loop drive: APA-APF keeps optimising while the car drives and
+    answers the scripted obstacle; writes drive.png and drive.gif."""
+    from . import sim
+
+    log = sim.simulate(DRIVE_SCENARIO, seed=seed + 1, max_time=DRIVE_SECONDS)
+    scn = sim.scenario_of(DRIVE_SCENARIO)
+    sim.save_final_png(log, scn, out / "drive.png")
+    sim.save_animation(log, scn, out / "drive.gif", max_frames=40)
+    sim.write_sim_json(log, out / "sim.json")
+    replans = [{k: r.get(k) for k in ("time", "cause", "latency_ms", "valid", "method")} for r in log["replans"]]
+    return apapf._json_safe({"scenario": log["scenario"], "status": log["status"], "reason": log["reason"],
+                             "time_s": log["time_s"], "distance_m": log["distance_m"], "replans": replans})
+
+
+def _drive_story(drive: dict[str, Any] | None) -> list[str]:
+    if not drive:
+        return []
+    lines = [f"Simulated drive on `{drive['scenario']}` for {format_value(drive['time_s'])} s: the car drove "
+             f"{format_value(drive['distance_m'])} m, final status `{drive['status']}` ({drive['reason']})."]
+    for r in drive["replans"]:
+        lines.append(f"At {format_value(r['time'])} s ({r['cause']}), APA-APF had a valid plan again after "
+                     f"{format_value(r['latency_ms'])} ms ({r['method']}); valid: {format_value(r['valid'])}.")
+    return lines
 
 
 def _table_rows(results: dict[str, Any]) -> list[list[str]]:
@@ -193,11 +224,11 @@ def _story(results: dict[str, Any]) -> list[str]:
         lines.append(f"APA-APF found no valid plan in {format_value(apa['budget_s'])} s (status `{apa['status']}`).")
     lines.append(f"With a budget of only {format_value(first['budget_s'])} s, APA-APF ended with status "
                  f"`{first['status']}`" + (f" and cost {format_value(first['cost'])}." if first["status"] == "reached" else "."))
-    return lines
+    return lines + _drive_story(results.get("drive"))
 
 
-NOT_IN_THIS_VERSION = ("The simulated drive in which an obstacle appears and APA-APF replans while the vehicle "
-                       "moves is not part of this version; this demo plans offline only.")
+DRIVE_NOTE = ("The drive is a short closed-loop simulation (sim.json, drive.gif): the planner keeps optimising "
+              "while the car drives, and it may end before the goal when its time is up.")
 
 
 def summary_markdown(results: dict[str, Any]) -> str:
@@ -210,8 +241,9 @@ def summary_markdown(results: dict[str, Any]) -> str:
     fv = results["runs"]["apa_apf"].get("first_valid_plan_s")
     lines += ["", f"APA-APF first valid plan: {format_value(fv)} s (seed {results['seed']}, "
               f"{results['threads']} threads). Metrics of a run that did not reach the goal score only "
-              "the part it drove, so they are not comparable with the others.", "", NOT_IN_THIS_VERSION, "",
-              "Figures: overview.png, naive.png, rrt.png, apa_apf.png, convergence.png; raw numbers: results.json.", ""]
+              "the part it drove, so they are not comparable with the others.", "", DRIVE_NOTE, "",
+              "Figures: overview.png, naive.png, rrt.png, apa_apf.png, convergence.png, drive.png, drive.gif; "
+              "raw numbers: results.json, sim.json.", ""]
     return "\n".join(lines)
 
 
@@ -235,7 +267,7 @@ td,th{{border:1px solid #aaa;padding:3px 8px;text-align:right}} img{{max-width:1
 {rows}
 </table>
 <p>APA-APF first valid plan: {e(fv)} s.</p>
-<p>{e(NOT_IN_THIS_VERSION)}</p>
+<p>{e(DRIVE_NOTE)}</p>
 {imgs}
 </body></html>
 """

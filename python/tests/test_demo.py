@@ -33,8 +33,10 @@ def demo_out(tmp_path_factory):
 
 
 def test_demo_writes_every_file(demo_out):
-    for name in ("naive.png", "rrt.png", "apa_apf.png", "overview.png", "convergence.png"):
+    for name in ("naive.png", "rrt.png", "apa_apf.png", "overview.png", "convergence.png", "drive.png"):
         assert is_png(demo_out / name), name
+    assert (demo_out / "drive.gif").read_bytes()[:4] == b"GIF8"
+    assert json.loads((demo_out / "sim.json").read_text())["status"] in ("reached", "timeout")
     for name in ("summary.md", "index.html", "results.json"):
         assert (demo_out / name).stat().st_size > 0, name
     assert not [p.name for p in demo_out.iterdir() if p.name.startswith(".")], "temporary files left behind"
@@ -59,7 +61,10 @@ def test_summary_table_matches_results(demo_out):
                 assert got == want, f"{label} {col}: {got!r} vs {want!r}"
     fv = results["runs"]["apa_apf"]["first_valid_plan_s"]
     assert f"first valid plan: {float(fv):.4g} s" in text
-    assert "not part of this version" in text
+    drive = results["drive"]
+    assert f"the car drove {float(drive['distance_m']):.4g} m" in text
+    for r in drive["replans"]:
+        assert f"after {float(r['latency_ms']):.4g} ms ({r['method']})" in text
     html = (demo_out / "index.html").read_text()
     for name in ("overview.png", "convergence.png", "naive.png"):
         assert f'src="{name}"' in html
@@ -72,6 +77,9 @@ def test_demo_story_is_the_papers(demo_out):
     assert runs["naive"]["status"] in ("local_minimum", "collision")
     assert runs["apa_apf"]["status"] == "reached" and runs["apa_apf"]["drivable"] is True
     assert runs["apa_apf"]["first_valid_plan_s"] <= runs["apa_apf"]["solve_s"]
+    drive = json.loads((demo_out / "results.json").read_text())["drive"]
+    assert drive["status"] != "collision"
+    assert drive["replans"] and all(r["valid"] for r in drive["replans"]), "the car that appears is answered"
 
 
 def test_demo_bad_input_exits_1(tmp_path):
