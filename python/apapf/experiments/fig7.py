@@ -31,31 +31,12 @@ import numpy as np
 import apapf
 from apapf import _core
 from apapf._atomic import write_text_atomic
+from apapf.cli import _nonneg_int, _positive_int
 
 NAME = "fig7"
 HELP = "RRT nodes per iteration with elliptic sampling limits vs plain restarts (paper Fig. 6, 7)"
 
 CSV_COLUMNS = ("run", "iteration", "nodes", "path_length")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return v
-
-
-def _nonneg_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
-    return v
 
 
 def _nonneg_float(text: str) -> float:
