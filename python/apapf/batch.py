@@ -1,8 +1,9 @@
 """Batch runs (issue 6, item 6): one planner over every task of a MovingAI ``.scen``
-bucket range, in local worker processes, with a results CSV and a summary table.
+bucket range, in local worker processes or on a Dask cluster (:mod:`apapf.executor`),
+with a results CSV and a summary table.
 
-Each worker process loads the map once (:func:`apapf.maps.load_map`) and then builds
-one scenario per task on it. A task whose scenario cannot be built (the vehicle
+Each worker process loads the map once (:func:`apapf.maps.load_map` caches it) and
+then builds one scenario per task on it. A task whose scenario cannot be built (the vehicle
 fits at the start at no heading, a start or goal cell is blocked) is recorded with
 status ``no_scenario`` and the reason in ``note``; it counts as a failure in the
 success rate over all tasks, and is left out of the rate over buildable tasks.
@@ -13,11 +14,10 @@ success rate over all tasks, and is left out of the rate over buildable tasks.
 
 from __future__ import annotations
 
-import concurrent.futures
 import csv
+import functools
 import io
 import math
-import multiprocessing
 import os
 import statistics
 import sys
@@ -33,11 +33,6 @@ RESULT_COLUMNS = (
     "task", "bucket", "status", "solve_s", "first_solution_s", "length", "cost", "min_clearance", "drivable", "valid",
     "note",
 )
-#: Executors accepted by :func:`run_batch` (``--executor``); Dask may join later.
-EXECUTORS = ("local",)
-
-_worker_map = None
-_worker_options: dict[str, Any] = {}
 
 
 def select_tasks(tasks: list[dict[str, Any]], buckets: tuple[int, int] | None = None, limit: int | None = None):
@@ -49,14 +44,6 @@ def select_tasks(tasks: list[dict[str, Any]], buckets: tuple[int, int] | None = 
     return chosen
 
 
-def _init_worker(map_path: str, resolution: float | None, options: dict[str, Any]) -> None:
-    global _worker_map, _worker_options
-    from . import maps
-
-    _worker_map = maps.load_map(map_path, resolution=resolution)
-    _worker_options = options
-
-
 def _first_solution_s(result) -> float | None:
     if result.history is not None:
         for row in result.history:
@@ -66,15 +53,18 @@ def _first_solution_s(result) -> float | None:
     return result.timing["solve_s"] if result.reached else None
 
 
-def run_task(task: dict[str, Any]) -> dict[str, Any]:
-    """Plans one task on the worker's map; returns its results row."""
+def run_task(map_path: str, resolution: float | None, opts: dict[str, Any], task: dict[str, Any]) -> dict[str, Any]:
+    """Plans one task on the map (loaded once per worker process: ``load_map``
+    caches it); returns its results row. Runs in a worker, so it takes everything as
+    arguments (a ``functools.partial`` of it is what the executor ships)."""
     import apapf
+    from . import maps
 
     row: dict[str, Any] = {k: None for k in RESULT_COLUMNS}
     row.update(task=task["index"], bucket=task["bucket"], note="")
-    opts = _worker_options
+    grid = maps.load_map(map_path, resolution=resolution)
     try:
-        scn = _worker_map.task_scenario(task, opts.get("vehicle"))
+        scn = grid.task_scenario(task, opts.get("vehicle"))
     except apapf.InvalidInputError as e:
         row.update(status="no_scenario", valid=False, note=str(e).split(": ", 1)[-1])
         return row
@@ -112,35 +102,26 @@ def run_batch(
     keep_poses: bool = False,
 ) -> list[dict[str, Any]]:
     """Plans every task in ``tasks`` (dicts from :func:`apapf.maps.load_scen`) on the
-    map, in ``jobs`` local processes (``executor="local"``: a
-    ``concurrent.futures.ProcessPoolExecutor``, spawned so no thread state is
-    inherited). Each worker plans with one thread. Returns the rows in task order;
+    map, in ``jobs`` local processes (``executor="local"``: spawned, so no thread
+    state is inherited) or on the Dask scheduler ``executor="tcp://host:port"``
+    (every worker must be able to read ``map_path``); see :mod:`apapf.executor`.
+    Each run plans with one thread. Returns the rows in task order;
     ``on_done`` is called with each row as it finishes (progress bars); with
     ``keep_poses`` each planned row also holds its ``(N, 4)`` ``poses``.
 
     The workers are spawned, so a script calling this must guard its entry point
     with ``if __name__ == "__main__":`` (standard ``multiprocessing`` rule)."""
     from . import maps
+    from .executor import make_executor, parse_executor
 
-    if executor not in EXECUTORS:
-        raise InvalidInputError(f"executor: must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    parse_executor(executor)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"jobs: must be an integer >= 1, got {jobs!r}")
     map_path = os.fspath(map_path)
     maps.load_map(map_path, resolution=resolution)  # fail here, once, on a bad map
     options = {"planner": planner, "time": float(time), "seed": int(seed), "vehicle": vehicle, "keep_poses": keep_poses}
-    rows: dict[int, dict[str, Any]] = {}
-    context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(
-        max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(map_path, resolution, options)
-    ) as pool:
-        futures = [pool.submit(run_task, t) for t in tasks]
-        for future in concurrent.futures.as_completed(futures):
-            row = future.result()
-            rows[row["task"]] = row
-            if on_done is not None:
-                on_done(row)
-    return [rows[t["index"]] for t in tasks]
+    with make_executor(executor, jobs) as map_runs:
+        return map_runs(functools.partial(run_task, map_path, resolution, options), tasks, on_done)
 
 
 def _cell(v: Any) -> str:

@@ -497,8 +497,9 @@ def _add_batch_parser(sub) -> None:
     b.add_argument("--resolution", type=_positive_metres, metavar="M", help="metres per cell (default 2)")
     b.add_argument("--vehicle", help="vehicle preset (default paper-car)")
     b.add_argument("--jobs", type=_positive_int, default=1, help="worker processes (default 1)")
-    b.add_argument("--executor", choices=("local",), default="local",
-                   help="where tasks run: local worker processes (the only choice for now)")
+    b.add_argument("--executor", default="local", metavar="local|tcp://HOST:PORT",
+                   help="where tasks run: local worker processes (default) or a Dask scheduler address "
+                        "(needs the `dask` extra; every worker must read MAP)")
     b.add_argument("--out", required=True, metavar="DIR", help="output folder for results.csv")
 
 

@@ -37,6 +37,7 @@ one run per task, with progress blocks), which ``ompl_benchmark_statistics.py``
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import platform
 import socket
@@ -87,6 +88,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "ompl-<RRTConnect|RRTstar|InformedRRTstar|BITstar>-<reeds-shepp|dubins>; 'all' (default), "
                         "'ours' or 'ompl'")
     p.add_argument("--threads", type=int, default=1, help="APA-APF worker threads (default 1: OMPL runs on one)")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="runs at once with --executor local (default 1: in this process, one after another)")
+    p.add_argument("--executor", default="local", metavar="local|tcp://HOST:PORT",
+                   help="where runs execute: local (default) or a Dask scheduler address (needs the `dask` extra)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
 
 
@@ -244,22 +249,34 @@ def _row(suite: str, task: str, seed: int, planner: str, budget: float, r: dict[
     return row
 
 
+def run_one(suite: str, budget: float, threads: int, run: tuple[str, int, str]) -> dict[str, Any]:
+    """One ``(task, seed, planner)`` run's results row (module level: executors ship it)."""
+    task, seed, planner = run
+    scn = apapf.load_scenario(task)
+    if planner.startswith("ompl-"):
+        r = run_ompl(scn, planner, seed, budget)
+    else:
+        r = run_ours(scn, planner, seed, budget, threads)
+    return _row(suite, task, seed, planner, budget, r, scn)
+
+
 def run_bench(suite: str, budget: float, runs: int, planners: Sequence[str], threads: int = 1,
-              log=None) -> tuple[list[dict[str, Any]], float]:
-    """Runs every planner on every task; returns the rows and the total seconds."""
+              log=None, executor: str = "local", jobs: int = 1) -> tuple[list[dict[str, Any]], float]:
+    """Runs every planner on every task, through :func:`apapf.executor.make_executor`
+    (local with one job: in this process); returns the rows in task-then-planner
+    order and the total seconds."""
+    from ..executor import make_executor
+
     started = _time.perf_counter()
-    rows: list[dict[str, Any]] = []
-    for task, seed in suite_tasks(suite, runs):
-        scn = apapf.load_scenario(task)
-        for planner in planners:
-            if planner.startswith("ompl-"):
-                r = run_ompl(scn, planner, seed, budget)
-            else:
-                r = run_ours(scn, planner, seed, budget, threads)
-            row = _row(suite, task, seed, planner, budget, r, scn)
-            rows.append(row)
-            if log is not None:
-                log(f"{task} {planner}: solved={row['solved']} first_valid_s={row['first_valid_s']} cost={row['cost']}")
+    todo = [(task, seed, planner) for task, seed in suite_tasks(suite, runs) for planner in planners]
+
+    def on_done(row: dict[str, Any]) -> None:
+        if log is not None:
+            log(f"{row['task']} {row['planner']}: solved={row['solved']} first_valid_s={row['first_valid_s']} "
+                f"cost={row['cost']}")
+
+    with make_executor(executor, jobs, inline_single=True) as map_runs:
+        rows = map_runs(functools.partial(run_one, suite, budget, threads), todo, on_done)
     return rows, _time.perf_counter() - started
 
 
@@ -430,6 +447,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--runs: must be at least 1, got {args.runs}")
     if args.threads < 1:
         raise ValueError(f"--threads: must be at least 1, got {args.threads}")
+    if args.jobs < 1:
+        raise ValueError(f"--jobs: must be at least 1, got {args.jobs}")
+    from ..executor import parse_executor
+
+    executor = parse_executor(args.executor)
     planners = parse_planners(args.planners)
     if any(p.startswith("ompl-") for p in planners):
         from .ompl_adapter import available
@@ -440,7 +462,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     rows, total = run_bench(args.suite, budget, args.runs, planners, args.threads,
-                            log=lambda s: print(s, file=sys.stderr, flush=True))
+                            log=lambda s: print(s, file=sys.stderr, flush=True), executor=executor, jobs=args.jobs)
     write_text_atomic(out / "results.csv", csv_text(COLUMNS, ([r[c] for c in COLUMNS] for r in rows)))
     summary = summary_rows(rows, planners)
     core = core_check_cost(apapf.load_scenario(suite_tasks(args.suite, 1)[0][0]))
