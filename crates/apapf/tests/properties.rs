@@ -207,10 +207,6 @@ fn densify(poses: &[Pose], step: f64, turn: bool) -> Vec<Pose> {
     out
 }
 
-/// Half the evaluator's 0.5 m sample spacing, plus the footprint corners' sweep
-/// from heading changes between samples (at most ~0.05 m for 0.5 m steps).
-const SAMPLING_MARGIN: f64 = 0.3;
-
 proptest! {
     #![proptest_config(cases(64))]
 
@@ -245,11 +241,11 @@ proptest! {
         assert_same_metrics(&evaluate(&s, &poses), &evaluate(&moved, &moved_poses), &s, poses.last().unwrap())?;
     }
 
-    /// A plan the evaluator calls valid with clearance above SAMPLING_MARGIN overlaps
-    /// nothing at any pose 5 cm apart (the evaluator checks poses every 0.5 m, so a
-    /// clearance below ~0.3 m does not rule out grazing between two samples: found
-    /// at 400 cases, min clearance 0.108 m; see docs/reliability.md); a plan with an input pose that
-    /// overlaps something under the independent check is never collision-free.
+    /// A plan the evaluator calls valid overlaps nothing at any pose 5 cm apart under
+    /// an independent check, however close it passes (the evaluator's swept check
+    /// covers the motion between its 0.5 m samples; before it, this held only above
+    /// ~0.3 m clearance: a plan at 0.108 m grazed an obstacle, see docs/reliability.md);
+    /// a plan with an input pose that overlaps something is never collision-free.
     #[test]
     fn a_valid_plan_is_collision_free_under_an_independent_check(
         s in arb_scenario(), attractive in 0.5..5.0f64, repulsive in 1.0..60.0f64,
@@ -258,7 +254,7 @@ proptest! {
         let poses = rollout_plan(&s, attractive, repulsive);
         prop_assume!(poses.len() >= 2);
         let m = evaluate(&s, &poses);
-        if m.is_valid() && m.min_clearance > SAMPLING_MARGIN {
+        if m.is_valid() {
             for p in densify(&poses, 0.05, true) {
                 prop_assert!(!independent_collides(&s, &p), "valid plan overlaps at {p:?} (min clearance {})", m.min_clearance);
             }
@@ -285,7 +281,7 @@ proptest! {
         if line.iter().any(|p| independent_collides(&s, p)) {
             prop_assert!(!lm.collision_free, "an input pose overlaps but the evaluator says collision-free");
         }
-        if lm.collision_free && lm.min_clearance > SAMPLING_MARGIN {
+        if lm.collision_free {
             for p in densify(&line, 0.05, false) {
                 prop_assert!(!independent_collides(&s, &p), "collision-free polyline overlaps at {p:?}");
             }

@@ -7,9 +7,9 @@
 //! 45 degrees off the chord is treated as a kink, i.e. a straight chord), and points
 //! are taken every `spacing` metres along it.
 
-use crate::geometry::{angle_diff, wrap_angle, Pose, Vec2};
+use super::sweep::{motions, sweep_contact, Motion, MotionPoint};
+use crate::geometry::{angle_diff, Pose, Vec2};
 use crate::scenario::Scenario;
-use crate::vehicle::drive_arc;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
@@ -79,34 +79,25 @@ pub const MAX_SAMPLES_PER_SEGMENT: f64 = 1e6;
 /// Resamples `poses` along their joining arcs every `spacing` metres (first and
 /// last pose kept). Returns the resampled poses and the total arc length.
 pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
+    let (out, _, total) = resample_motion(poses, &motions(poses), spacing);
+    (out, total)
+}
+
+/// [`resample`] on the plan's motion (`sweep::motions(poses)`), also returning where
+/// each resampled pose lies on it.
+fn resample_motion(poses: &[Pose], motion: &[Motion], spacing: f64) -> (Vec<Pose>, Vec<MotionPoint>, f64) {
     let mut out = Vec::new();
+    let mut at = Vec::new();
     if poses.is_empty() {
-        return (out, 0.0);
+        return (out, at, 0.0);
     }
     out.push(poses[0]);
+    at.push((0, 0.0));
     let mut total = 0.0;
     let mut carry = 0.0; // distance along the path since the last emitted sample
-    for w in poses.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let chord = b.position() - a.position();
-        let c = chord.length();
-        if c < 1e-12 {
+    for (k, m) in motion.iter().enumerate() {
+        let Motion::Arc { len, .. } = *m else {
             continue;
-        }
-        let heading = chord.y.atan2(chord.x);
-        let alpha = angle_diff(heading, a.theta);
-        // A chord pointing backwards (more than 135 degrees off the heading) is the
-        // vehicle reversing (Reeds-Shepp plans): the arc is fitted in the reversed
-        // frame and the samples keep the vehicle's heading.
-        let reversing = alpha.abs() > 3.0 * std::f64::consts::FRAC_PI_4;
-        let frame = if reversing { Pose::new(a.x, a.y, wrap_angle(a.theta + std::f64::consts::PI)) } else { a };
-        let alpha = angle_diff(heading, frame.theta);
-        let (start, kappa, len) = if alpha.abs() < 1e-9 {
-            (frame, 0.0, c)
-        } else if alpha.abs() > std::f64::consts::FRAC_PI_4 {
-            (Pose::new(a.x, a.y, heading), 0.0, c)
-        } else {
-            (frame, 2.0 * alpha.sin() / c, c * alpha / alpha.sin())
         };
         if !len.is_finite() {
             // Coordinates so large the chord overflows: nothing to sample (such a plan
@@ -119,14 +110,12 @@ pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
         let spacing = spacing.max(len / MAX_SAMPLES_PER_SEGMENT);
         let mut u = (spacing - carry).max(0.0);
         while u < len - 1e-9 {
-            let mut p = drive_arc(&start, kappa, u);
-            if reversing && start == frame {
-                p.theta = wrap_angle(p.theta + std::f64::consts::PI);
-            }
+            let p = m.pose_at(u);
             // A sample a rounding error away from the previous one would make a
             // near-degenerate triple and a false curvature spike.
             if (p.position() - out.last().expect("non-empty").position()).length() > 1e-6 {
                 out.push(p);
+                at.push((k, u));
             }
             u += spacing;
         }
@@ -139,11 +128,13 @@ pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
     let gap = (out.last().expect("non-empty").position() - last.position()).length();
     if out.len() > 1 && gap < 0.5 * spacing {
         out.pop();
+        at.pop();
     }
     if out.is_empty() || (out.last().expect("non-empty").position() - last.position()).length() > 1e-12 {
         out.push(last);
+        at.push(motion.len().checked_sub(1).map_or((0, 0.0), |k| (k, motion[k].extent())));
     }
-    (out, total)
+    (out, at, total)
 }
 
 /// Menger curvature of three points: 4 * area / (|ab| |bc| |ca|).
@@ -188,7 +179,8 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
     let v = &scenario.vehicle;
     let fp = v.footprint();
     let spacing = config.spacing.unwrap_or_else(|| 0.5f64.min(v.length / 10.0));
-    let (rs, length) = resample(poses, spacing);
+    let motion = motions(poses);
+    let (rs, at, length) = resample_motion(poses, &motion, spacing);
     let cap = config.clearance_cap;
 
     let mut min_c = cap;
@@ -215,8 +207,22 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
             min_c = min_c.min(world.clearance(&fp, p, cap));
         }
     }
+    let finite = poses.iter().all(|p| p.is_finite());
+    if finite && min_c > 0.0 {
+        // Between the sampled poses: the swept check (sweep.rs). It only lowers the
+        // minimum when it finds a contact the samples missed.
+        let mut points = at;
+        let end = motion.len().checked_sub(1).map(|k| (k, motion[k].extent()));
+        if let Some(end) = end.filter(|e| points.last() != Some(e)) {
+            points.push(end);
+            resampled_c.push(world.clearance(&fp, poses.last().expect("non-empty"), cap));
+        }
+        if let Some(c) = sweep_contact(world, &fp, cap, &motion, &points, &resampled_c) {
+            min_c = min_c.min(c);
+        }
+    }
     let n = rs.len().max(1) as f64;
-    let collision_free = !poses.is_empty() && min_c > 0.0 && poses.iter().all(|p| p.is_finite());
+    let collision_free = !poses.is_empty() && min_c > 0.0 && finite;
 
     let mut smoothness = 0.0;
     let mut max_k: f64 = 0.0;
@@ -275,22 +281,15 @@ mod tests {
     use super::*;
     use crate::geometry::Shape;
     use crate::scenario::{GoalRegion, Task};
+    use crate::vehicle::drive_arc;
     use crate::vehicle::Vehicle;
     use crate::world::{Bounds, Obstacle};
 
     fn scenario() -> Scenario {
-        let w = World::new(
-            Bounds::new(0.0, 0.0, 100.0, 100.0),
-            vec![Obstacle::new(0, Shape::Rectangle { center: [50.0, 80.0], size: [20.0, 10.0], angle: 0.0 })],
-        )
-        .unwrap();
-        Scenario::new(
-            "t",
-            w,
-            Vehicle::paper_car(),
-            Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(90.0, 50.0, 2.0) },
-        )
-        .unwrap()
+        let w =
+            World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![Obstacle::new(0, Shape::Rectangle { center: [50.0, 80.0], size: [20.0, 10.0], angle: 0.0 })])
+                .unwrap();
+        Scenario::new("t", w, Vehicle::paper_car(), Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(90.0, 50.0, 2.0) }).unwrap()
     }
 
     /// The minimum over every resampled and every input pose, each queried.
@@ -422,6 +421,26 @@ mod tests {
         assert!(m.smoothness < 1e-9);
         // A forward-only plan has none.
         assert_eq!(evaluate(&s, &poses[..=40]).cusps, 0);
+    }
+
+    #[test]
+    fn regression_a_plan_grazing_an_obstacle_between_samples_is_not_collision_free() {
+        // A post poking 3 cm into the car's path between two samples 6 m apart: both
+        // sampled poses clear it by 0.45 m, and before the swept check the plan was
+        // reported collision-free (the property test's 0.108 m case, made blatant).
+        let v = Vehicle::paper_car();
+        let fp = v.footprint();
+        let post = |dy: f64| Obstacle::new(0, Shape::Rectangle { center: [13.0 + fp.offset, 50.0 + 0.5 * fp.width + dy], size: [0.1, 1.0], angle: 0.0 });
+        let task = Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(16.0, 50.0, 1.0) };
+        let config = EvaluatorConfig { spacing: Some(6.0), ..Default::default() };
+        let poses = [Pose::new(10.0, 50.0, 0.0), Pose::new(16.0, 50.0, 0.0)];
+        for (dy, free) in [(0.47, false), (0.6, true)] {
+            let world = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![post(dy)]).unwrap();
+            let s = Scenario::new("graze", world, v.clone(), task.clone()).unwrap();
+            let m = evaluate_in(&s.world, &s, &poses, &config);
+            assert_eq!(m.collision_free, free, "post at +{dy} m: {m:?}");
+            assert_eq!(m.min_clearance > 0.0, free);
+        }
     }
 
     #[test]

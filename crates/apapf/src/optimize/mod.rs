@@ -4,5 +4,6 @@
 pub mod bank;
 pub mod evaluator;
 pub mod ga;
+pub mod sweep;
 
 pub use evaluator::{evaluate, evaluate_in, resample, EvaluatorConfig, Metrics};
