@@ -37,11 +37,7 @@ impl ScenarioFormat {
         match ext.as_deref() {
             Some("toml") => Ok(ScenarioFormat::Toml),
             Some("json") => Ok(ScenarioFormat::Json),
-            _ => Err(Error::invalid(
-                path.display().to_string(),
-                "",
-                "unknown scenario file type: the extension must be .toml or .json",
-            )),
+            _ => Err(Error::invalid(path.display().to_string(), "", "unknown scenario file type: the extension must be .toml or .json")),
         }
     }
 }
@@ -223,12 +219,7 @@ struct EventDoc {
 
 impl EventDoc {
     fn has_shape_fields(&self) -> bool {
-        self.center.is_some()
-            || self.radius.is_some()
-            || self.size.is_some()
-            || self.angle.is_some()
-            || self.points.is_some()
-            || self.parts.is_some()
+        self.center.is_some() || self.radius.is_some() || self.size.is_some() || self.angle.is_some() || self.points.is_some() || self.parts.is_some()
     }
 
     fn shape_doc(&self) -> ShapeDoc {
@@ -285,23 +276,15 @@ impl ShapeDoc {
     /// The shape described by these fields, validated. Errors name fields relative
     /// to this table. `nested` is true for compound parts (no compound inside).
     fn to_shape(&self, nested: bool) -> Result<Shape> {
-        let kind = self.kind.ok_or_else(|| {
-            Error::argument("type", "missing required field (one of: circle, rectangle, polygon, compound)")
-        })?;
+        let kind = self.kind.ok_or_else(|| Error::argument("type", "missing required field (one of: circle, rectangle, polygon, compound)"))?;
         for f in self.present_fields() {
             if !kind.fields().contains(&f) {
-                return Err(Error::argument(
-                    f,
-                    format!("does not apply to a {} (a {} has: {})", kind.name(), kind.name(), kind.fields().join(", ")),
-                ));
+                return Err(Error::argument(f, format!("does not apply to a {} (a {} has: {})", kind.name(), kind.name(), kind.fields().join(", "))));
             }
         }
         let missing = |f: &str| Error::argument(f, format!("missing required field for a {}", kind.name()));
         let shape = match kind {
-            ShapeKind::Circle => Shape::Circle {
-                center: self.center.ok_or_else(|| missing("center"))?,
-                radius: self.radius.ok_or_else(|| missing("radius"))?,
-            },
+            ShapeKind::Circle => Shape::Circle { center: self.center.ok_or_else(|| missing("center"))?, radius: self.radius.ok_or_else(|| missing("radius"))? },
             ShapeKind::Rectangle => Shape::Rectangle {
                 center: self.center.ok_or_else(|| missing("center"))?,
                 size: self.size.ok_or_else(|| missing("size"))?,
@@ -359,16 +342,17 @@ impl ShapeDoc {
 // Document -> scenario.
 
 fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
-    let Some(doc) = doc else { return Ok(Vehicle::paper_car()) };
+    let Some(doc) = doc else {
+        return Ok(Vehicle::paper_car());
+    };
     let mut v = match &doc.preset {
         Some(name) => Vehicle::preset(name).map_err(|e| match e {
             Error::Invalid { reason, .. } => Error::argument("preset", reason),
             other => other,
         })?,
         None => {
-            let need = |value: Option<f64>, f: &str| {
-                value.ok_or_else(|| Error::argument(f, "missing required field (give a preset or every vehicle parameter)"))
-            };
+            let need =
+                |value: Option<f64>, f: &str| value.ok_or_else(|| Error::argument(f, "missing required field (give a preset or every vehicle parameter)"));
             Vehicle {
                 name: "custom".into(),
                 length: need(doc.length, "length")?,
@@ -382,9 +366,8 @@ fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
             }
         }
     };
-    let overridden = [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt]
-        .iter()
-        .any(Option::is_some);
+    let overridden =
+        [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt].iter().any(Option::is_some);
     if let Some(x) = doc.length {
         v.length = x;
     }
@@ -424,10 +407,7 @@ fn obstacles_from_docs(docs: &[ShapeDoc]) -> Result<Vec<Obstacle>> {
     if with_ids != 0 && with_ids != docs.len() {
         let first = docs[0].id.is_some();
         let i = docs.iter().position(|d| d.id.is_some() != first).unwrap_or(0);
-        return Err(Error::argument(
-            format!("obstacles[{i}].id"),
-            "either every obstacle has an id or none does (then they are numbered 1, 2, ...)",
-        ));
+        return Err(Error::argument(format!("obstacles[{i}].id"), "either every obstacle has an id or none does (then they are numbered 1, 2, ...)"));
     }
     let mut out = Vec::with_capacity(docs.len());
     for (i, d) in docs.iter().enumerate() {
@@ -435,14 +415,42 @@ fn obstacles_from_docs(docs: &[ShapeDoc]) -> Result<Vec<Obstacle>> {
         let shape = d.to_shape(false).map_err(|e| e.in_field(&field))?;
         let id = d.id.unwrap_or(i as u64 + 1);
         if let Some(j) = out.iter().position(|o: &Obstacle| o.id.0 == id) {
-            return Err(Error::argument(
-                format!("{field}.id"),
-                format!("duplicate obstacle id {id} (also used by obstacles[{j}])"),
-            ));
+            return Err(Error::argument(format!("{field}.id"), format!("duplicate obstacle id {id} (also used by obstacles[{j}])")));
         }
         out.push(Obstacle::new(id, shape));
     }
     Ok(out)
+}
+
+/// The world change an event (or a live update) describes, without its time.
+fn update_from_doc(d: &EventDoc) -> Result<WorldUpdate> {
+    let id = ObstacleId(d.id);
+    let has_shape = d.kind.is_some() || d.has_shape_fields();
+    Ok(match d.action {
+        ActionKind::Add => {
+            if d.to.is_some() {
+                return Err(Error::argument("to", "does not apply to an add event (give the shape instead)"));
+            }
+            EventAction::Add(Obstacle { id, shape: d.shape_doc().to_shape(false)? })
+        }
+        ActionKind::Move => match (d.to, has_shape) {
+            (Some(_), true) => return Err(Error::argument("to", "a move event takes either `to` or a new shape, not both")),
+            (None, false) => return Err(Error::argument("to", "missing required field for a move event (give `to = [x, y]` or a new shape)")),
+            (Some(p), false) => {
+                require_finite("to[0]", p[0])?;
+                require_finite("to[1]", p[1])?;
+                EventAction::Move { id, target: MoveTarget::To(vec2(p[0], p[1])) }
+            }
+            (None, true) => EventAction::Move { id, target: MoveTarget::Shape(d.shape_doc().to_shape(false)?) },
+        },
+        ActionKind::Remove => {
+            if d.to.is_some() || has_shape {
+                let f = if d.to.is_some() { "to" } else { "type" };
+                return Err(Error::argument(f, "a remove event takes only time, action and id"));
+            }
+            EventAction::Remove { id }
+        }
+    })
 }
 
 fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Event>> {
@@ -454,40 +462,7 @@ fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Eve
         if d.time < 0.0 {
             return Err(at(Error::argument("time", format!("must be >= 0 seconds, got {}", d.time))));
         }
-        let id = ObstacleId(d.id);
-        let has_shape = d.kind.is_some() || d.has_shape_fields();
-        let action = match d.action {
-            ActionKind::Add => {
-                if d.to.is_some() {
-                    return Err(at(Error::argument("to", "does not apply to an add event (give the shape instead)")));
-                }
-                EventAction::Add(Obstacle { id, shape: d.shape_doc().to_shape(false).map_err(at)? })
-            }
-            ActionKind::Move => match (d.to, has_shape) {
-                (Some(_), true) => {
-                    return Err(at(Error::argument("to", "a move event takes either `to` or a new shape, not both")))
-                }
-                (None, false) => {
-                    return Err(at(Error::argument(
-                        "to",
-                        "missing required field for a move event (give `to = [x, y]` or a new shape)",
-                    )))
-                }
-                (Some(p), false) => {
-                    require_finite("to[0]", p[0]).map_err(at)?;
-                    require_finite("to[1]", p[1]).map_err(at)?;
-                    EventAction::Move { id, target: MoveTarget::To(vec2(p[0], p[1])) }
-                }
-                (None, true) => EventAction::Move { id, target: MoveTarget::Shape(d.shape_doc().to_shape(false).map_err(at)?) },
-            },
-            ActionKind::Remove => {
-                if d.to.is_some() || has_shape {
-                    let f = if d.to.is_some() { "to" } else { "type" };
-                    return Err(at(Error::argument(f, "a remove event takes only time, action and id")));
-                }
-                EventAction::Remove { id }
-            }
-        };
+        let action = update_from_doc(d).map_err(at)?;
         events.push((i, Event { time: d.time, action }));
     }
     events.sort_by(|a, b| a.1.time.total_cmp(&b.1.time));
@@ -518,11 +493,7 @@ fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Eve
 }
 
 fn default_name(origin: &str) -> String {
-    Path::new(origin)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "scenario".to_string())
+    Path::new(origin).file_stem().map(|s| s.to_string_lossy().into_owned()).filter(|s| !s.is_empty()).unwrap_or_else(|| "scenario".to_string())
 }
 
 fn doc_to_scenario_file(doc: ScenarioDoc, origin: &str) -> Result<ScenarioFile> {
@@ -561,8 +532,7 @@ fn parse_tree(text: &str, format: ScenarioFormat, origin: &str) -> Result<Node> 
                 .unwrap_or_default();
             Error::invalid(origin, "", format!("TOML syntax error{place}: {}", e.message().trim()))
         })?,
-        ScenarioFormat::Json => serde_json::from_str(text)
-            .map_err(|e| Error::invalid(origin, "", format!("JSON syntax error: {e}")))?,
+        ScenarioFormat::Json => serde_json::from_str(text).map_err(|e| Error::invalid(origin, "", format!("JSON syntax error: {e}")))?,
     };
     if !matches!(node, Node::Map(_)) {
         return Err(Error::invalid(origin, "", "the document must be a table (TOML) or an object (JSON) of scenario fields"));
@@ -588,6 +558,28 @@ pub fn parse_scenario_file_str(text: &str, format: ScenarioFormat, origin: &str)
     let node = parse_tree(text, format, origin)?;
     let doc: ScenarioDoc = from_node(&node).map_err(|e| Error::invalid(origin, e.field(), e.reason))?;
     doc_to_scenario_file(doc, origin).map_err(|e| e.in_source(origin))
+}
+
+/// Parses one live world update: an `[[events]]` table of the scenario format
+/// without its `time`, as TOML or JSON text, e.g.
+/// `{"action": "add", "id": 7, "type": "circle", "center": [5, 5], "radius": 1}`.
+/// Whether the id exists is checked when the update is applied, not here.
+///
+/// # Errors
+/// [`Error::Invalid`] `origin: field: reason` as for scenario files; a `time` field
+/// is rejected (a live update applies when it is sent).
+pub fn parse_world_update_str(text: &str, format: ScenarioFormat, origin: &str) -> Result<WorldUpdate> {
+    let node = parse_tree(text, format, origin)?;
+    let Node::Map(mut fields) = node else {
+        return Err(Error::invalid(origin, "", "a world update must be a table of fields (action, id, shape)"));
+    };
+    if fields.iter().any(|(k, _)| k == "time") {
+        return Err(Error::invalid(origin, "time", "a live update applies when it is sent; remove `time`"));
+    }
+    fields.push(("time".to_string(), Node::Float(0.0)));
+    let node = Node::Map(fields);
+    let doc: EventDoc = from_node(&node).map_err(|e| Error::invalid(origin, e.field(), e.reason))?;
+    update_from_doc(&doc).map_err(|e| e.in_source(origin))
 }
 
 /// Parses a scenario file's text; events, if any, are dropped (see

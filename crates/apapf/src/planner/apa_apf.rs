@@ -771,7 +771,12 @@ impl Planner for ApaApf {
         p.insert("collision checks".into(), self.checks as f64);
         p.insert("rrt iterations".into(), self.rrt_iterations as f64);
         p.insert("time to first solution".into(), self.first_solution_s.unwrap_or(f64::INFINITY));
+        p.insert("world updates".into(), self.replans.len() as f64);
         p
+    }
+
+    fn update_sender(&self) -> Option<WorldUpdateSender> {
+        Some(self.inbox.clone())
     }
 }
 

@@ -48,4 +48,9 @@ pub trait Planner: Send {
     fn tree_edges(&self) -> Vec<[Vec2; 2]> {
         Vec::new()
     }
+    /// A handle to send world updates from other threads, also while the planner
+    /// runs in the background, if the planner reacts to them (APA-APF); `None` else.
+    fn update_sender(&self) -> Option<apa_apf::WorldUpdateSender> {
+        None
+    }
 }
