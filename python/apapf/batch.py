@@ -44,6 +44,36 @@ def select_tasks(tasks: list[dict[str, Any]], buckets: tuple[int, int] | None = 
     return chosen
 
 
+def spaced_buckets(top: int, count: int) -> list[int]:
+    """``count`` evenly spaced buckets of ``0 .. top``: ``round(i * top / (count - 1))``
+    for ``i = 0 .. count - 1`` (one bucket: the middle one, ``round(top / 2)``),
+    ascending -- the fixed-sample rule of docs/benchmarks.md (Real maps).
+
+    Raises:
+        InvalidInputError: ``count`` < 1 or more than the ``top + 1`` buckets.
+    """
+    if count < 1 or count > top + 1:
+        raise InvalidInputError(f"count: must be 1 to {top + 1} (the buckets 0..{top}), got {count}")
+    if count == 1:
+        return [round(top / 2)]
+    return sorted({round(i * top / (count - 1)) for i in range(count)})
+
+
+def fixed_sample(tasks: list[dict[str, Any]], count: int, qualifies: Callable[[dict[str, Any]], bool]):
+    """For each of ``count`` evenly spaced buckets (:func:`spaced_buckets` of the
+    file's highest bucket), the first task in file order for which
+    ``qualifies(task)`` holds (e.g. its scenario builds); a bucket where none
+    qualifies contributes nothing. Planner-independent and deterministic."""
+    if not tasks:
+        return []
+    chosen = []
+    for bucket in spaced_buckets(max(t["bucket"] for t in tasks), count):
+        first = next((t for t in select_tasks(tasks, (bucket, bucket)) if qualifies(t)), None)
+        if first is not None:
+            chosen.append(first)
+    return chosen
+
+
 def _first_solution_s(result) -> float | None:
     if result.history is not None:
         for row in result.history:

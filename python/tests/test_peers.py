@@ -4,15 +4,22 @@ from __future__ import annotations
 
 import csv
 import math
+import pickle
 import sqlite3
 
 import numpy as np
 import pytest
 
 import apapf
-from apapf import _core
+from apapf import _core, batch, maps
 from apapf.peers import bench
 from conftest import collisions, run_cli
+
+DATA = bench.default_data_dir()
+needs_data = pytest.mark.skipif(
+    not all((DATA / sub).is_dir() for sub in ("movingai", "rosmaps")),
+    reason=f"real-data folder {DATA} not found (set APAPF_DATA)",
+)
 
 
 def test_footprint_valid_agrees_with_shapely_and_counts(trap):
@@ -137,3 +144,182 @@ def test_bench_rejects_bad_arguments(tmp_path):
     assert r.returncode == 1 and "--runs" in r.stderr
     r = run_cli("bench", "peers", "--planners", "nope", "--out", str(tmp_path))
     assert r.returncode == 1 and "unknown planner" in r.stderr
+
+
+def test_bench_rejects_a_bad_suite_and_missing_data(tmp_path):
+    r = run_cli("bench", "peers", "--suite", "nope", "--out", str(tmp_path / "o"))
+    assert r.returncode != 0 and "--suite" in r.stderr and "invalid choice" in r.stderr
+    with pytest.raises(ValueError, match="--suite: unknown suite 'nope'"):
+        bench.suite_tasks("nope", 2)
+    r = run_cli("bench", "peers", "--suite", "ros", "--planners", "naive-apf", "--data", str(tmp_path / "none"),
+                "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "--data:" in r.stderr and "turtlebot3_world.yaml not found" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_spaced_buckets_and_fixed_sample():
+    assert batch.spaced_buckets(94, 10) == [0, 10, 21, 31, 42, 52, 63, 73, 84, 94]
+    assert batch.spaced_buckets(9, 10) == list(range(10))
+    assert batch.spaced_buckets(94, 1) == [47]
+    for bad in (0, 11):
+        with pytest.raises(ValueError, match="count"):
+            batch.spaced_buckets(9, bad)
+    tasks = [{"index": i, "bucket": b} for i, b in enumerate([2, 0, 1, 0, 2, 1, 2])]
+    # First qualifying task of each bucket, in file order; a bucket with none gives nothing.
+    assert [t["index"] for t in batch.fixed_sample(tasks, 3, lambda t: t["index"] != 1)] == [3, 2, 0]
+    assert [t["index"] for t in batch.fixed_sample(tasks, 3, lambda t: t["bucket"] != 1)] == [1, 0]
+    assert bench.tasks_per_map(7, 3) == [3, 2, 2] and bench.tasks_per_map(1, 2) == [1, 0]
+
+
+def test_paper_city_suite():
+    tasks = bench.suite_tasks("paper-city", 3)
+    assert [(t.id, t.seed, t.map) for t in tasks] == [(f"paper-city:seed={i}", i, "paper-city") for i in range(3)]
+    assert tasks[2].scenario().to_dict() == apapf.load_scenario("paper-city:seed=2").to_dict()
+
+
+@needs_data
+@pytest.mark.parametrize("suite, maps_in_suite", [("movingai", bench.MOVINGAI_MAPS), ("ros", bench.ROS_MAPS)])
+def test_map_suite_rules_are_deterministic_and_counted(suite, maps_in_suite):
+    runs = 7
+    tasks = bench.suite_tasks(suite, runs)
+    assert tasks == bench.suite_tasks(suite, runs)  # deterministic
+    assert pickle.loads(pickle.dumps(tasks)) == tasks  # what the executors ship
+    assert len(tasks) == runs and [t.seed for t in tasks] == list(range(runs))
+    assert len({t.id for t in tasks}) == runs
+    per_map = [sum(t.map == m for t in tasks) for m in maps_in_suite]
+    assert per_map == bench.tasks_per_map(runs, len(maps_in_suite))
+    assert [t.map for t in tasks] == sorted((t.map for t in tasks), key=maps_in_suite.index)  # map by map
+    if suite == "ros":  # task k of a map does not depend on --runs
+        short = bench.suite_tasks(suite, 3)
+        assert [(t.map, t.index, t.start, t.goal) for t in short] == [
+            (t.map, t.index, t.start, t.goal) for t in tasks if t.index == 0]
+
+
+@needs_data
+def test_movingai_suite_is_the_real_maps_fixed_sample():
+    """Up to 20 tasks per map it is test_real_maps.py's buildable sample: for each of
+    n evenly spaced buckets, the first task (file order) whose scenario builds."""
+    tasks = bench.suite_tasks("movingai", 20)
+    for name in bench.MOVINGAI_MAPS:
+        grid = maps.load_map(DATA / "movingai" / name, resolution=2.0)
+        scen = maps.load_scen(DATA / "movingai" / f"{name}.scen")
+        top = max(t["bucket"] for t in scen)
+        expected = []
+        for b in sorted({round(i * top / 9) for i in range(10)}):
+            for t in scen:
+                if t["bucket"] != b:
+                    continue
+                try:
+                    grid.task_scenario(t)
+                except apapf.InvalidInputError:
+                    continue
+                expected.append(t["index"])
+                break
+        assert [t.index for t in tasks if t.map == name] == expected
+
+
+@needs_data
+@pytest.mark.parametrize("suite", ["movingai", "ros"])
+def test_map_suite_tasks_are_valid_scenarios(suite):
+    vehicle = bench.MOVINGAI_VEHICLE if suite == "movingai" else bench.ROS_VEHICLE
+    for t in bench.suite_tasks(suite, 6):
+        scn = t.scenario()
+        assert scn.vehicle["name"] == vehicle
+        start = np.array([scn.start])
+        assert _core.footprint_valid(scn._inner, *scn.start), t.id
+        assert collisions(scn, start) == [], t.id  # shapely agrees
+        assert bench.goal_region_fits(scn), t.id
+        if suite == "movingai":
+            cell = maps.load_scen(t.scen)[t.index]
+            assert cell["map"] == t.map
+            res = bench.MOVINGAI_RESOLUTION
+            x, y = cell["start"]
+            assert scn.start[:2] == pytest.approx(((x + 0.5) * res, (cell["height"] - y - 0.5) * res))
+        else:
+            gx, gy = scn.goal["x"], scn.goal["y"]
+            assert (gx, gy) == t.goal and scn.start == t.start
+            # Room to turn at both ends: the footprint fits at every checked heading.
+            assert bench.heading_fits(scn, np.array([scn.start[:2], (gx, gy)])).all(), t.id
+            _, min_distance = bench.ros_endpoints(maps.load_map(t.path))
+            assert math.hypot(gx - scn.start[0], gy - scn.start[1]) >= min_distance > 2.0
+            # Same free-space component: a disc RRT (no margin) connects start and goal.
+            assert _core.rrt_prior_path(scn._inner, 0, 0.0)["length"] is not None, t.id
+
+
+def _row(task, planner, cost_at_1s, first_valid_s):
+    return {"task": task, "planner": planner, "cost_at_1s": cost_at_1s, "first_valid_s": first_valid_s,
+            "solved": first_valid_s is not None, "cost": cost_at_1s, "validity_checks": 1, "s_per_check": None,
+            "callback_s_per_check": None, "shapely_collision_free": None}
+
+
+def test_head_to_head_counts_wins_against_the_best_ompl_planner():
+    a, rc, rs = "apa-apf", "ompl-RRTConnect-dubins", "ompl-RRTstar-dubins"
+    rows = [
+        _row("t0", a, 1.0, 0.01), _row("t0", rc, 2.0, 0.5), _row("t0", rs, 1.0, 0.4),   # tie: a win
+        _row("t1", a, 1.5, 0.02), _row("t1", rc, None, None), _row("t1", rs, 1.2, 0.3),  # loss
+        _row("t2", a, 1.1, 0.03), _row("t2", rc, 1.0, 0.2), _row("t2", rs, None, None),  # only ours: a win
+        _row("t3", a, None, None), _row("t3", rc, 1.0, 0.2), _row("t3", rs, 2.0, 0.6),   # only theirs
+        _row("t4", a, None, None), _row("t4", rc, None, None), _row("t4", rs, None, None),
+        _row("t5", rc, 1.0, 0.1), _row("t5", rs, 1.0, 0.1),  # apa-apf did not run: left out
+    ]
+    summary = bench.summary_rows(rows, [a, rc, rs])
+    # Both OMPL planners solved 4 of 6; RRTConnect's median first valid plan is lower (0.35 s vs 0.5 s).
+    assert bench.best_ompl_planner(summary)["planner"] == rc
+    h = bench.head_to_head(rows, summary)
+    assert (h["planner"], h["tasks"], h["wins"], h["only_ours"], h["only_theirs"], h["neither"]) == (rc, 5, 2, 1, 1, 1)
+    assert h["ours_median_first_valid_s"] == 0.03 and h["median_first_valid_s"] == pytest.approx(0.35)
+    assert h["first_valid_ratio"] == pytest.approx(0.03 / 0.35)
+    text = bench.summary_markdown(summary, "x", 2.0, bench.suite_tasks("paper-city", 6), None, h)
+    assert f"**{rc}**" in text and "on **2 of 5 tasks** (40%)" in text and "= 0.0857 (target" in text
+    rows = [r for r in rows if not (r["planner"] == rs and r["task"] == "t3")]  # RRT* now 3 of 5 solved
+    assert bench.best_ompl_planner(bench.summary_rows(rows, [a, rc, rs]))["planner"] == rc
+    assert bench.head_to_head(rows, bench.summary_rows(rows, [a])) is None
+
+
+@needs_data
+def test_bench_peers_map_suite_writes_results_summary_and_a_loadable_log(tmp_path):
+    pytest.importorskip("ompl")
+    from ompl.tools import readBenchmarkLog
+
+    out = tmp_path / "m"
+    planners = ["apa-apf", "ompl-RRTstar-dubins"]
+    r = run_cli("bench", "peers", "--suite", "movingai", "--runs", "2", "--time", "0.25",
+                "--planners", ",".join(planners), "--out", str(out), timeout=120)
+    assert r.returncode == 0, r.stderr
+    tasks = bench.suite_tasks("movingai", 2)
+    with open(out / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert tuple(rows[0].keys()) == bench.COLUMNS
+    assert [(row["task"], row["map"], row["task_index"], row["planner"]) for row in rows] == [
+        (t.id, t.map, str(t.index), p) for t in tasks for p in planners]
+    assert {row["map"] for row in rows} == set(bench.MOVINGAI_MAPS)
+    for row in rows:
+        assert row["suite"] == "movingai" and float(row["wall_s"]) <= 0.25 + 0.5 and int(row["validity_checks"]) > 0
+        if row["solved"] == "true":
+            assert row["collision_free"] == "true" and row["shapely_collision_free"] == "true"
+    summary = (out / "summary.md").read_text()
+    assert "movingai, 2 tasks" in summary and "| apa-apf |" in summary
+    assert "Head to head against the best OMPL planner" in summary and "**ompl-RRTstar-dubins**" in summary
+
+    db = tmp_path / "m.db"
+    readBenchmarkLog(str(db), [str(out / "movingai.log")], False)
+    con = sqlite3.connect(db)
+    (name,) = con.execute("SELECT name FROM experiments").fetchone()
+    assert name == "movingai"
+    enum = dict(con.execute("SELECT value, description FROM enums WHERE name = 'task_map'").fetchall())
+    got = con.execute("SELECT p.name, r.task_map, r.task_index, r.validity_checks FROM runs r "
+                      "JOIN plannerConfigs p ON p.id = r.plannerid ORDER BY r.id").fetchall()
+    by_planner = [row for p in planners for row in rows if row["planner"] == p]  # the log is planner by planner
+    assert [(n, enum[m], str(k), int(c)) for n, m, k, c in got] == [
+        (row["planner"], row["map"], row["task_index"], int(row["validity_checks"])) for row in by_planner]
+
+
+@needs_data
+def test_ros_suite_runs_in_process(tmp_path):
+    tasks = bench.suite_tasks("ros", 1)
+    rows, total = bench.run_bench(tasks, 0.2, ["naive-apf"])
+    (row,) = rows
+    assert row["task"] == "turtlebot3_world.yaml:task=0" and row["map"] == "turtlebot3_world.yaml"
+    assert (row["start_x"], row["start_y"], row["start_theta"]) == tasks[0].start
+    assert (row["goal_x"], row["goal_y"]) == tasks[0].goal and row["validity_checks"] > 0
+    assert 0 < total < 5
