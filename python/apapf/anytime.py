@@ -16,7 +16,9 @@ Example:
 
 from __future__ import annotations
 
+import json
 import math
+from collections.abc import Mapping
 from types import TracebackType
 from typing import Any
 
@@ -106,6 +108,36 @@ class AnytimePlanner:
     def status(self) -> str | None:
         """Status of the planner's latest slice (e.g. ``invalid_start``); None before a start."""
         return self._inner.status
+
+    def update(self, event: Mapping[str, Any]) -> None:
+        """Changes the world the planner plans in, running or not (APA-APF only; paper
+        section V). ``event`` is an event table of the scenario format without
+        ``time`` (docs/scenario-format.md): ``{"action": "add", "id": 7, "type":
+        "circle", "center": [x, y], "radius": r}``, ``{"action": "move", "id": 7, "to":
+        [x, y]}`` (or a new shape), ``{"action": "remove", "id": 7}``. The planner
+        replans at once if it runs (else at its next start); until then ``best()``
+        is scored in the new world, so it may read as colliding. Safe to call from any
+        thread; updates apply in the order of the calls.
+
+        Raises:
+            InvalidInputError (a ValueError): a malformed update, a non-finite number,
+                an unknown id (move, remove) or a taken id (add), or a planner that
+                does not take updates; the world is unchanged then.
+        """
+        if not isinstance(event, Mapping):
+            raise InvalidInputError(f"update: must be a dict like {{'action': 'remove', 'id': 7}}, got {event!r}")
+        try:
+            text = json.dumps(dict(event), allow_nan=False)
+        except ValueError:
+            raise InvalidInputError(f"update: every number must be finite, got {dict(event)!r}") from None
+        except TypeError as e:
+            raise InvalidInputError(f"update: {e}") from None
+        self._inner.update(text)
+
+    @property
+    def obstacles(self) -> list[dict[str, Any]]:
+        """The current world's obstacles (with every update so far), like :attr:`Scenario.obstacles`."""
+        return self._inner.obstacles
 
     def stop(self) -> None:
         """Asks the planner to finish after its current iteration; returns at once."""

@@ -216,3 +216,116 @@ def test_field_with_a_bad_prior_file_is_one_clear_error(tmp_path, content, messa
 def test_field_with_a_missing_prior_file(tmp_path):
     proc = run_cli("field", "trap", "--grid", "8", "--prior", str(tmp_path / "nope.csv"), "--out", str(tmp_path))
     assert proc.returncode == 1 and "nope.csv" in proc.stderr
+
+
+def _posts(scn: apapf.Scenario, n: int) -> list[list[float]]:
+    """Centres of the first ``n`` large buildings: posts there block no street."""
+    out = [o["center"] for o in scn.obstacles if o["type"] == "rectangle" and min(o["size"]) > 4.0]
+    return [list(map(float, c)) for c in out[:n]]
+
+
+def test_an_obstacle_sent_to_a_running_planner_is_avoided(city):
+    with apapf.AnytimePlanner(city, planner="apa-apf", seed=2) as planner:
+        planner.start(time=20.0)
+        deadline = time.perf_counter() + 15.0
+        while planner.best() is None:
+            assert time.perf_counter() < deadline, "no first plan"
+            time.sleep(0.01)
+        poses = planner.best().poses
+        x, y = (float(v) for v in poses[len(poses) // 2, :2])
+        planner.update({"action": "add", "id": 900001, "type": "circle", "center": [x, y], "radius": 1.0})
+        assert any(o["id"] == 900001 for o in planner.obstacles)
+        while planner.progress().get("world updates", 0) < 1:
+            assert time.perf_counter() < deadline, "update never applied"
+            time.sleep(0.01)
+        planner.stop()
+        result = planner.join()
+    assert result is not None and result.reached
+    # Scored in the world with the new obstacle, and checked independently in it.
+    assert result.metrics["collision_free"] is True
+    moved = apapf.Scenario.from_dict({**city.to_dict(), "obstacles": planner.obstacles})
+    assert collisions(moved, result.poses) == []
+    assert result.metrics["min_clearance"] > 0
+
+
+def test_updates_stops_and_reads_from_several_python_threads(city):
+    """Two updater threads, two reader threads and a stopper on one running planner:
+    every update is applied once, the world ends as the updaters left it, nothing hangs."""
+    posts = _posts(city, 8)
+    planner = apapf.AnytimePlanner(city, planner="apa-apf", seed=4, threads=2)
+    planner.start(time=30.0)
+    expected: dict[int, set[int]] = {}
+    errors: list[BaseException] = []
+    done = threading.Event()
+
+    def updater(t: int) -> None:
+        try:
+            present: set[int] = set()
+            for i in range(150):
+                oid = 800000 + 1000 * t + i % 20
+                if oid in present:
+                    planner.update({"action": "remove", "id": oid})
+                    present.remove(oid)
+                else:
+                    c = posts[(i + t) % len(posts)]
+                    planner.update({"action": "add", "id": oid, "type": "circle", "center": c, "radius": 0.4})
+                    present.add(oid)
+            expected[t] = present
+        except BaseException as e:  # noqa: BLE001 - reported by the main thread
+            errors.append(e)
+
+    def reader() -> None:
+        try:
+            while not done.is_set():
+                best = planner.best()
+                if best is not None:
+                    assert best.reached
+                planner.progress()
+                _ = planner.obstacles, planner.running
+        except BaseException as e:  # noqa: BLE001
+            errors.append(e)
+
+    threads = [threading.Thread(target=updater, args=(t,)) for t in range(2)]
+    threads += [threading.Thread(target=reader) for _ in range(2)]
+    stopper = threading.Timer(0.5, planner.stop)
+    for th in threads:
+        th.start()
+    stopper.start()
+    for th in threads[:2]:
+        th.join(timeout=60)
+    stopper.join(timeout=60)
+    assert planner.wait(timeout=60), "the run did not end after stop(): deadlock?"
+    done.set()
+    for th in threads[2:]:
+        th.join(timeout=60)
+    assert not any(th.is_alive() for th in threads)
+    assert errors == []
+    # Updates that arrived after the stop are applied by the next start.
+    planner.start(time=0.3)
+    planner.join()
+    assert planner.progress()["world updates"] == 300
+    ours = {o["id"] for o in planner.obstacles if o["id"] >= 800000}
+    assert ours == expected[0] | expected[1]
+
+
+def test_bad_updates_are_clear_errors_and_change_nothing(city, trap):
+    planner = apapf.AnytimePlanner(city, planner="apa-apf", seed=0)
+    before = planner.obstacles
+    cases = [
+        ({"action": "remove", "id": 123456789}, "update.id: no obstacle with id 123456789"),
+        ({"action": "add", "id": before[0]["id"], "type": "circle", "center": [1, 1], "radius": 1},
+         f"update.id: obstacle id {before[0]['id']} already exists"),
+        ({"action": "add", "id": 5, "type": "circle", "center": [1, float("nan")], "radius": 1},
+         "update: every number must be finite"),
+        ({"action": "add", "id": 5, "type": "circle", "center": [1, 1], "radius": -1}, "update: radius"),
+        ({"action": "teleport", "id": 5}, "update: action"),
+        ({"time": 2.0, "action": "remove", "id": before[0]["id"]}, "update: time: a live update applies when it is sent"),
+        ([1, 2], "update: must be a dict"),
+    ]
+    for event, message in cases:
+        with pytest.raises(apapf.InvalidInputError) as e:
+            planner.update(event)
+        assert str(e.value).startswith(message), (event, str(e.value))
+    assert planner.obstacles == before
+    with pytest.raises(apapf.InvalidInputError, match="update: the rrt planner does not react to world updates"):
+        apapf.AnytimePlanner(trap, planner="rrt").update({"action": "remove", "id": 0})

@@ -6,11 +6,14 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use apapf::optimize::{evaluate as core_evaluate, Metrics};
+use apapf::io::{parse_world_update_str, ScenarioFormat};
+use apapf::optimize::{evaluate_in, EvaluatorConfig, Metrics};
+use apapf::planner::apa_apf::WorldUpdateSender;
 use apapf::planner::background::{BackgroundHandle, BackgroundPlanner};
 use apapf::planner::registry::{self, PlannerOptions};
 use apapf::planner::{Plan, Planner, Termination};
 use apapf::scenario::Scenario;
+use apapf::world::World;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -28,8 +31,14 @@ struct State {
     worker: Option<BackgroundPlanner>,
     /// View of the latest run; kept after the join so its result stays readable.
     handle: Option<BackgroundHandle>,
-    /// Metrics of the best plan last scored, so polling does not re-evaluate it.
-    scored: Option<(Plan, Arc<Metrics>, f64)>,
+    /// Metrics of the best plan last scored (and the world version they are for), so
+    /// polling does not re-evaluate it.
+    scored: Option<(Plan, u64, Arc<Metrics>, f64)>,
+    /// The world with every update sent so far: the planner's once it has applied
+    /// them (updates are validated here first, so both see the same sequence).
+    world: Arc<World>,
+    /// Count of updates sent, to tell which world metrics were computed in.
+    world_version: u64,
 }
 
 /// A planner running in the background: `start(time)` returns at once, `best()` and
@@ -40,6 +49,8 @@ pub(crate) struct PyAnytimePlanner {
     scenario: Arc<Scenario>,
     planner: String,
     seed: u64,
+    /// Where world updates go while the planner runs (APA-APF only).
+    sender: Option<WorldUpdateSender>,
     state: Mutex<State>,
 }
 
@@ -78,20 +89,25 @@ impl PyAnytimePlanner {
         Ok(())
     }
 
-    /// Metrics of `plan` from the shared evaluator, cached per plan.
+    /// Metrics of `plan` from the shared evaluator in the current world (with every
+    /// update sent so far), cached per plan and world.
     fn metrics_of(&self, py: Python<'_>, plan: &Plan) -> PyResult<(Arc<Metrics>, f64)> {
-        if let Some((p, m, s)) = self.lock().scored.as_ref() {
-            if p == plan {
-                return Ok((Arc::clone(m), *s));
+        let (world, version) = {
+            let state = self.lock();
+            if let Some((p, v, m, s)) = state.scored.as_ref() {
+                if p == plan && *v == state.world_version {
+                    return Ok((Arc::clone(m), *s));
+                }
             }
-        }
+            (Arc::clone(&state.world), state.world_version)
+        };
         let (scn, poses) = (Arc::clone(&self.scenario), plan.poses.clone());
         let (metrics, evaluate_s) = without_gil(py, move || {
             let started = Instant::now();
-            let m = core_evaluate(&scn, &poses);
+            let m = evaluate_in(&world, &scn, &poses, &EvaluatorConfig::default());
             Ok((Arc::new(m), started.elapsed().as_secs_f64()))
         })?;
-        self.lock().scored = Some((plan.clone(), Arc::clone(&metrics), evaluate_s));
+        self.lock().scored = Some((plan.clone(), version, Arc::clone(&metrics), evaluate_s));
         Ok((metrics, evaluate_s))
     }
 }
@@ -119,11 +135,14 @@ impl PyAnytimePlanner {
             let (scn, name) = (Arc::clone(&scn), name.clone());
             without_gil(py, move || registry::create(&name, &scn, &options))?
         };
+        let sender = built.update_sender();
+        let world = Arc::new(scn.world.clone());
         Ok(PyAnytimePlanner {
             scenario: scn,
             planner: name,
             seed,
-            state: Mutex::new(State { idle: Some(built), worker: None, handle: None, scored: None }),
+            sender,
+            state: Mutex::new(State { idle: Some(built), worker: None, handle: None, scored: None, world, world_version: 0 }),
         })
     }
 
@@ -218,6 +237,33 @@ impl PyAnytimePlanner {
     #[getter]
     fn error(&self) -> Option<String> {
         self.handle().and_then(|h| h.error())
+    }
+
+    /// Sends a world change (`event`: a scenario-file event table without `time`, as
+    /// JSON text) to the planner, running or not; it replans at its next check (paper
+    /// section V). Raises ValueError for a malformed update or one the world rejects
+    /// (unknown id on move/remove, id taken on add); nothing changes then.
+    fn update(&self, event: &str) -> PyResult<()> {
+        let Some(sender) = &self.sender else {
+            return Err(invalid("update", format!("the {} planner does not react to world updates (apa-apf does)", self.planner)));
+        };
+        let update = parse_world_update_str(event, ScenarioFormat::Json, "update").map_err(crate::to_py_err)?;
+        let mut state = self.lock();
+        let mut world = World::clone(&state.world);
+        update.apply(&mut world).map_err(|e| crate::to_py_err(e.in_field("update")))?;
+        state.world = Arc::new(world);
+        state.world_version += 1;
+        // Sent under the lock, so the planner gets updates in the order they were checked.
+        sender.send(update);
+        Ok(())
+    }
+
+    /// Obstacles of the current world (with every update sent so far), as dicts like
+    /// `Scenario.obstacles`.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let world = Arc::clone(&self.lock().world);
+        to_python(py, &world.obstacles())
     }
 
     /// Asks the background thread to finish after its current iteration; returns at once.
