@@ -36,7 +36,7 @@ fn replanning_trials<'py>(
         planner: ApaApfConfig {
             threads,
             ga: GaConfig { population, elites: GaConfig::default().elites.min(population.saturating_sub(1)), ..GaConfig::default() },
-            ..ApaApfConfig::default()
+            ..ApaApfConfig::for_vehicle(&s.vehicle)
         },
         ..ReplanTrialConfig::default()
     };

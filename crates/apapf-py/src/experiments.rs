@@ -202,7 +202,7 @@ fn apa_apf_result<'py>(
     }
     let scn = Arc::clone(&scenario.inner);
     let (status, best, progress) = without_gil(py, move || {
-        let config = ApaApfConfig { threads, ..ApaApfConfig::default() };
+        let config = ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) };
         let rrt = config.rrt.clone();
         let mut apa = ApaApf::new(&scn, seed, config)?;
         if let Some(s) = prior_seed {

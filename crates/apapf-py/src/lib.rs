@@ -350,7 +350,7 @@ fn plan<'py>(
         let mut apa: Option<ApaApf> = None;
         let mut boxed: Option<Box<dyn Planner>> = None;
         let p: &mut dyn Planner = if name == "apa-apf" {
-            apa.insert(ApaApf::new(&scn, seed, ApaApfConfig { threads, ..ApaApfConfig::default() })?)
+            apa.insert(ApaApf::new(&scn, seed, ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) })?)
         } else {
             let options = PlannerOptions { seed, threads, ..Default::default() };
             boxed.insert(registry::create(&name, &scn, &options)?).as_mut()

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use apapf::io::{load_scenario_file_with_events, Event};
 use apapf::optimize::ga::GaConfig;
 use apapf::scenario::{builtin, Scenario};
-use apapf::sim::{default_planner, simulate as core_simulate, PlanningBudget, RangeSensor, SimConfig};
+use apapf::sim::{default_planner, default_planner_for, simulate as core_simulate, PlanningBudget, RangeSensor, SimConfig};
 use apapf::world::Obstacle;
 use pyo3::prelude::*;
 
@@ -88,6 +88,9 @@ fn simulate(
             Source::Spec(s) => resolve(&s)?,
             Source::Given(s) => ((*s).clone(), Vec::new(), Vec::new()),
         };
+        // The prior-path margin follows the scenario's vehicle (a small robot's corridors).
+        let mut config = config;
+        config.planner.rrt.margin = default_planner_for(&scn.vehicle).rrt.margin;
         Ok(core_simulate(&scn, &events, &hidden, &config, seed)?.to_json())
     })
 }

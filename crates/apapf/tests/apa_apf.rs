@@ -69,7 +69,8 @@ fn same_seed_same_plan_whatever_the_thread_count() {
     let s = builtin::load("paper-city:seed=1").unwrap();
     let run = |threads: usize| {
         let mut p = ApaApf::new(&s, 11, small_config(threads)).unwrap();
-        p.solve(&Termination::Iterations(3));
+        p.solve(&Termination::Iterations(12));
+        eprintln!("{:?}", p.progress());
         p.best().map(|b| b.poses)
     };
     let a = run(1);
@@ -107,4 +108,34 @@ fn improvement_callback_sees_every_new_best() {
     assert!(!v.is_empty());
     assert!(v.windows(2).all(|w| w[1] < w[0]), "strict improvements: {v:?}");
     assert_eq!(*v.last().unwrap(), p.progress()["best cost"]);
+}
+
+/// A 0.4 m robot through a 1.5 m doorway: with the car's absolute 1 m prior-path
+/// margin the disc (1.2 m radius) cannot pass and APA-APF never gets a prior path
+/// (found on ROS maps by the peer bench); the margin scaled to the robot passes.
+#[test]
+fn regression_small_robot_prior_paths_fit_doorways_the_car_margin_closes() {
+    use apapf::geometry::{Pose, Shape};
+    use apapf::scenario::{GoalRegion, Scenario, Task};
+    use apapf::vehicle::Vehicle;
+    use apapf::world::{Bounds, Obstacle};
+    // A wall across the room at x = 10 with a 1.5 m gap at y in [7.25, 8.75], off the
+    // straight line from start to goal (the bank's seed path).
+    let wall = |id, y0: f64, y1: f64| Obstacle::new(id, Shape::Rectangle { center: [10.0, 0.5 * (y0 + y1)], size: [0.3, y1 - y0], angle: 0.0 });
+    let world = World::new(Bounds::new(0.0, 0.0, 20.0, 10.0), vec![wall(0, 0.0, 7.25), wall(1, 8.75, 10.0)]).unwrap();
+    let task = Task { start: Pose::new(3.0, 5.0, 0.0), goal: GoalRegion::point(17.0, 5.0, 0.5) };
+    let s = Scenario::new("doorway", world, Vehicle::small_robot(), task).unwrap();
+    let planner = |config: ApaApfConfig| {
+        ApaApf::new(&s, 1, ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..config }).unwrap()
+    };
+    let mut car_margin = planner(ApaApfConfig::default());
+    car_margin.solve(&Termination::Iterations(2));
+    assert_eq!(car_margin.progress()["bank size"], 1.0, "only the seed path: the car's margin closes the doorway");
+    let mut scaled = planner(ApaApfConfig::for_vehicle(&s.vehicle));
+    scaled.solve(&Termination::Iterations(2));
+    assert!(scaled.progress()["bank size"] > 1.0, "RRT prior paths through the doorway");
+    scaled.solve(&Termination::Iterations(10));
+    let plan = scaled.best().expect("a plan through the doorway");
+    let m = evaluate(&s, &plan.poses);
+    assert!(m.is_valid() && m.drivable, "{m:?}");
 }

@@ -41,7 +41,8 @@ pub struct ApaApfConfig {
     pub ga: GaConfig,
     pub rollout: RolloutConfig,
     /// Prior-path generator settings; `margin` keeps prior paths away from walls
-    /// so a car, not just a disc of its width, can follow them.
+    /// so a car, not just a disc of its width, can follow them (1 m by default, for
+    /// the paper car; [`ApaApfConfig::for_vehicle`] scales it to another vehicle).
     pub rrt: RrtConfig,
     pub bank_capacity: usize,
     /// Path-generator iterations run before each generation (Fig. 4 interleaving).
@@ -66,6 +67,21 @@ impl Default for ApaApfConfig {
             evaluator: EvaluatorConfig::default(),
             threads: 1,
         }
+    }
+}
+
+/// Prior-path margin per metre of the vehicle's half-width: the defaults' 1 m for the
+/// paper car's 1.25 m, so a 0.4 m wide robot keeps 0.16 m and still fits corridors
+/// a car-sized margin would close.
+pub const PRIOR_MARGIN_PER_HALF_WIDTH: f64 = 0.8;
+
+impl ApaApfConfig {
+    /// The defaults with the prior-path margin scaled to `vehicle`
+    /// ([`PRIOR_MARGIN_PER_HALF_WIDTH`]); `default()` is this for the paper car.
+    pub fn for_vehicle(vehicle: &crate::vehicle::Vehicle) -> Self {
+        let mut c = ApaApfConfig::default();
+        c.rrt.margin = PRIOR_MARGIN_PER_HALF_WIDTH * 0.5 * vehicle.width;
+        c
     }
 }
 

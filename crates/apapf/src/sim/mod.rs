@@ -98,12 +98,20 @@ impl Default for SimConfig {
     }
 }
 
-/// The default planner settings of the simulation (see [`SimConfig::planner`]).
+/// The default planner settings of the simulation (see [`SimConfig::planner`]), for
+/// the paper car.
 pub fn default_planner() -> ApaApfConfig {
+    default_planner_for(&crate::vehicle::Vehicle::paper_car())
+}
+
+/// The simulation's planner settings with the prior-path margin scaled to `vehicle`
+/// (as [`ApaApfConfig::for_vehicle`]).
+pub fn default_planner_for(vehicle: &crate::vehicle::Vehicle) -> ApaApfConfig {
+    let base = ApaApfConfig::for_vehicle(vehicle);
     ApaApfConfig {
         ga: GaConfig { population: 40, elites: 2, ..GaConfig::default() },
-        rrt: RrtConfig { margin: 1.0, max_samples: 40_000, max_nodes: 10_000, ..RrtConfig::default() },
-        ..ApaApfConfig::default()
+        rrt: RrtConfig { max_samples: 40_000, max_nodes: 10_000, ..base.rrt.clone() },
+        ..base
     }
 }
 
