@@ -46,6 +46,36 @@ def test_fig7_is_reproducible_for_one_seed(tmp_path):
     assert (a / "fig7.csv").read_text() == (b / "fig7.csv").read_text()
 
 
+def test_random_tasks_are_seeded_valid_and_far_enough_apart():
+    from apapf.experiments import fig7
+
+    city = apapf.load_scenario("paper-city")
+    a = fig7.random_tasks(city, 5, seed=3)
+    b = fig7.random_tasks(city, 5, seed=3)
+    assert [(t.start, t.goal) for t in a] == [(t.start, t.goal) for t in b]
+    assert [t.start for t in fig7.random_tasks(city, 5, seed=4)] != [t.start for t in a]
+    for t in a:
+        assert math.hypot(t.goal["x"] - t.start[0], t.goal["y"] - t.start[1]) >= fig7.RANDOM_TASK_MIN_DISTANCE
+        assert apapf.evaluate(t, np.array([t.start]))["collision_free"], "the vehicle fits at the start"
+    with pytest.raises(ValueError, match="--random-tasks: found only 0 of 1 tasks"):
+        fig7.random_tasks(apapf.load_scenario("open"), 1, seed=0, min_distance=1e6)
+
+
+def test_fig7_random_tasks_write_a_row_per_task(tmp_path):
+    proc = run_cli("experiment", "fig7", "--runs", "2", "--iterations", "2", "--random-tasks", "2",
+                   "--out", str(tmp_path), "--scenario", "paper-city", "--seed", "1")
+    assert proc.returncode == 0, proc.stderr
+    from apapf.experiments.fig7 import TASK_COLUMNS
+
+    rows = list(csv.DictReader((tmp_path / "fig7_tasks.csv").read_text().splitlines()))
+    assert [int(r["task"]) for r in rows] == [0, 1] and list(rows[0]) == list(TASK_COLUMNS)
+    for r in rows:
+        if r["ratio_2_1"]:
+            assert math.isclose(float(r["ratio_2_1"]), float(r["mean_nodes_2"]) / float(r["mean_nodes_1"]), rel_tol=1e-4)
+            assert float(r["route_ratio"]) >= 1.0 - 1e-6, "no path is shorter than the straight line"
+    assert "Random tasks (2" in (tmp_path / "fig7_summary.md").read_text()
+
+
 @pytest.mark.parametrize("args, needle", [
     (["--runs", "0"], "--runs"),
     (["--iterations", "x"], "--iterations"),

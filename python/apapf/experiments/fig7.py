@@ -15,7 +15,10 @@ Outputs (each written whole or not at all):
 - ``fig7_restarts.csv``: the same columns for plain restarts;
 - ``fig7.png``: mean nodes per iteration with a mean +- std band and quartiles, both curves;
 - ``fig6.png``: run 1's trees at iterations 1, 2 and the last, with the ellipse each sampled in;
-- ``fig7_summary.md``: the table of means and the paper's claim checked.
+- ``fig7_summary.md``: the table of means and the paper's claim checked;
+- with ``--random-tasks N``: ``fig7_tasks.csv`` (one row per random task of the same
+  map, iterations 1-2 of every run: :data:`TASK_COLUMNS`) and a section of the summary
+  with the share of tasks where the claim holds.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import apapf
 from apapf import _core
 from apapf._atomic import write_text_atomic
 from apapf.cli import _nonneg_int, _positive_int
+from apapf.experiments import _runs
 
 NAME = "fig7"
 HELP = "RRT nodes per iteration with elliptic sampling limits vs plain restarts (paper Fig. 6, 7)"
@@ -61,6 +65,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the tree path (raw, the rrt planner's default) or the shortcut path")
     parser.add_argument("--margin", type=_nonneg_float, default=0.0,
                         help="clearance added to the vehicle's half-width (m, default 0)")
+    parser.add_argument("--random-tasks", type=_nonneg_int, default=0, metavar="N",
+                        help="also run iterations 1-2 of every run on N seeded random tasks of the same map "
+                             "(start and goal where the vehicle fits, >= 100 m apart): fig7_tasks.csv (default 0)")
 
 
 def run_seed(seed: int, run: int) -> int:
@@ -95,6 +102,96 @@ def simulate(scenario: apapf.Scenario, *, runs: int, iterations: int, seed: int,
         if bar is not None:
             bar.close()
     return {"elliptic": rows["elliptic"], "restarts": rows["restarts"], "trees": trees}
+
+
+#: Smallest start-goal distance of a random task (m).
+RANDOM_TASK_MIN_DISTANCE = 100.0
+
+TASK_COLUMNS = ("task", "start_x", "start_y", "goal_x", "goal_y", "distance", "mean_first_length", "route_ratio",
+                "mean_nodes_1", "mean_nodes_2", "ratio_2_1", "restarts_ratio_2_1", "runs_with_a_first_path")
+
+
+def random_tasks(scenario: apapf.Scenario, n: int, seed: int,
+                 min_distance: float = RANDOM_TASK_MIN_DISTANCE) -> list[apapf.Scenario]:
+    """``n`` tasks on ``scenario``'s map, from a generator seeded with ``(seed, 7)``
+    alone (never from a planner's result): start and goal drawn uniformly in the
+    bounds less 5 m until the vehicle fits at the start (heading 0) and the goal is
+    free, at least ``min_distance`` apart."""
+    rng = np.random.default_rng([seed, 7])
+    x0, y0, x1, y1 = scenario.bounds
+    out: list[apapf.Scenario] = []
+    for _ in range(1_000_000):
+        if len(out) == n:
+            return out
+        sx, sy, gx, gy = rng.uniform([x0 + 5, y0 + 5, x0 + 5, y0 + 5], [x1 - 5, y1 - 5, x1 - 5, y1 - 5])
+        if math.hypot(gx - sx, gy - sy) < min_distance:
+            continue
+        try:
+            out.append(scenario.with_task(start=(float(sx), float(sy), 0.0), goal=(float(gx), float(gy))))
+        except ValueError:  # the vehicle does not fit there
+            continue
+    raise ValueError(f"--random-tasks: found only {len(out)} of {n} tasks at least {min_distance} m apart")
+
+
+def task_rows(tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length: str, margin: float,
+              progress: bool = False) -> list[dict[str, Any]]:
+    """Iterations 1 and 2 of ``runs`` runs (the run seeds of the main experiment) on
+    each task, elliptic and plain restarts: one row of :data:`TASK_COLUMNS` per task.
+    ``route_ratio`` = mean first path length / straight distance."""
+    bar = _progress_bar(len(tasks), progress)
+    rows = []
+    try:
+        for k, scn in enumerate(tasks):
+            nodes: dict[str, list[tuple[int, int]]] = {"elliptic": [], "restarts": []}
+            first_lengths = []
+            for r in range(runs):
+                for key, limited in (("elliptic", True), ("restarts", False)):
+                    its = _core.elliptic_rrt_iterations(scn._inner, 2, run_seed(seed, r), limited, limit_length,
+                                                        margin, False)
+                    if len(its) == 2 and its[0]["path_length"] is not None:
+                        nodes[key].append((int(its[0]["nodes"]), int(its[1]["nodes"])))
+                        if limited:
+                            first_lengths.append(float(its[0]["path_length"]))
+
+            def ratio(pairs):
+                m = np.mean(pairs, axis=0) if pairs else None
+                return (float(m[0]), float(m[1]), float(m[1] / m[0])) if m is not None and m[0] > 0 else (math.nan,) * 3
+
+            n1, n2, r21 = ratio(nodes["elliptic"])
+            sx, sy, _ = scn.start
+            gx, gy = scn.goal["x"], scn.goal["y"]
+            d = math.hypot(gx - sx, gy - sy)
+            mean_len = float(np.mean(first_lengths)) if first_lengths else math.nan
+            rows.append({"task": k, "start_x": sx, "start_y": sy, "goal_x": gx, "goal_y": gy, "distance": d,
+                         "mean_first_length": mean_len, "route_ratio": mean_len / d, "mean_nodes_1": n1,
+                         "mean_nodes_2": n2, "ratio_2_1": r21, "restarts_ratio_2_1": ratio(nodes["restarts"])[2],
+                         "runs_with_a_first_path": len(first_lengths)})
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return rows
+
+
+def tasks_markdown(rows: list[dict[str, Any]], runs: int) -> str:
+    """The random-task section of fig7_summary.md."""
+    ratios = np.array([r["ratio_2_1"] for r in rows], dtype=float)
+    ok = ratios[np.isfinite(ratios)]
+    lines = [
+        "",
+        f"Random tasks ({len(rows)}, >= {RANDOM_TASK_MIN_DISTANCE:.0f} m apart, {runs} runs each, iterations 1-2):",
+        "",
+        "| task | distance (m) | route / distance | mean nodes it. 1 | it. 2 | ratio elliptic | ratio restarts |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['task']} | {r['distance']:.0f} | {r['route_ratio']:.2f} | {r['mean_nodes_1']:.0f} | "
+                     f"{r['mean_nodes_2']:.0f} | {r['ratio_2_1']:.2f} | {r['restarts_ratio_2_1']:.2f} |")
+    if len(ok):
+        lines += ["", f"Tasks where iteration 2 has <= 50 % of iteration 1's nodes: {int(np.sum(ok <= 0.5))}/{len(ok)}; "
+                      f"median ratio {np.median(ok):.2f} (tasks without a first path: {len(rows) - len(ok)})."]
+    return "\n".join(lines) + "\n"
 
 
 def _progress_bar(total: int, enabled: bool):
@@ -255,6 +352,11 @@ def run(args: argparse.Namespace) -> int:
     write_text_atomic(out / "fig7_restarts.csv", csv_text(result["restarts"]))
     s = summary(result, args.runs, args.iterations, scenario)
     text = summary_markdown(scenario, args, s)
+    if args.random_tasks:
+        rows = task_rows(random_tasks(scenario, args.random_tasks, args.seed), runs=args.runs, seed=args.seed,
+                         limit_length=args.limit_length, margin=args.margin, progress=sys.stderr.isatty())
+        write_text_atomic(out / "fig7_tasks.csv", _runs.csv_text(TASK_COLUMNS, [[r[c] for c in TASK_COLUMNS] for r in rows]))
+        text += tasks_markdown(rows, args.runs)
     write_text_atomic(out / "fig7_summary.md", text)
 
     from apapf import plotting
@@ -267,5 +369,6 @@ def run(args: argparse.Namespace) -> int:
     plotting.save_figure(plotting.nodes_per_iteration_figure(curves, title=title), out / "fig7.png")
     plotting.save_figure(plotting.elliptic_trees_figure(scenario, _fig6_panels(scenario, result["trees"])), out / "fig6.png")
     print(text, end="")
-    print(f"wrote {out / 'fig7.csv'}, {out / 'fig7_restarts.csv'}, {out / 'fig7.png'}, {out / 'fig6.png'}")
+    extra = f", {out / 'fig7_tasks.csv'}" if args.random_tasks else ""
+    print(f"wrote {out / 'fig7.csv'}, {out / 'fig7_restarts.csv'}, {out / 'fig7.png'}, {out / 'fig6.png'}{extra}")
     return 0
