@@ -86,12 +86,29 @@ impl Error {
     }
 }
 
+/// A number as error messages show it: plain for everyday magnitudes (`30`, `-5`,
+/// `0.25`), scientific beyond them (`1e308`, `-5e62`, `1e-9`), so a hostile value
+/// does not turn a one-line message into 300 digits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if !v.is_finite() || v == 0.0 || (1e-6..1e12).contains(&v.abs()) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
 /// Checks that `value` is finite, naming `field` otherwise.
 pub fn require_finite(field: &str, value: f64) -> Result<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(Error::argument(field, format!("must be a finite number, got {value}")))
+        Err(Error::argument(field, format!("must be a finite number, got {}", Num(value))))
     }
 }
 
@@ -101,7 +118,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<f64> {
     if value > 0.0 {
         Ok(value)
     } else {
-        Err(Error::argument(field, format!("must be positive, got {value}")))
+        Err(Error::argument(field, format!("must be positive, got {}", Num(value))))
     }
 }
 
@@ -122,5 +139,21 @@ mod tests {
         assert!(require_finite("x", f64::NAN).is_err());
         assert!(require_positive("x", 0.0).is_err());
         assert_eq!(require_positive("x", 2.0).unwrap(), 2.0);
+    }
+}
+
+#[cfg(test)]
+mod number_format_tests {
+    use super::Num;
+
+    #[test]
+    fn everyday_numbers_stay_plain_and_hostile_ones_stay_short() {
+        for (v, shown) in [(30.0, "30"), (-5.0, "-5"), (0.25, "0.25"), (-1e6, "-1000000"), (1e9, "1000000000"), (0.0, "0")] {
+            assert_eq!(Num(v).to_string(), shown);
+        }
+        for (v, shown) in [(1e308, "1e308"), (-5e62, "-5e62"), (1e-9, "1e-9"), (f64::NAN, "NaN"), (f64::NEG_INFINITY, "-inf")] {
+            assert_eq!(Num(v).to_string(), shown);
+        }
+        assert!(Num(-f64::MAX).to_string().len() < 30);
     }
 }

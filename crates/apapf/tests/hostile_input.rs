@@ -275,3 +275,15 @@ fn regression_prior_path_with_a_far_vertex_does_not_exhaust_memory() {
     assert!(r.poses.len() <= 301);
     assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
 }
+
+/// A start at x = -1e308 used to be reported with all 309 digits of the number.
+#[test]
+fn regression_huge_coordinates_in_errors_are_printed_short() {
+    let e = scenario_error(Pose::new(-1e308, 30.0, 0.0), [90.0, 30.0]);
+    assert_message(&e, "start: start (-1e308, 30) is outside the world bounds");
+    let e = scenario_error(Pose::new(10.0, 30.0, 0.0), [90.0, 5e62]);
+    assert_message(&e, "goal: goal (90, 5e62) is outside the world bounds");
+    let v = Vehicle { speed: -1e300, ..Vehicle::paper_car() };
+    let e = v.validate().unwrap_err().to_string();
+    assert!(e.ends_with("got -1e300") && e.len() < 60, "{e}");
+}

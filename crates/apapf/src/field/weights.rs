@@ -46,7 +46,7 @@ impl Weights {
     pub fn validate(&self) -> crate::Result<()> {
         let check = |name: &str, v: f64| -> crate::Result<()> {
             if !v.is_finite() || v < 0.0 {
-                return Err(crate::Error::argument(name, format!("must be a finite non-negative number, got {v}")));
+                return Err(crate::Error::argument(name, format!("must be a finite non-negative number, got {}", crate::error::Num(v))));
             }
             Ok(())
         };

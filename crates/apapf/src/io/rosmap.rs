@@ -148,10 +148,10 @@ pub fn parse_ros_map_yaml(text: &str, yaml_dir: &Path) -> Result<RosMapMetadata>
     let occupied_thresh = number(required(doc, "occupied_thresh")?, "occupied_thresh")?;
     let free_thresh = number(required(doc, "free_thresh")?, "free_thresh")?;
     if !(0.0..=1.0).contains(&occupied_thresh) {
-        return Err(Error::argument("occupied_thresh", format!("must be in [0, 1], got {occupied_thresh}")));
+        return Err(Error::argument("occupied_thresh", format!("must be in [0, 1], got {}", crate::error::Num(occupied_thresh))));
     }
     if !(0.0..=1.0).contains(&free_thresh) {
-        return Err(Error::argument("free_thresh", format!("must be in [0, 1], got {free_thresh}")));
+        return Err(Error::argument("free_thresh", format!("must be in [0, 1], got {}", crate::error::Num(free_thresh))));
     }
     if free_thresh >= occupied_thresh {
         return Err(Error::argument(

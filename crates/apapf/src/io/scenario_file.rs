@@ -460,7 +460,7 @@ fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Eve
         let at = |e: Error| e.in_field(&field);
         require_finite("time", d.time).map_err(at)?;
         if d.time < 0.0 {
-            return Err(at(Error::argument("time", format!("must be >= 0 seconds, got {}", d.time))));
+            return Err(at(Error::argument("time", format!("must be >= 0 seconds, got {}", crate::error::Num(d.time)))));
         }
         let action = update_from_doc(d).map_err(at)?;
         events.push((i, Event { time: d.time, action }));

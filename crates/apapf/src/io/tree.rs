@@ -205,7 +205,7 @@ impl<'de> de::Deserializer<'de> for NodeDeserializer<'de> {
     /// Numbers must be finite: TOML allows `nan` and `inf` literals, we do not.
     fn deserialize_f64<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, PathError> {
         match self.0 {
-            Node::Float(f) if !f.is_finite() => Err(de::Error::custom(format!("must be a finite number, got {f}"))),
+            Node::Float(f) if !f.is_finite() => Err(de::Error::custom(format!("must be a finite number, got {}", crate::error::Num(*f)))),
             Node::Float(f) => visitor.visit_f64(*f),
             Node::Int(i) => visitor.visit_f64(*i as f64),
             other => Err(de::Error::invalid_type(unexpected(other), &"a number")),

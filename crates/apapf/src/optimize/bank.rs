@@ -109,7 +109,7 @@ fn check_point(field: &str, p: Vec2) -> Result<()> {
     if p.x.is_finite() && p.y.is_finite() {
         Ok(())
     } else {
-        Err(Error::argument(field, format!("must be finite, got ({}, {})", p.x, p.y)))
+        Err(Error::argument(field, format!("must be finite, got ({}, {})", crate::error::Num(p.x), crate::error::Num(p.y))))
     }
 }
 

@@ -823,7 +823,7 @@ impl ApaApf {
     /// When `pose` is not finite; nothing changes then.
     pub fn set_start(&mut self, pose: Pose) -> Result<ReplanRecord> {
         if !pose.is_finite() {
-            return Err(crate::Error::argument("start", format!("must be finite, got ({}, {}, {})", pose.x, pose.y, pose.theta)));
+            return Err(crate::Error::argument("start", format!("must be finite, got ({}, {}, {})", crate::error::Num(pose.x), crate::error::Num(pose.y), crate::error::Num(pose.theta))));
         }
         let t0 = Instant::now();
         self.scenario.task.start = pose;

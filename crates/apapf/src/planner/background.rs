@@ -255,7 +255,7 @@ impl Drop for BackgroundPlanner {
 fn validate_budget(budget: &Termination) -> Result<()> {
     match budget {
         Termination::CostConvergence { epsilon, .. } if !(epsilon.is_finite() && *epsilon >= 0.0) => {
-            Err(Error::argument("budget", format!("cost convergence epsilon must be finite and >= 0, got {epsilon}")))
+            Err(Error::argument("budget", format!("cost convergence epsilon must be finite and >= 0, got {}", crate::error::Num(*epsilon))))
         }
         Termination::AnyOf(v) => v.iter().try_for_each(validate_budget),
         _ => Ok(()),

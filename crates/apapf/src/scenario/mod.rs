@@ -3,7 +3,7 @@
 
 pub mod builtin;
 
-use crate::error::{require_finite, require_positive, Error, Result};
+use crate::error::{require_finite, require_positive, Error, Num, Result};
 use crate::geometry::{angle_diff, Pose, Vec2};
 use crate::vehicle::Vehicle;
 use crate::world::World;
@@ -100,25 +100,25 @@ impl Scenario {
         self.task.goal.validate().map_err(|e| e.in_field("goal"))?;
         let b = self.world.bounds();
         if !b.contains(st.position()) {
-            return Err(Error::argument("start", format!("start ({}, {}) is outside the world bounds", st.x, st.y)));
+            return Err(Error::argument("start", format!("start ({}, {}) is outside the world bounds", Num(st.x), Num(st.y))));
         }
         if !b.contains(self.task.goal.position()) {
             return Err(Error::argument(
                 "goal",
-                format!("goal ({}, {}) is outside the world bounds", self.task.goal.x, self.task.goal.y),
+                format!("goal ({}, {}) is outside the world bounds", Num(self.task.goal.x), Num(self.task.goal.y)),
             ));
         }
         let fp = self.vehicle.footprint();
         if self.world.collides(&fp, st) {
             return Err(Error::argument(
                 "start",
-                format!("the vehicle at the start ({}, {}, {}) overlaps an obstacle or the bounds", st.x, st.y, st.theta),
+                format!("the vehicle at the start ({}, {}, {}) overlaps an obstacle or the bounds", Num(st.x), Num(st.y), Num(st.theta)),
             ));
         }
         if self.world.point_clearance(self.task.goal.position(), 1.0) <= 0.0 {
             return Err(Error::argument(
                 "goal",
-                format!("goal ({}, {}) is inside an obstacle", self.task.goal.x, self.task.goal.y),
+                format!("goal ({}, {}) is inside an obstacle", Num(self.task.goal.x), Num(self.task.goal.y)),
             ));
         }
         Ok(())

@@ -35,7 +35,7 @@ impl RangeSensor {
         require_positive("range_m", self.range_m)?;
         require_positive("fov_rad", self.fov_rad)?;
         if self.fov_rad > std::f64::consts::TAU + 1e-12 {
-            return Err(Error::argument("fov_rad", format!("must be at most 2 pi, got {}", self.fov_rad)));
+            return Err(Error::argument("fov_rad", format!("must be at most 2 pi, got {}", crate::error::Num(self.fov_rad))));
         }
         Ok(())
     }

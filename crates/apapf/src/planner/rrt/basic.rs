@@ -74,7 +74,7 @@ impl RrtConfig {
         require_positive("step_size", self.step_size)?;
         require_finite("goal_bias", self.goal_bias)?;
         if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(Error::argument("goal_bias", format!("must be in [0, 1], got {}", self.goal_bias)));
+            return Err(Error::argument("goal_bias", format!("must be in [0, 1], got {}", crate::error::Num(self.goal_bias))));
         }
         require_positive("goal_tolerance", self.goal_tolerance)?;
         if self.max_samples == 0 {
@@ -85,7 +85,7 @@ impl RrtConfig {
         }
         require_finite("margin", self.margin)?;
         if self.margin < 0.0 {
-            return Err(Error::argument("margin", format!("must not be negative, got {}", self.margin)));
+            return Err(Error::argument("margin", format!("must not be negative, got {}", crate::error::Num(self.margin))));
         }
         Ok(())
     }
@@ -293,7 +293,7 @@ impl EllipticRrt {
         bounds.validate().map_err(|e| e.in_field("bounds"))?;
         require_finite("radius", radius)?;
         if radius < 0.0 {
-            return Err(Error::argument("radius", format!("must not be negative, got {radius}")));
+            return Err(Error::argument("radius", format!("must not be negative, got {}", crate::error::Num(radius))));
         }
         for (name, p) in [("start", start), ("goal", goal)] {
             if !(p.x.is_finite() && p.y.is_finite()) {

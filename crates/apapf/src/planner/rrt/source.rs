@@ -38,7 +38,7 @@ impl EllipticRrtSource {
         config.validate()?;
         require_finite("radius", radius)?;
         if radius < 0.0 {
-            return Err(Error::argument("radius", format!("must not be negative, got {radius}")));
+            return Err(Error::argument("radius", format!("must not be negative, got {}", crate::error::Num(radius))));
         }
         Ok(EllipticRrtSource { radius, config, rng: ChaCha8Rng::seed_from_u64(seed), rrt: None, last: None })
     }

@@ -43,7 +43,7 @@ impl FreeSpaceRaster {
         if clearance < 0.0 {
             return Err(Error::argument(
                 "clearance",
-                format!("must be >= 0, got {clearance}"),
+                format!("must be >= 0, got {}", crate::error::Num(clearance)),
             ));
         }
         require_positive("cell", cell)?;
