@@ -57,6 +57,8 @@ def test_random_tasks_are_seeded_valid_and_far_enough_apart():
     for t in a:
         assert math.hypot(t.goal["x"] - t.start[0], t.goal["y"] - t.start[1]) >= fig7.RANDOM_TASK_MIN_DISTANCE
         assert apapf.evaluate(t, np.array([t.start]))["collision_free"], "the vehicle fits at the start"
+        g = t.goal
+        assert any(apapf.evaluate(t, np.array([[g["x"], g["y"], th]]))["collision_free"] for th in (0.0, math.pi / 2))
     with pytest.raises(ValueError, match="--random-tasks: found only 0 of 1 tasks"):
         fig7.random_tasks(apapf.load_scenario("open"), 1, seed=0, min_distance=1e6)
 

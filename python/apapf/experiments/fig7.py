@@ -115,8 +115,8 @@ def random_tasks(scenario: apapf.Scenario, n: int, seed: int,
                  min_distance: float = RANDOM_TASK_MIN_DISTANCE) -> list[apapf.Scenario]:
     """``n`` tasks on ``scenario``'s map, from a generator seeded with ``(seed, 7)``
     alone (never from a planner's result): start and goal drawn uniformly in the
-    bounds less 5 m until the vehicle fits at the start (heading 0) and the goal is
-    free, at least ``min_distance`` apart."""
+    bounds less 5 m until the vehicle fits at the start (heading 0) and at the goal
+    (heading 0 or pi/2), at least ``min_distance`` apart."""
     rng = np.random.default_rng([seed, 7])
     x0, y0, x1, y1 = scenario.bounds
     out: list[apapf.Scenario] = []
@@ -127,9 +127,12 @@ def random_tasks(scenario: apapf.Scenario, n: int, seed: int,
         if math.hypot(gx - sx, gy - sy) < min_distance:
             continue
         try:
-            out.append(scenario.with_task(start=(float(sx), float(sy), 0.0), goal=(float(gx), float(gy))))
-        except ValueError:  # the vehicle does not fit there
+            task = scenario.with_task(start=(float(sx), float(sy), 0.0), goal=(float(gx), float(gy)))
+        except ValueError:  # the vehicle does not fit at the start, or the goal is in an obstacle
             continue
+        # The vehicle must fit at the goal too (heading 0 or pi/2), or no path can end there.
+        if any(apapf.evaluate(task, np.array([[gx, gy, th]]))["collision_free"] for th in (0.0, math.pi / 2)):
+            out.append(task)
     raise ValueError(f"--random-tasks: found only {len(out)} of {n} tasks at least {min_distance} m apart")
 
 
