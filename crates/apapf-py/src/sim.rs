@@ -6,6 +6,7 @@ use std::sync::Arc;
 use apapf::io::{load_scenario_file_with_events, Event};
 use apapf::optimize::ga::GaConfig;
 use apapf::scenario::{builtin, Scenario};
+use apapf::planner::apa_apf::ApaApfConfig;
 use apapf::sim::{default_planner, default_planner_for, simulate as core_simulate, PlanningBudget, RangeSensor, SimConfig};
 use apapf::world::Obstacle;
 use pyo3::prelude::*;
@@ -88,9 +89,10 @@ fn simulate(
             Source::Spec(s) => resolve(&s)?,
             Source::Given(s) => ((*s).clone(), Vec::new(), Vec::new()),
         };
-        // The prior-path margin follows the scenario's vehicle (a small robot's corridors).
+        // Lengths of the planner (prior-path margin, field, roll-out) follow the
+        // scenario's vehicle; the population is the caller's.
         let mut config = config;
-        config.planner.rrt.margin = default_planner_for(&scn.vehicle).rrt.margin;
+        config.planner = ApaApfConfig { ga: config.planner.ga.clone(), ..default_planner_for(&scn.vehicle) };
         Ok(core_simulate(&scn, &events, &hidden, &config, seed)?.to_json())
     })
 }

@@ -42,13 +42,51 @@ pub struct FieldConfig {
     /// Lateral convergence length (m) of the directive force, see
     /// [`DirectiveForce::converging_at`]; 0 gives eq. 4 exactly.
     pub directive_lateral_length: f64,
+    /// Metres per field length unit. Eq. 2 is not scale invariant (attraction grows
+    /// with distance, repulsion falls with its cube), so distances enter the forces
+    /// divided by this: a vehicle `k` times smaller in a world `k` times smaller sees
+    /// the same force directions with the same weights. 1 for the paper car.
+    pub length_scale: f64,
 }
+
+/// The paper car's length (m): the vehicle size the default constants are for.
+pub const REFERENCE_VEHICLE_LENGTH: f64 = 5.0;
 
 impl Default for FieldConfig {
     /// With `cutoff = 10 m` a repulsive weight of 100 contributes at most
     /// 100 / 10^3 = 0.1 at the cut, 1 % of the saturated attraction (10 m x alpha = 1).
     fn default() -> Self {
-        FieldConfig { attractive_saturation: 10.0, cutoff: 10.0, min_distance: 0.05, directive_max_segment: 5.0, directive_lookahead: 3.0, directive_lateral_length: 3.0 }
+        FieldConfig {
+            attractive_saturation: 10.0,
+            cutoff: 10.0,
+            min_distance: 0.05,
+            directive_max_segment: 5.0,
+            directive_lookahead: 3.0,
+            directive_lateral_length: 3.0,
+            length_scale: 1.0,
+        }
+    }
+}
+
+impl FieldConfig {
+    /// The defaults scaled to `vehicle`: every length times `vehicle.length / 5 m`
+    /// (the paper car gets the defaults exactly), so a 0.5 m robot on a 5 cm grid
+    /// feels obstacles within 1 m, not 10 m, and plans like the car does at its scale.
+    pub fn for_vehicle(vehicle: &crate::vehicle::Vehicle) -> Self {
+        let d = FieldConfig::default();
+        let k = vehicle.length / REFERENCE_VEHICLE_LENGTH;
+        if !(k.is_finite() && k > 0.0) {
+            return d;
+        }
+        FieldConfig {
+            attractive_saturation: d.attractive_saturation * k,
+            cutoff: d.cutoff * k,
+            min_distance: d.min_distance * k,
+            directive_max_segment: d.directive_max_segment * k,
+            directive_lookahead: d.directive_lookahead * k,
+            directive_lateral_length: d.directive_lateral_length * k,
+            length_scale: k,
+        }
     }
 }
 
@@ -91,14 +129,15 @@ impl<'a> ForceField<'a> {
         &self.footprint
     }
 
-    /// Attractive force at point `s` (eq. 2, saturated).
+    /// Attractive force at point `s` (eq. 2, saturated), in field length units.
     pub fn attractive_at(&self, s: Vec2) -> Vec2 {
         let d = self.goal - s;
         let len = d.length();
-        if len > self.config.attractive_saturation && len > 0.0 {
-            d * (self.config.attractive_saturation / len)
+        let a = if len > self.config.attractive_saturation && len > 0.0 { d * (self.config.attractive_saturation / len) } else { d };
+        if self.config.length_scale == 1.0 {
+            a
         } else {
-            d
+            a / self.config.length_scale
         }
     }
 
@@ -108,10 +147,11 @@ impl<'a> ForceField<'a> {
         let mut rep = Vec2::ZERO;
         let mut clearance = self.config.cutoff;
         let min_d = self.config.min_distance;
+        let unit = self.config.length_scale;
         let weights = self.weights;
         self.world.for_each_near(&self.footprint, pose, self.config.cutoff, |p| {
             clearance = clearance.min(p.distance);
-            let d = p.distance.max(min_d);
+            let d = if unit == 1.0 { p.distance.max(min_d) } else { p.distance.max(min_d) / unit };
             // eq. 2: (s - s_ob) / |s - s_ob|^4 = unit * d^-3
             rep += p.away * (weights.repulsive(p.index) / (d * d * d));
         });
@@ -153,7 +193,7 @@ pub fn sample_field(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2
     let ny = ny.max(2);
     let xs: Vec<f64> = (0..nx).map(|i| b.min[0] + b.width() * (i as f64 + 0.5) / nx as f64).collect();
     let ys: Vec<f64> = (0..ny).map(|j| b.min[1] + b.height() * (j as f64 + 0.5) / ny as f64).collect();
-    let config = FieldConfig::default();
+    let config = FieldConfig::for_vehicle(&scenario.vehicle);
     let dir = prior.and_then(|p| DirectiveForce::subdivided(p, config.directive_max_segment));
     let fp = scenario.vehicle.footprint();
     let field = ForceField::new(&scenario.world, fp, scenario.task.goal.position(), weights, dir.as_ref(), config);
@@ -208,5 +248,39 @@ mod tests {
         let f = ForceField::new(&w, Footprint::new(1.0, 1.0, 0.0), Vec2::new(90.0, 50.0), &weights, None, FieldConfig::default());
         assert!((f.attractive_at(Vec2::new(10.0, 50.0)).length() - 10.0).abs() < 1e-12);
         assert!((f.attractive_at(Vec2::new(85.0, 50.0)) - Vec2::new(5.0, 0.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn a_scaled_vehicle_in_a_scaled_world_feels_the_same_force_directions() {
+        use crate::vehicle::Vehicle;
+        let car = Vehicle::paper_car();
+        let k = 0.1;
+        let robot = Vehicle { length: car.length * k, width: car.width * k, wheelbase: car.wheelbase * k, rear_overhang: car.rear_overhang * k, ..car.clone() };
+        let world = |k: f64| {
+            World::new(
+                Bounds::new(0.0, 0.0, 100.0 * k, 60.0 * k),
+                vec![
+                    Obstacle::new(0, Shape::Rectangle { center: [50.0 * k, 38.0 * k], size: [12.0 * k, 8.0 * k], angle: 0.3 }),
+                    Obstacle::new(1, Shape::Circle { center: [70.0 * k, 22.0 * k], radius: 4.0 * k }),
+                ],
+            )
+            .unwrap()
+        };
+        let (big, small) = (world(1.0), world(k));
+        let prior = [Vec2::new(5.0, 30.0), Vec2::new(45.0, 25.0), Vec2::new(95.0, 30.0)];
+        let small_prior: Vec<Vec2> = prior.iter().map(|p| *p * k).collect();
+        let (cb, cs) = (FieldConfig::for_vehicle(&car), FieldConfig::for_vehicle(&robot));
+        assert_eq!(cb, FieldConfig::default(), "the paper car gets the defaults");
+        let db = DirectiveForce::subdivided(&prior, cb.directive_max_segment).unwrap();
+        let ds = DirectiveForce::subdivided(&small_prior, cs.directive_max_segment).unwrap();
+        let weights = Weights::uniform(1.0, 2.0, 30.0, 2);
+        let fb = ForceField::new(&big, car.footprint(), Vec2::new(95.0, 30.0), &weights, Some(&db), cb);
+        let fs = ForceField::new(&small, robot.footprint(), Vec2::new(95.0, 30.0) * k, &weights, Some(&ds), cs);
+        for (x, y, th) in [(10.0, 30.0, 0.0), (40.0, 27.0, 0.2), (55.0, 30.0, -0.1), (66.0, 24.0, 0.5), (85.0, 31.0, 0.0)] {
+            let (a, _) = fb.force(&Pose::new(x, y, th));
+            let (b, _) = fs.force(&Pose::new(x * k, y * k, th));
+            assert!(a.length() > 0.0 && (a.normalize() - b.normalize()).length() < 1e-9, "at ({x}, {y}): {a:?} vs {b:?}");
+            assert!((a.length() - b.length()).abs() < 1e-9 * a.length(), "same magnitude in field units");
+        }
     }
 }

@@ -76,11 +76,17 @@ impl Default for ApaApfConfig {
 pub const PRIOR_MARGIN_PER_HALF_WIDTH: f64 = 0.8;
 
 impl ApaApfConfig {
-    /// The defaults with the prior-path margin scaled to `vehicle`
-    /// ([`PRIOR_MARGIN_PER_HALF_WIDTH`]); `default()` is this for the paper car.
+    /// The defaults scaled to `vehicle`: the prior-path margin
+    /// ([`PRIOR_MARGIN_PER_HALF_WIDTH`]), the field and roll-out lengths
+    /// ([`RolloutConfig::for_vehicle`]) and the RRT's step and goal tolerance;
+    /// `default()` is this for the paper car.
     pub fn for_vehicle(vehicle: &crate::vehicle::Vehicle) -> Self {
-        let mut c = ApaApfConfig::default();
+        let mut c = ApaApfConfig { rollout: RolloutConfig::for_vehicle(vehicle), ..ApaApfConfig::default() };
         c.rrt.margin = PRIOR_MARGIN_PER_HALF_WIDTH * 0.5 * vehicle.width;
+        // The prior-path RRT's step and goal tolerance follow the field's length unit.
+        let k = c.rollout.field.length_scale;
+        c.rrt.step_size *= k;
+        c.rrt.goal_tolerance *= k;
         c
     }
 }
@@ -689,8 +695,25 @@ impl ApaApf {
             self.ga.step(self.pool.as_ref(), &eval);
         }
         if abort.load(Ordering::Relaxed) {
+            let interrupted = self.inbox.pending();
+            // The individuals the abandoned generation did evaluate are real, fully
+            // scored plans: keep the cheapest valid one (anytime within a generation,
+            // which matters when one generation takes longer than the budget, e.g. a
+            // small robot's long rollouts). Not after world updates: they were scored
+            // in the world before them, and the GA state goes back either way.
+            let cost = |i: &crate::optimize::ga::Individual<Candidate>| i.eval.payload.metrics.as_ref().map_or(f64::INFINITY, |m| m.cost);
+            let partial = if interrupted {
+                None
+            } else {
+                self.ga.population().iter().filter(|i| i.eval.valid).min_by(|a, b| cost(a).total_cmp(&cost(b))).map(|i| (i.eval.clone(), i.genes.clone()))
+            };
+            self.checks += self.ga.population().iter().map(|i| i.eval.payload.checks).sum::<u64>();
             self.ga = backup;
-            return if self.inbox.pending() { Evolved::Interrupted } else { Evolved::Deadline };
+            if let Some((e, genes)) = partial {
+                let prior = self.bank.get(e.payload.prior).map(|p| p.points.clone()).unwrap_or_default();
+                self.offer(&e, &genes, prior, started);
+            }
+            return if interrupted { Evolved::Interrupted } else { Evolved::Deadline };
         }
         self.population_stale = false;
         self.absorb_population(started);

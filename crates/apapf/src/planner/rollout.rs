@@ -35,6 +35,17 @@ impl Default for RolloutConfig {
     }
 }
 
+impl RolloutConfig {
+    /// The defaults with every length scaled to `vehicle` ([`FieldConfig::for_vehicle`]);
+    /// the paper car gets the defaults.
+    pub fn for_vehicle(vehicle: &crate::vehicle::Vehicle) -> Self {
+        let field = FieldConfig::for_vehicle(vehicle);
+        let k = field.length_scale;
+        let d = RolloutConfig::default();
+        RolloutConfig { field, oscillation_window: d.oscillation_window * k, stall_window: d.stall_window * k, ..d }
+    }
+}
+
 /// Result of one rollout: the poses driven (all collision-free) and why it ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rollout {
@@ -112,7 +123,9 @@ pub fn rollout_after(
         cum.push(cum.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
     }
     let ref_len = cum.last().copied().unwrap_or(0.0);
-    let max_steps = config.max_steps.unwrap_or_else(|| ((3.0 * (ref_len + 50.0) / step).ceil() as usize).min(MAX_ROLLOUT_STEPS));
+    // Lengths of the tests below follow the field's length unit (1 m for the paper car).
+    let unit = config.field.length_scale;
+    let max_steps = config.max_steps.unwrap_or_else(|| ((3.0 * (ref_len + 50.0 * unit) / step).ceil() as usize).min(MAX_ROLLOUT_STEPS));
     let osc_n = ((config.oscillation_window / step).ceil() as usize).max(2);
     let stall_n = ((config.stall_window / step).ceil() as usize).max(2);
 
@@ -159,7 +172,7 @@ pub fn rollout_after(
         let p = state.pose.position();
         let dg = (p - goal.position()).length();
         let arc = arc_position(&reference, &cum, p);
-        if dg < best_goal - 0.5 || arc > best_arc + 0.5 {
+        if dg < best_goal - 0.5 * unit || arc > best_arc + 0.5 * unit {
             best_goal = best_goal.min(dg);
             best_arc = best_arc.max(arc);
             last_progress_step = k;
