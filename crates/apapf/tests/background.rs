@@ -267,3 +267,56 @@ fn the_first_plan_is_published_before_the_first_generation_ends() {
     assert_eq!(first.progress["generations"], 0.0, "published at the first solution, not after a generation");
     assert!(bg.wait(Duration::from_secs(30)));
 }
+
+#[test]
+fn the_plan_listener_sees_every_new_best_plan_as_it_is_found() {
+    use std::sync::Mutex;
+    let mut p = apa_apf("paper-city:seed=1", 4);
+    let seen: Arc<Mutex<Vec<Plan>>> = Arc::default();
+    let sink = Arc::clone(&seen);
+    p.set_plan_listener(Some(Box::new(move |plan: &Plan| sink.lock().unwrap().push(plan.clone()))));
+    p.solve(&Termination::Iterations(3));
+    let seen = seen.lock().unwrap();
+    assert!(!seen.is_empty());
+    assert_eq!(seen.last(), p.best().as_ref(), "the last plan heard is the best");
+    assert!(seen.iter().all(|plan| plan.status == Status::Reached));
+    let h = p.history();
+    let mut lowest = f64::INFINITY;
+    let improvements = h
+        .iter()
+        .filter(|r| {
+            let better = r.best_cost < lowest;
+            lowest = lowest.min(r.best_cost);
+            better
+        })
+        .count();
+    assert_eq!(seen.len(), improvements, "one call per improvement, no more");
+}
+
+/// A reactive replan is readable from the snapshot at once, not when the slice (here
+/// a generation of 2000) ends: the slice count has not moved when it appears.
+#[test]
+fn a_replan_after_a_world_update_is_published_before_the_slice_ends() {
+    use apapf::geometry::Shape;
+    use apapf::optimize::evaluate_in;
+    use apapf::world::{Obstacle, WorldUpdate};
+    let s = builtin::load("paper-city:seed=1").unwrap();
+    let config = ApaApfConfig { ga: GaConfig { population: 2000, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
+    let planner = ApaApf::new(&s, 4, config).unwrap();
+    let sender = planner.update_sender();
+    let bg = BackgroundPlanner::spawn(Box::new(planner), Termination::time_secs(120.0)).unwrap();
+    wait_for(&bg, "a first plan", Duration::from_secs(60), |bg| bg.best().is_some());
+    let plan = bg.best().unwrap();
+    let mid = plan.poses[plan.poses.len() / 2];
+    let mut world = s.world.clone();
+    let post = Obstacle::new(77_000, Shape::Circle { center: [mid.x, mid.y], radius: 1.0 });
+    WorldUpdate::Add(post.clone()).apply(&mut world).unwrap();
+    let slices = bg.snapshot().slices;
+    sender.send(WorldUpdate::Add(post));
+    wait_for(&bg, "a plan valid in the new world", Duration::from_secs(60), |bg| {
+        bg.best().is_some_and(|p| evaluate_in(&world, &s, &p.poses, &Default::default()).is_valid())
+    });
+    assert_eq!(bg.snapshot().slices, slices, "published from inside the slice");
+    bg.stop();
+    bg.join().unwrap();
+}

@@ -227,6 +227,7 @@ pub struct ApaApf {
     rrt_iterations: usize,
     first_solution_s: Option<f64>,
     on_improvement: Option<Box<dyn FnMut(&ProgressRecord) + Send>>,
+    plan_listener: Option<super::PlanListener>,
     /// Obstacle id of each repulsive gene (the world's obstacles at construction).
     gene_ids: Vec<ObstacleId>,
     /// Gene of each current world obstacle.
@@ -352,6 +353,7 @@ impl ApaApf {
             rrt_iterations: 0,
             first_solution_s: None,
             on_improvement: None,
+            plan_listener: None,
             gene_ids: scenario.world.obstacles().iter().map(|o| o.id).collect(),
             gene_of_index: (0..scenario.world.obstacles().len()).map(Some).collect(),
             inbox: WorldUpdateSender::default(),
@@ -611,6 +613,9 @@ impl ApaApf {
         if let Some(cb) = self.on_improvement.as_mut() {
             cb(&rec);
         }
+        if let (Some(listener), Some(best)) = (self.plan_listener.as_mut(), self.best.as_ref()) {
+            listener(&best.plan);
+        }
         true
     }
 
@@ -790,6 +795,9 @@ impl Planner for ApaApf {
         let fresh = ApaApf::new(&self.scenario, self.seed, self.config.clone());
         if let Ok(mut f) = fresh {
             f.on_improvement = self.on_improvement.take();
+            f.plan_listener = self.plan_listener.take();
+            // Senders handed out before keep reaching this planner.
+            f.inbox = self.inbox.clone();
             *self = f;
         }
     }
@@ -816,6 +824,10 @@ impl Planner for ApaApf {
 
     fn update_sender(&self) -> Option<WorldUpdateSender> {
         Some(self.inbox.clone())
+    }
+
+    fn set_plan_listener(&mut self, listener: Option<super::PlanListener>) {
+        self.plan_listener = listener;
     }
 }
 

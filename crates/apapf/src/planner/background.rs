@@ -75,6 +75,14 @@ impl Shared {
         self.snapshot.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
+    /// A new best plan in the middle of a slice: the latest snapshot with that plan.
+    fn publish_best(&self, plan: &Plan) {
+        let mut guard = self.lock();
+        let mut next = Snapshot::clone(&guard);
+        next.best = Some(plan.clone());
+        *guard = Arc::new(next);
+    }
+
     fn publish(&self, snapshot: Snapshot) {
         let done = !snapshot.running;
         *self.lock() = Arc::new(snapshot);
@@ -175,7 +183,7 @@ impl BackgroundPlanner {
             let (shared, stop) = (Arc::clone(&shared), stop.clone());
             std::thread::Builder::new()
                 .name(format!("apapf-{name}"))
-                .spawn(move || run(planner, budget, config, stop, &shared))
+                .spawn(move || run(planner, budget, config, stop, shared))
                 .map_err(|e| Error::Internal(format!("cannot start the planner thread: {e}")))?
         };
         Ok(BackgroundPlanner { handle: BackgroundHandle { shared, stop }, worker: Some(worker), name })
@@ -325,8 +333,13 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// The worker thread: solve in slices, publish after each, return the planner.
-fn run(mut planner: Box<dyn Planner>, budget: Termination, config: BackgroundConfig, stop: StopFlag, shared: &Shared) -> Box<dyn Planner> {
+fn run(mut planner: Box<dyn Planner>, budget: Termination, config: BackgroundConfig, stop: StopFlag, shared: Arc<Shared>) -> Box<dyn Planner> {
     let started = Instant::now();
+    // New best plans are readable the moment the planner has them, not only at the
+    // end of the slice (a reactive replan after a world update takes milliseconds;
+    // a slice may hold a whole generation).
+    let publisher = Arc::clone(&shared);
+    planner.set_plan_listener(Some(Box::new(move |plan: &Plan| publisher.publish_best(plan))));
     let mut state = budget.start();
     // Cost convergence is judged on the best cost after every iteration, which the
     // worker only sees between slices: one iteration per slice keeps it exact.
@@ -391,6 +404,7 @@ fn run(mut planner: Box<dyn Planner>, budget: Termination, config: BackgroundCon
         last.error = error;
         shared.publish(last);
     }
+    planner.set_plan_listener(None);
     planner
 }
 

@@ -31,6 +31,10 @@ use std::collections::BTreeMap;
 /// `generations`, `evaluations`, `collision checks`.
 pub type Progress = BTreeMap<String, f64>;
 
+/// Called with every new best plan the moment a planner has it, from inside `solve`
+/// (see [`Planner::set_plan_listener`]).
+pub type PlanListener = Box<dyn FnMut(&Plan) + Send>;
+
 /// The interface every planner implements.
 pub trait Planner: Send {
     /// Short name used on the command line and in logs (`naive-apf`, `rrt`, ...).
@@ -53,4 +57,9 @@ pub trait Planner: Send {
     fn update_sender(&self) -> Option<apa_apf::WorldUpdateSender> {
         None
     }
+    /// Installs (or with `None` removes) a listener for new best plans, so a caller
+    /// running `solve` on another thread can publish them at once instead of when
+    /// `solve` returns (the background planner does: a plan after a world update is
+    /// then readable within milliseconds). Planners without the hook ignore it.
+    fn set_plan_listener(&mut self, _listener: Option<PlanListener>) {}
 }
