@@ -17,23 +17,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod common;
+
 #[test]
 fn updates_stops_and_reads_from_six_threads_lose_nothing_and_never_deadlock() {
     let s = builtin::load("paper-city:seed=3").unwrap();
     let config = ApaApfConfig { threads: 2, ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
     let planner = ApaApf::new(&s, 5, config).unwrap();
     let sender = Planner::update_sender(&planner).expect("APA-APF takes world updates");
-    // Posts inside buildings: they change no street, so plans stay possible.
-    let centres: Vec<[f64; 2]> = s
-        .world
-        .obstacles()
-        .iter()
-        .filter_map(|o| match &o.shape {
-            Shape::Rectangle { center, size, .. } if size[0] > 4.0 && size[1] > 4.0 => Some(*center),
-            _ => None,
-        })
-        .take(16)
-        .collect();
+    let centres = common::building_centres(&s, 16);
     let bg = Arc::new(BackgroundPlanner::spawn(Box::new(planner), Termination::time_secs(30.0)).unwrap());
     let done = Arc::new(AtomicBool::new(false));
 
@@ -111,11 +103,7 @@ fn concurrent_producers_leave_exactly_their_final_obstacles() {
     let config = ApaApfConfig { threads: 2, ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
     let mut p = ApaApf::new(&s, 9, config).unwrap();
     p.solve(&Termination::Iterations(1));
-    let c = s.world.obstacles().iter().find_map(|o| match &o.shape {
-        Shape::Rectangle { center, size, .. } if size[0] > 4.0 && size[1] > 4.0 => Some(*center),
-        _ => None,
-    });
-    let c = c.unwrap();
+    let c = common::building_centres(&s, 1)[0];
     let producers: Vec<_> = (0..3u64)
         .map(|t| {
             let sender = p.update_sender();

@@ -10,6 +10,8 @@ use apapf::scenario::builtin;
 use apapf::world::{MoveTarget, Obstacle, ObstacleId, WorldUpdate};
 use std::collections::BTreeSet;
 
+mod common;
+
 fn config() -> ApaApfConfig {
     ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() }
 }
@@ -68,16 +70,7 @@ fn thousands_of_updates_from_another_thread_during_solve_are_all_applied() {
     let mut p = ApaApf::new(&s, 2, ApaApfConfig { threads: 2, ..config() }).unwrap();
     p.solve(&Termination::Iterations(1));
     // Small posts inside the first buildings: they change no street, so the plan stays valid.
-    let centres: Vec<[f64; 2]> = s
-        .world
-        .obstacles()
-        .iter()
-        .filter_map(|o| match &o.shape {
-            Shape::Rectangle { center, size, .. } if size[0] > 4.0 && size[1] > 4.0 => Some(*center),
-            _ => None,
-        })
-        .take(20)
-        .collect();
+    let centres = common::building_centres(&s, 20);
     let sender = p.update_sender();
     let n_updates = 2000u64;
     let base = 100_000u64;
