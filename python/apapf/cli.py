@@ -173,6 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
     bp = bn_sub.add_parser(peers_bench.NAME, help=peers_bench.HELP)
     peers_bench.add_arguments(bp)
     bp.set_defaults(bench_run=peers_bench.run)
+    from apapf.peers import plots as peers_plots
+
+    bq = bn_sub.add_parser(peers_plots.NAME, help=peers_plots.HELP)
+    peers_plots.add_arguments(bq)
+    bq.set_defaults(bench_run=peers_plots.run)
     return p
 
 

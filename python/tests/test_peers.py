@@ -13,7 +13,7 @@ import pytest
 import apapf
 from apapf import _core, batch, maps
 from apapf.peers import bench
-from conftest import collisions, run_cli
+from conftest import collisions, is_png, run_cli
 
 DATA = bench.default_data_dir()
 needs_data = pytest.mark.skipif(
@@ -137,6 +137,28 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
             assert float(cost) == pytest.approx(float(row["cost"]), rel=1e-5)
     (limit,) = con.execute("SELECT timelimit FROM experiments").fetchone()
     assert limit == 0.5
+
+    # The figure is drawn from the log (success, first valid plan, cost over time) and
+    # can be redrawn from it; the data it draws is the log's.
+    assert is_png(out / "peers.png")
+    from apapf.peers.plots import load_log
+
+    data = load_log(out / "paper-city.log")
+    assert list(data["planners"]) == ["apa-apf", "ompl-RRTConnect-reeds-shepp"] and data["time_limit"] == 0.5
+    for row in rows:
+        d = data["planners"][row["planner"]]
+        assert d["solved"] == [row["solved"] == "true"]
+        if row["solved"] == "true":
+            assert d["first_valid"][0] == pytest.approx(float(row["first_valid_s"]), rel=1e-6)
+            assert d["progress"][0] and d["progress"][0][-1][1] == pytest.approx(float(row["cost"]), rel=1e-5)
+    again = tmp_path / "again.png"
+    r = run_cli("bench", "plot", str(out / "paper-city.log"), "--out", str(again))
+    assert r.returncode == 0, r.stderr
+    assert is_png(again)
+    (tmp_path / "not-a-log.log").write_text("hello\n")
+    r = run_cli("bench", "plot", str(tmp_path / "not-a-log.log"), "--out", str(tmp_path / "x.png"))
+    assert r.returncode == 1 and "not-a-log.log: not an OMPL benchmark log" in r.stderr, r.stderr
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_bench_rejects_bad_arguments(tmp_path):

@@ -845,7 +845,11 @@ def run(args: argparse.Namespace) -> int:
     core = core_check_cost(tasks[0].scenario())
     text = summary_markdown(summary, args.suite, budget, tasks, core, head_to_head(rows, summary))
     write_text_atomic(out / "summary.md", text)
-    write_text_atomic(out / f"{args.suite}.log", ompl_log_text(rows, planners, args.suite, budget, total))
+    log = out / f"{args.suite}.log"
+    write_text_atomic(log, ompl_log_text(rows, planners, args.suite, budget, total))
+    from .plots import write_figure
+
+    write_figure(log, out / "peers.png")
     print(text)
-    print(f"wrote {out / 'results.csv'}, {out / 'summary.md'}, {out / (args.suite + '.log')}")
+    print(f"wrote {out / 'results.csv'}, {out / 'summary.md'}, {log}, {out / 'peers.png'}")
     return 0
