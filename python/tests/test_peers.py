@@ -6,6 +6,8 @@ import csv
 import math
 import pickle
 import sqlite3
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -328,6 +330,13 @@ def test_bench_peers_map_suite_writes_results_summary_and_a_loadable_log(tmp_pat
     con = sqlite3.connect(db)
     (name,) = con.execute("SELECT name FROM experiments").fetchone()
     assert name == "movingai"
+    # OMPL's own script (ompl_benchmark_statistics.py, shipped in the wheel) makes the same database.
+    script_db = tmp_path / "script.db"
+    proc = subprocess.run([sys.executable, "-m", "ompl.ompl_benchmark_statistics", str(out / "movingai.log"),
+                           "-d", str(script_db)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    with sqlite3.connect(script_db) as c2:
+        assert c2.execute("SELECT COUNT(*) FROM runs").fetchone() == con.execute("SELECT COUNT(*) FROM runs").fetchone()
     enum = dict(con.execute("SELECT value, description FROM enums WHERE name = 'task_map'").fetchall())
     got = con.execute("SELECT p.name, r.task_map, r.task_index, r.validity_checks FROM runs r "
                       "JOIN plannerConfigs p ON p.id = r.plannerid ORDER BY r.id").fetchall()
