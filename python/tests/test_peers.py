@@ -118,6 +118,10 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
     assert [row["planner"] for row in rows] == ["apa-apf", "ompl-RRTConnect-reeds-shepp"]
     for row in rows:
         assert row["task"] == "paper-city:seed=0" and float(row["wall_s"]) <= 0.5 + 0.5
+        # Nothing is recorded for fixed times past the 0.5 s budget.
+        assert all(row[f"{m}_at_{t}s"] == "" for t in ("1", "5") for m in bench.SNAPSHOT_METRICS)
+        if row["cost_at_0.5s"]:
+            assert row["length_at_0.5s"] and row["min_clearance_at_0.5s"] and row["smoothness_at_0.5s"]
         assert int(row["validity_checks"]) > 0
         if row["solved"] == "true":
             assert row["collision_free"] == "true" and row["drivable"] == "true" and row["first_valid_s"] != ""
@@ -151,7 +155,7 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
         d = data["planners"][row["planner"]]
         assert d["solved"] == [row["solved"] == "true"]
         if row["solved"] == "true":
-            assert d["first_valid"][0] == pytest.approx(float(row["first_valid_s"]), rel=1e-6)
+            assert d["first_valid"][0] == pytest.approx(float(row["first_valid_s"]), rel=1e-5)  # CSV: 6 digits
             assert d["progress"][0] and d["progress"][0][-1][1] == pytest.approx(float(row["cost"]), rel=1e-5)
     again = tmp_path / "again.png"
     r = run_cli("bench", "plot", str(out / "paper-city.log"), "--out", str(again))

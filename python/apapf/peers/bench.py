@@ -54,8 +54,10 @@ Per run (one row of ``results.csv``):
   its first exact solution if that solution is valid, else the first fixed time (or
   the end) whose solution is (see :mod:`apapf.peers.ompl_adapter`).
 - final ``cost, length, min_clearance, mean_clearance, smoothness, safety,
-  max_curvature``, and ``cost_at_<t>`` of the plan held at the fixed times
-  (valid plans only; empty otherwise).
+  max_curvature``, and ``cost_at_<t>s``, ``length_at_<t>s``,
+  ``min_clearance_at_<t>s``, ``smoothness_at_<t>s`` of the plan held at each fixed
+  time ``t`` of :data:`SNAPSHOT_TIMES` (0.1, 0.5, 1 and 5 s; valid plans only, and
+  empty for times past the budget).
 - OMPL checks motions every :func:`motion_check_step` (the evaluator's resampling
   step), so it sees what the evaluator sees.
 - ``validity_checks``: ours, the planner's ``collision checks`` progress value
@@ -112,7 +114,9 @@ HELP = "APA-APF, naive APF, our RRT family and OMPL's planners on the same tasks
 
 OUR_PLANNERS: tuple[str, ...] = ("apa-apf", "naive-apf", "rrt", "rrt-star", "informed-rrt-star")
 SUITES: tuple[str, ...] = ("paper-city", "movingai", "ros")
-SNAPSHOT_TIMES: tuple[float, ...] = (0.1, 0.5, 1.0)
+SNAPSHOT_TIMES: tuple[float, ...] = (0.1, 0.5, 1.0, 5.0)
+#: Metrics recorded for the plan held at each of SNAPSHOT_TIMES (empty past the budget).
+SNAPSHOT_METRICS: tuple[str, ...] = ("cost", "length", "min_clearance", "smoothness")
 #: Polling interval of our planners' best plan (s).
 POLL_S = 0.005
 
@@ -137,7 +141,7 @@ COLUMNS: tuple[str, ...] = (
     "suite", "task", "map", "task_index", "seed", "planner", "library", "space", "budget_s", "solved",
     "collision_free", "reaches_goal", "drivable", "shapely_collision_free", "first_valid_s", "first_solution_s",
     "wall_s", "cost", "length", "min_clearance", "mean_clearance", "smoothness", "safety", "max_curvature",
-    *(f"cost_at_{t:g}s" for t in SNAPSHOT_TIMES),
+    *(f"{m}_at_{t:g}s" for t in SNAPSHOT_TIMES for m in SNAPSHOT_METRICS),
     "validity_checks", "s_per_check", "callback_s_per_check", "cusps", "poses", "status",
     "start_x", "start_y", "start_theta", "goal_x", "goal_y", "goal_tolerance",
 )
@@ -522,7 +526,9 @@ def _row(task: SuiteTask, planner: str, budget: float, r: dict[str, Any], scn: a
         "shapely_collision_free": _shapely_free(scn, poses), "first_valid_s": r["first_valid_s"],
         "first_solution_s": r["first_solution_s"], "wall_s": r["wall_s"],
         **{k: m.get(k) for k in ("cost", "length", "min_clearance", "mean_clearance", "smoothness", "safety", "max_curvature")},
-        **{f"cost_at_{t:g}s": (r["snapshots"].get(t) or {}).get("cost") for t in SNAPSHOT_TIMES},
+        # The plan held at each fixed time; nothing for times past the budget.
+        **{f"{k}_at_{t:g}s": (r["snapshots"].get(t) or {}).get(k) if t <= budget + 1e-9 else None
+           for t in SNAPSHOT_TIMES for k in SNAPSHOT_METRICS},
         "validity_checks": checks, "s_per_check": r["wall_s"] / checks if checks else None,
         "callback_s_per_check": r["callback_s_per_check"], "cusps": cusps(poses), "poses": len(poses),
         "status": r["status"],
@@ -732,7 +738,9 @@ _LOG_PROPERTIES: tuple[tuple[str, str, str], ...] = (
     ("reaches goal", "BOOLEAN", "reaches_goal"),
     ("drivable", "BOOLEAN", "drivable"),
     ("shapely collision free", "BOOLEAN", "shapely_collision_free"),
-    *((f"cost at {int(t * 1000)}ms", "REAL", f"cost_at_{t:g}s") for t in SNAPSHOT_TIMES),
+    *((f"{name} at {int(t * 1000)}ms", "REAL", f"{key}_at_{t:g}s") for t in SNAPSHOT_TIMES
+      for name, key in (("cost", "cost"), ("solution length", "length"), ("solution clearance", "min_clearance"),
+                        ("solution smoothness", "smoothness"))),
     ("validity checks", "INTEGER", "validity_checks"),
     ("seconds per validity check", "REAL", "s_per_check"),
     ("task seed", "INTEGER", "seed"),
