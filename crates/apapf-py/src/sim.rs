@@ -24,7 +24,7 @@ fn resolve(spec: &str) -> apapf::Result<(Scenario, Vec<Event>, Vec<Obstacle>)> {
     let is_file = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml") || e.eq_ignore_ascii_case("json"));
     if is_file || (!builtin::is_builtin(spec) && path.exists()) {
         let f = load_scenario_file_with_events(path)?;
-        return Ok((f.scenario, f.events, Vec::new()));
+        return Ok((f.scenario, f.events, f.hidden));
     }
     Ok((builtin::load(spec)?, Vec::new(), Vec::new()))
 }

@@ -42,11 +42,16 @@ impl ScenarioFormat {
     }
 }
 
-/// A scenario together with its scripted events (sorted by time, stable).
+/// A scenario together with its scripted events (sorted by time, stable) and its
+/// hidden obstacles.
 #[derive(Clone, Debug)]
 pub struct ScenarioFile {
     pub scenario: Scenario,
     pub events: Vec<Event>,
+    /// Obstacles of the true world that are not on the planner's map (`[[hidden]]`):
+    /// the closed-loop simulation reveals each one when the vehicle's sensor sees it.
+    /// Planning without simulation ignores them.
+    pub hidden: Vec<Obstacle>,
 }
 
 /// A scripted world change at simulation time `time` (seconds from the start).
@@ -91,6 +96,8 @@ struct ScenarioDoc {
     obstacles: Vec<ShapeDoc>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     events: Vec<EventDoc>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    hidden: Vec<ShapeDoc>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -422,6 +429,25 @@ fn obstacles_from_docs(docs: &[ShapeDoc]) -> Result<Vec<Obstacle>> {
     Ok(out)
 }
 
+/// `[[hidden]]` obstacles: each needs its own `id`, unused by the map's obstacles and
+/// by any event (a hidden obstacle is revealed, not added).
+fn hidden_from_docs(docs: &[ShapeDoc], obstacles: &[Obstacle], events: &[Event]) -> Result<Vec<Obstacle>> {
+    let mut out: Vec<Obstacle> = Vec::with_capacity(docs.len());
+    for (i, d) in docs.iter().enumerate() {
+        let field = format!("hidden[{i}]");
+        let Some(id) = d.id else {
+            return Err(Error::argument(format!("{field}.id"), "missing required field (every hidden obstacle needs an id)"));
+        };
+        let shape = d.to_shape(false).map_err(|e| e.in_field(&field))?;
+        let taken = obstacles.iter().any(|o| o.id.0 == id) || out.iter().any(|o| o.id.0 == id) || events.iter().any(|e| e.obstacle_id().0 == id);
+        if taken {
+            return Err(Error::argument(format!("{field}.id"), format!("id {id} is already used by an obstacle, an event or another hidden obstacle")));
+        }
+        out.push(Obstacle::new(id, shape));
+    }
+    Ok(out)
+}
+
 /// The world change an event (or a live update) describes, without its time.
 fn update_from_doc(d: &EventDoc) -> Result<WorldUpdate> {
     let id = ObstacleId(d.id);
@@ -500,12 +526,13 @@ fn doc_to_scenario_file(doc: ScenarioDoc, origin: &str) -> Result<ScenarioFile> 
     let vehicle = vehicle_from_doc(doc.vehicle).map_err(|e| e.in_field("vehicle"))?;
     let obstacles = obstacles_from_docs(&doc.obstacles)?;
     let events = events_from_docs(&doc.events, &obstacles)?;
+    let hidden = hidden_from_docs(&doc.hidden, &obstacles, &events)?;
     let bounds = Bounds { min: doc.bounds.min, max: doc.bounds.max };
     let world = World::new(bounds, obstacles)?;
     let task = Task { start: Pose::new(doc.start.x, doc.start.y, doc.start.theta), goal: doc.goal };
     let name = doc.name.unwrap_or_else(|| default_name(origin));
     let scenario = Scenario::new(name, world, vehicle, task)?;
-    Ok(ScenarioFile { scenario, events })
+    Ok(ScenarioFile { scenario, events, hidden })
 }
 
 fn line_col(text: &str, byte: usize) -> (usize, usize) {
@@ -675,7 +702,7 @@ fn event_doc(e: &Event) -> EventDoc {
     d
 }
 
-fn to_doc(s: &Scenario, events: &[Event]) -> ScenarioDoc {
+fn to_doc(s: &Scenario, events: &[Event], hidden: &[Obstacle]) -> ScenarioDoc {
     let b = s.world.bounds();
     ScenarioDoc {
         name: Some(s.name.clone()),
@@ -685,28 +712,29 @@ fn to_doc(s: &Scenario, events: &[Event]) -> ScenarioDoc {
         goal: s.task.goal.clone(),
         obstacles: s.world.obstacles().iter().map(|o| ShapeDoc::from_shape(Some(o.id.0), &o.shape)).collect(),
         events: events.iter().map(event_doc).collect(),
+        hidden: hidden.iter().map(|o| ShapeDoc::from_shape(Some(o.id.0), &o.shape)).collect(),
     }
 }
 
 /// The scenario (and events) as TOML text in the documented schema.
 pub fn scenario_file_to_toml(file: &ScenarioFile) -> String {
     // Serializing plain structs of strings, numbers and arrays cannot fail.
-    toml::to_string(&to_doc(&file.scenario, &file.events)).expect("scenario documents always serialize to TOML")
+    toml::to_string(&to_doc(&file.scenario, &file.events, &file.hidden)).expect("scenario documents always serialize to TOML")
 }
 
 /// The scenario (and events) as pretty-printed JSON text in the documented schema.
 pub fn scenario_file_to_json(file: &ScenarioFile) -> String {
-    serde_json::to_string_pretty(&to_doc(&file.scenario, &file.events)).expect("scenario documents always serialize to JSON")
+    serde_json::to_string_pretty(&to_doc(&file.scenario, &file.events, &file.hidden)).expect("scenario documents always serialize to JSON")
 }
 
 /// The scenario as TOML text (no events).
 pub fn scenario_to_toml(s: &Scenario) -> String {
-    toml::to_string(&to_doc(s, &[])).expect("scenario documents always serialize to TOML")
+    toml::to_string(&to_doc(s, &[], &[])).expect("scenario documents always serialize to TOML")
 }
 
 /// The scenario as pretty-printed JSON text (no events).
 pub fn scenario_to_json(s: &Scenario) -> String {
-    serde_json::to_string_pretty(&to_doc(s, &[])).expect("scenario documents always serialize to JSON")
+    serde_json::to_string_pretty(&to_doc(s, &[], &[])).expect("scenario documents always serialize to JSON")
 }
 
 /// Saves a scenario with its events, atomically, as TOML or JSON by the extension.
