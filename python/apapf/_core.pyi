@@ -178,7 +178,7 @@ class FootprintChecker:
 def simulate(
     scenario: str | Scenario, seed: int = 0, cycle_s: float = 0.2, generations: int = 2,
     wall_clock: float | None = None, sensor_range: float = 25.0, sensor_fov: float = 2.1,
-    max_time: float = 300.0, stuck_cycles: int = 25, population: int = 40, record_timing: bool = True,
+    sensor_occlusion: bool = True, max_time: float = 300.0, stuck_cycles: int = 25, population: int = 40, record_timing: bool = True,
     plan_spacing: float = 2.0,
 ) -> str:
     """The SimLog (sim.json) as JSON text."""

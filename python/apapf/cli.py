@@ -149,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--max-time", type=_positive_float, default=300.0, help="simulated time limit in seconds (default 300)")
     sm.add_argument("--sensor-range", type=_positive_float, default=25.0, help="sensor range in metres (default 25)")
     sm.add_argument("--sensor-fov", type=_positive_float, default=2.1, help="sensor field of view in radians (default 2.1)")
+    sm.add_argument("--no-occlusion", action="store_true", help="let the sensor see through obstacles (default: they hide what is behind)")
     sm.add_argument("--population", type=_positive_int, default=40, help="GA population (default 40)")
     sm.add_argument("--frames", type=_positive_int, default=120, help="animation frames at most (default 120)")
     sm.add_argument("--no-timing", action="store_true",

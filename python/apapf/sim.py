@@ -54,6 +54,7 @@ def simulate(
     wall_clock: float | None = None,
     sensor_range: float = 25.0,
     sensor_fov: float = 2.1,
+    sensor_occlusion: bool = True,
     max_time: float = 300.0,
     stuck_cycles: int = 25,
     population: int = 40,
@@ -69,6 +70,8 @@ def simulate(
             ``wall_clock`` (seconds of planning per cycle) is given.
         record_timing: ``False`` writes ``latency_ms: null`` so two runs in
             generations mode give identical logs.
+        sensor_occlusion: whether obstacles hide what is behind them from the
+            sensor (rays every 0.25 degrees); ``False`` sees through buildings.
 
     Raises:
         InvalidInputError: bad scenario or parameter.
@@ -79,8 +82,8 @@ def simulate(
         source = os.fspath(scenario)
     text = _core.simulate(
         source, seed=seed, cycle_s=cycle_s, generations=generations, wall_clock=wall_clock,
-        sensor_range=sensor_range, sensor_fov=sensor_fov, max_time=max_time, stuck_cycles=stuck_cycles,
-        population=population, record_timing=record_timing,
+        sensor_range=sensor_range, sensor_fov=sensor_fov, sensor_occlusion=bool(sensor_occlusion), max_time=max_time,
+        stuck_cycles=stuck_cycles, population=population, record_timing=record_timing,
     )
     return json.loads(text)
 
@@ -295,7 +298,8 @@ def run_sim_command(args: Any) -> int:
     out = _out_dir(args.out)
     log = simulate(
         spec, seed=args.seed, cycle_s=args.cycle, generations=args.cycles_generations, wall_clock=args.wall_clock,
-        sensor_range=args.sensor_range, sensor_fov=args.sensor_fov, max_time=args.max_time,
+        sensor_range=args.sensor_range, sensor_fov=args.sensor_fov, sensor_occlusion=not args.no_occlusion,
+        max_time=args.max_time,
         population=args.population, record_timing=not args.no_timing,
     )
     write_sim_json(log, out / "sim.json")

@@ -94,3 +94,41 @@ def test_bad_input_is_one_line(tmp_path):
     proc = run_cli("sim", "no-such-scenario", "--out", str(tmp_path))
     assert proc.returncode == 1
     assert proc.stderr.startswith("apapf: error:") and proc.stderr.count("\n") == 1
+
+
+HIDDEN_BOX = """
+name = "hidden-box"
+bounds = { min = [0, 0], max = [120, 40] }
+start = { x = 5, y = 20, theta = 0 }
+goal = { x = 110, y = 20, tolerance = 3 }
+
+[[obstacles]]
+id = 1
+type = "rectangle"
+center = [20, 20]
+size = [1, 16]
+
+[[hidden]]
+id = 50
+type = "rectangle"
+center = [28, 20]
+size = [2, 3]
+"""
+
+
+def test_hidden_obstacles_of_a_scenario_file_and_sensor_occlusion(tmp_path):
+    """A box right behind a wall: the sensor sees it only once the car is past the
+    wall's end (or at once, through the wall, without occlusion); either way the
+    simulation from the file knows it is hidden and drives around it."""
+    path = tmp_path / "hidden.toml"
+    path.write_text(HIDDEN_BOX)
+    assert apapf.load_scenario(path).obstacles[0]["id"] == 1 and len(apapf.load_scenario(path).obstacles) == 1
+    seen = {}
+    for occlusion in (True, False):
+        log = apapf.sim.simulate(path, seed=1, sensor_occlusion=occlusion, record_timing=False, max_time=120)
+        assert log["status"] == "reached", log["reason"]
+        (box,) = log["hidden"]
+        assert box["obstacle"]["id"] == 50 and box["revealed_at"] is not None
+        seen[occlusion] = box["revealed_at"]
+        assert log["settings"]["sensor"]["occlusion"] is occlusion
+    assert seen[False] < seen[True], f"the wall hides the box until later: {seen}"

@@ -35,7 +35,7 @@ fn resolve(spec: &str) -> apapf::Result<(Scenario, Vec<Event>, Vec<Obstacle>)> {
 /// built-in) or a `Scenario` (no events). Budget: `generations` per cycle
 /// (deterministic), or `wall_clock` seconds per cycle when given.
 #[pyfunction]
-#[pyo3(signature = (scenario, seed=0, cycle_s=0.2, generations=2, wall_clock=None, sensor_range=25.0, sensor_fov=2.1,
+#[pyo3(signature = (scenario, seed=0, cycle_s=0.2, generations=2, wall_clock=None, sensor_range=25.0, sensor_fov=2.1, sensor_occlusion=true,
                     max_time=300.0, stuck_cycles=25, population=40, record_timing=true, plan_spacing=2.0))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
@@ -47,6 +47,7 @@ fn simulate(
     wall_clock: Option<f64>,
     sensor_range: f64,
     sensor_fov: f64,
+    sensor_occlusion: bool,
     max_time: f64,
     stuck_cycles: usize,
     population: usize,
@@ -76,7 +77,7 @@ fn simulate(
     let config = SimConfig {
         cycle_s: finite("cycle_s", cycle_s)?,
         budget,
-        sensor: RangeSensor { range_m: finite("sensor_range", sensor_range)?, fov_rad: finite("sensor_fov", sensor_fov)? },
+        sensor: RangeSensor { range_m: finite("sensor_range", sensor_range)?, fov_rad: finite("sensor_fov", sensor_fov)?, occlusion: sensor_occlusion },
         max_time_s: finite("max_time", max_time)?,
         stuck_cycles,
         planner,

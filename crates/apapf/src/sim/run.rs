@@ -139,7 +139,7 @@ pub fn simulate(scenario: &Scenario, events: &[Event], hidden: &[Obstacle], conf
         let unseen: Vec<Obstacle> =
             truth.obstacles().iter().filter(|o| planner.world().index_of(o.id).is_none()).cloned().collect();
         for o in unseen {
-            if config.sensor.sees(vehicle, &pose, &o.shape) {
+            if config.sensor.sees_in(vehicle, &pose, &o, &truth) {
                 let update = WorldUpdate::Add(o.clone());
                 let r = planner.apply_update(&update)?;
                 note(&mut log, t, format!("sensor {}", update.describe()), &r);

@@ -1,31 +1,44 @@
 //! The range sensor of the driving simulation: a sector of radius `range_m` and
 //! opening `fov_rad`, centred on the vehicle's heading at its front bumper. An
-//! obstacle is seen when any part of it lies inside the sector. Occlusion is not
-//! modelled (the sensor sees through buildings); the issue asks for range and field
-//! of view only.
+//! obstacle is seen when any part of it lies inside the sector and, with
+//! `occlusion` (the default), a ray from the sensor reaches it before any other
+//! obstacle: rays every [`RAY_STEP`] across the field of view, like a scanning lidar,
+//! so a parked car behind a building stays hidden until the street opens up.
 
 use crate::error::{require_positive, Error, Result};
 use crate::geometry::{Pose, Shape, Vec2};
 use crate::vehicle::Vehicle;
+use crate::world::{Obstacle, World};
 use parry2d_f64::math::Pose as PPose;
-use parry2d_f64::query;
-use parry2d_f64::shape::{Ball, ConvexPolygon};
+use parry2d_f64::query::{self, Ray};
+use parry2d_f64::shape::{Ball, ConvexPolygon, SharedShape};
 use serde::{Deserialize, Serialize};
 
 /// Largest angle one chord of the sector's arc spans (radians, 5 degrees).
 const ARC_STEP: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Angle between two rays of the occlusion test (radians, 0.25 degrees: a 0.5 m
+/// object is hit by a ray up to ~115 m away).
+pub const RAY_STEP: f64 = 0.25 * std::f64::consts::PI / 180.0;
 
 /// Range (m) and field of view (rad, full opening angle, at most 2 pi).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RangeSensor {
     pub range_m: f64,
     pub fov_rad: f64,
+    /// Whether other obstacles hide what is behind them (see the module docs).
+    #[serde(default = "occlusion_default")]
+    pub occlusion: bool,
+}
+
+fn occlusion_default() -> bool {
+    true
 }
 
 impl Default for RangeSensor {
-    /// 25 m, 120 degrees: a forward-looking lidar or camera.
+    /// 25 m, 120 degrees, with occlusion: a forward-looking lidar.
     fn default() -> Self {
-        RangeSensor { range_m: 25.0, fov_rad: 2.1 }
+        RangeSensor { range_m: 25.0, fov_rad: 2.1, occlusion: true }
     }
 }
 
@@ -87,6 +100,41 @@ impl RangeSensor {
     }
 }
 
+impl RangeSensor {
+    /// True if the sensor of a vehicle at `pose` sees `target`: inside the sector
+    /// ([`RangeSensor::sees`]) and, with `occlusion`, not hidden behind the other
+    /// obstacles of `world` (the target itself, if it is in `world`, is skipped).
+    pub fn sees_in(&self, vehicle: &Vehicle, pose: &Pose, target: &Obstacle, world: &World) -> bool {
+        if !self.sees(vehicle, pose, &target.shape) {
+            return false;
+        }
+        if !self.occlusion {
+            return true;
+        }
+        let Ok((place, shape)) = target.shape.to_parry() else { return false };
+        let o = self.origin(vehicle, pose);
+        // Only obstacles that reach into the sensor's disc can hide anything.
+        let occluders: Vec<(PPose, SharedShape)> = world
+            .obstacles()
+            .iter()
+            .filter(|ob| ob.id != target.id)
+            .filter_map(|ob| ob.shape.to_parry().ok())
+            .filter(|(p, sh)| {
+                let b = sh.compute_aabb(p);
+                (o.clamp(b.mins, b.maxs) - o).length() <= self.range_m
+            })
+            .collect();
+        let rays = ((self.fov_rad / RAY_STEP).ceil() as usize).max(1);
+        let first = pose.theta - 0.5 * self.fov_rad;
+        (0..=rays).any(|k| {
+            let a = first + self.fov_rad * k as f64 / rays as f64;
+            let ray = Ray::new(o, Vec2::new(a.cos(), a.sin()));
+            let Some(hit) = shape.cast_ray(&place, &ray, self.range_m, true) else { return false };
+            !occluders.iter().any(|(p, sh)| sh.cast_ray(p, &ray, hit, true).is_some_and(|t| t < hit))
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,8 +167,30 @@ mod tests {
     #[test]
     fn full_circle_sees_behind() {
         let v = Vehicle::paper_car();
-        let s = RangeSensor { range_m: 10.0, fov_rad: std::f64::consts::TAU };
+        let s = RangeSensor { range_m: 10.0, fov_rad: std::f64::consts::TAU, occlusion: true };
         assert!(s.sees(&v, &Pose::new(0.0, 0.0, 0.0), &disc(-3.0, 0.0)));
-        assert!(RangeSensor { range_m: 10.0, fov_rad: 7.0 }.validate().is_err());
+        assert!(RangeSensor { range_m: 10.0, fov_rad: 7.0, occlusion: true }.validate().is_err());
+    }
+
+    #[test]
+    fn a_building_hides_what_is_behind_it_until_the_view_opens() {
+        use crate::world::Bounds;
+        let v = Vehicle::paper_car();
+        let s = RangeSensor::default();
+        let front = v.length - v.rear_overhang;
+        // A box 15 m ahead, and a wall between the sensor and it.
+        let target = Obstacle::new(9, disc(front + 15.0, 0.0));
+        let wall = Obstacle::new(1, Shape::Rectangle { center: [front + 8.0, 0.0], size: [1.0, 6.0], angle: 0.0 });
+        let world = World::new(Bounds::new(-50.0, -50.0, 50.0, 50.0), vec![wall, target.clone()]).unwrap();
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        assert!(s.sees(&v, &pose, &target.shape), "inside the sector");
+        assert!(!s.sees_in(&v, &pose, &target, &world), "hidden by the wall");
+        assert!(RangeSensor { occlusion: false, ..s }.sees_in(&v, &pose, &target, &world), "seen through walls without occlusion");
+        // 9 m to the side the line of sight passes the wall's end (y = 3) at y = 4.2.
+        let aside = Pose::new(0.0, 9.0, 0.0);
+        assert!(s.sees_in(&v, &aside, &target, &world));
+        // The target alone in the world is seen; an empty world changes nothing.
+        let alone = World::new(Bounds::new(-50.0, -50.0, 50.0, 50.0), vec![]).unwrap();
+        assert!(s.sees_in(&v, &pose, &target, &alone));
     }
 }
