@@ -48,8 +48,9 @@ Per run (one row of ``results.csv``):
 - ``shapely_collision_free``: the independent check of :mod:`apapf.check` on the
   plan densified to 0.25 m (empty if shapely is missing).
 - ``first_valid_s``: time of the first plan valid by the evaluator. Ours: APA-APF's
-  history (the first finite best cost: its genetic algorithm admits only valid,
-  drivable plans); the others are polled every ``POLL_S`` through
+  ``time to first solution`` progress value (its own clock inside ``solve``; it only
+  ever takes plans that are valid and drivable by the evaluator; the thread start,
+  ~0.1 ms, is not included); the others are polled every ``POLL_S`` through
   :class:`apapf.AnytimePlanner` and each new best plan is scored. OMPL: the time of
   its first exact solution if that solution is valid, else the first fixed time (or
   the end) whose solution is (see :mod:`apapf.peers.ompl_adapter`).
@@ -460,13 +461,14 @@ def run_ours(scn: apapf.Scenario, planner: str, seed: int, budget: float, thread
         progress = ap.progress()
     metrics = final.metrics if final is not None and len(final.poses) else None
     poses = final.poses if final is not None else np.zeros((0, 4))
-    if planner == "apa-apf" and final is not None and final.history is not None:
-        h = final.history
-        finite = np.isfinite(h[:, 3])
-        if finite.any():
-            first_valid = float(h[np.argmax(finite), 0])
     if "time to first solution" in progress:
         first_any = float(progress["time to first solution"])
+        if planner == "apa-apf":
+            # APA-APF's own clock: it only ever takes a plan that is valid and drivable
+            # by this evaluator, so its first solution is its first valid plan, timed
+            # inside solve as exactly as OMPL's (polling would add up to POLL_S).
+            first_valid = first_any if math.isfinite(first_any) else None
+            first_any = first_valid
     checks = int(progress.get("collision checks", 0))
     return {
         "library": "apapf", "space": "", "poses_array": poses, "metrics": metrics, "first_valid_s": first_valid,
