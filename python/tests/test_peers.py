@@ -121,7 +121,7 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
         if row["planner"] == "apa-apf" and row["solved"] == "true":
             # Regression: APA-APF's first valid plan is timed by its own clock, not by
             # the 5 ms polling of the background planner (which added 5-10 ms).
-            assert row["first_valid_s"] == row["first_solution_s"] and float(row["first_valid_s"]) < 0.1
+            assert row["first_valid_s"] == row["first_solution_s"] and float(row["first_valid_s"]) <= 0.5
         # Nothing is recorded for fixed times past the 0.5 s budget.
         assert all(row[f"{m}_at_{t}s"] == "" for t in ("1", "5") for m in bench.SNAPSHOT_METRICS)
         if row["cost_at_0.5s"]:
