@@ -30,14 +30,18 @@ def _cost_at(series: list[tuple[float, float]], times: np.ndarray) -> np.ndarray
 def peers_figure(data: dict[str, Any]) -> Figure:
     """Three panels from :func:`apapf.peers.plots.load_log` data: success rate (bars),
     time to first valid plan of the solved runs (dots, log scale, median marked),
-    and the median best cost over the runs that hold a valid plan at each time
-    (line; thin where fewer than half of the runs have one)."""
+    and the median evaluator cost of the plans held at the log's fixed times and at
+    the end, over the runs that hold a valid plan then (line; thin where fewer than
+    half of the runs have one)."""
     planners = list(data["planners"])
     limit = data["time_limit"]
     fig, (ax_s, ax_t, ax_c) = plt.subplots(1, 3, figsize=(15, 0.45 * len(planners) + 3.5),
                                            gridspec_kw={"width_ratios": [1, 1.3, 1.6]}, layout="constrained")
     y = np.arange(len(planners))
-    colours = [("tab:red" if p.startswith("apa-apf") else "tab:orange" if not p.startswith("ompl-") else "tab:blue")
+    # APA-APF red, our other planners orange, OMPL's planners shades of blue and green.
+    ompl = [p for p in planners if p.startswith("ompl-")]
+    shades = plt.get_cmap("viridis")(np.linspace(0.05, 0.75, max(1, len(ompl))))
+    colours = ["tab:red" if p.startswith("apa-apf") else shades[ompl.index(p)] if p in ompl else "tab:orange"
                for p in planners]
     rates = [100.0 * np.mean(data["planners"][p]["solved"]) for p in planners]
     ax_s.barh(y, rates, color=colours)
@@ -75,5 +79,5 @@ def peers_figure(data: dict[str, Any]) -> Figure:
     ax_c.set_ylabel("median best cost of runs with a valid plan")
     ax_c.legend(fontsize=7, loc="upper right")
     fig.suptitle(f"apapf bench peers: {data['experiment']}, {limit:g} s per run "
-                 "(red: APA-APF, orange: our other planners, blue: OMPL)")
+                 "(red: APA-APF, orange: our other planners, blue-green: OMPL)")
     return fig

@@ -504,7 +504,15 @@ def run_ompl(scn: apapf.Scenario, name: str, seed: int, budget: float) -> dict[s
                 break
         if first_valid is None and _is_valid(metrics):
             first_valid = wall
-    series = [(t, c) for t, c in r.progress if math.isfinite(c)]
+    # Cost over time by our evaluator (OMPL's own progress is its path length): the
+    # first valid plan, the plans held at the fixed times, and the final plan.
+    series = []
+    if first_valid is not None and _is_valid(first_metrics):
+        series.append((float(first_valid), float(first_metrics["cost"])))
+    series += [(ts, float(m["cost"])) for ts, m in sorted(snap.items()) if ts <= budget and _is_valid(m)]
+    if _is_valid(metrics):
+        series.append((float(wall), float(metrics["cost"])))
+    series = [pt for k, pt in enumerate(series) if all(pt[0] > q[0] for q in series[:k])]
     return {
         "library": "ompl", "space": space, "poses_array": r.poses, "metrics": metrics, "first_valid_s": first_valid,
         "first_solution_s": r.first_solution_s, "wall_s": wall,

@@ -24,7 +24,9 @@ HELP = "draw success rate, time to first valid plan and cost over time from a be
 
 def load_log(path: str | os.PathLike[str]) -> dict[str, Any]:
     """``{"experiment", "time_limit", "planners": {name: {"solved": [bool], "first_valid":
-    [s or None], "progress": [[(t, cost), ...] per run]}}}`` from an OMPL benchmark log."""
+    [s or None], "progress": [[(t, cost), ...] per run]}}}`` from an OMPL benchmark log;
+    ``progress`` is the evaluator's cost of the plan held at each fixed time of the log
+    (``cost at 100ms``, ...) and of the final plan at the run's end."""
     from ompl.tools import readBenchmarkLog
 
     path = Path(path)
@@ -42,22 +44,22 @@ def load_log(path: str | os.PathLike[str]) -> dict[str, Any]:
             cols = {r[1] for r in con.execute("PRAGMA table_info(runs)")}
             # OMPL's reader turns spaces in property names into underscores.
             first = "time_to_first_valid_plan" if "time_to_first_valid_plan" in cols else "time"
+            # The plan held at each fixed time ("cost at 100ms", ...) and the final plan,
+            # all scored by the same evaluator: the same points for every planner.
+            fixed = sorted((int(c[len("cost_at_"):-2]) / 1000.0, c) for c in cols
+                           if c.startswith("cost_at_") and c.endswith("ms"))
+            select = ", ".join(["p.name", "r.solved", f"r.{first}", "r.time", "r.best_cost", *(f"r.{c}" for _, c in fixed)])
             planners: dict[str, Any] = {}
-            for pname, rid, solved, t_first in con.execute(
-                f"SELECT p.name, r.id, r.solved, r.{first} FROM runs r JOIN plannerConfigs p ON p.id = r.plannerid "
-                "ORDER BY p.id, r.id"
+            for pname, solved, t_first, wall, final, *at in con.execute(
+                f"SELECT {select} FROM runs r JOIN plannerConfigs p ON p.id = r.plannerid ORDER BY p.id, r.id"
             ):
-                d = planners.setdefault(pname, {"solved": [], "first_valid": [], "progress": [], "_ids": []})
+                d = planners.setdefault(pname, {"solved": [], "first_valid": [], "progress": []})
                 d["solved"].append(bool(solved))
                 d["first_valid"].append(float(t_first) if solved and t_first is not None else None)
-                d["_ids"].append(rid)
-            series: dict[int, list[tuple[float, float]]] = {}
-            if con.execute("SELECT name FROM sqlite_master WHERE name = 'progress'").fetchone():
-                for rid, t, c in con.execute('SELECT runid, time, best_cost FROM progress ORDER BY runid, time'):
-                    if t is not None and c is not None:
-                        series.setdefault(rid, []).append((float(t), float(c)))
-            for d in planners.values():
-                d["progress"] = [series.get(rid, []) for rid in d.pop("_ids")]
+                series = [(t, float(c)) for (t, _), c in zip(fixed, at) if c is not None and t <= limit + 1e-9]
+                if solved and final is not None and wall is not None:
+                    series.append((max(float(wall), series[-1][0] if series else 0.0), float(final)))
+                d["progress"].append(series)
         finally:
             con.close()
     return {"experiment": name, "time_limit": float(limit), "planners": planners}
