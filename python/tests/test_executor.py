@@ -35,8 +35,10 @@ def test_batch_on_dask_matches_local(street, scheduler, tmp_path):  # noqa: F811
     outs = {}
     for name, executor in (("local", "local"), ("dask", scheduler)):
         outs[name] = tmp_path / name
-        # rrt: seeded, and its result does not depend on how fast the run was (apa-apf is anytime: it does).
-        r = run_cli("batch", str(m), "--scen", str(scen), "--planner", "rrt", "--time", "0.2", "--jobs", "2",
+        # naive-apf: one deterministic rollout, whatever the machine's load. (Regression:
+        # with rrt, an anytime planner here too, a loaded machine ran fewer elliptic
+        # iterations within 0.2 s on one side and the best paths differed.)
+        r = run_cli("batch", str(m), "--scen", str(scen), "--planner", "naive-apf", "--time", "0.2", "--jobs", "2",
                     "--executor", executor, "--out", str(outs[name]))
         assert r.returncode == 0, r.stderr
     local, dask = _untimed(outs["local"] / "results.csv"), _untimed(outs["dask"] / "results.csv")
@@ -61,7 +63,10 @@ def test_bench_peers_on_dask_matches_local(scheduler, tmp_path):
         ("paper-city:seed=0", "naive-apf"), ("paper-city:seed=0", "rrt"),
         ("paper-city:seed=1", "naive-apf"), ("paper-city:seed=1", "rrt"),
     ]
-    assert rows["dask"] == rows["local"]
+    # naive-apf is one deterministic rollout; rrt is anytime (its best path depends on
+    # how many iterations fit in 0.2 s on a loaded machine), so only its identity counts.
+    same = [r if r[2] == "naive-apf" else r[:3] for r in rows["dask"]]
+    assert same == [r if r[2] == "naive-apf" else r[:3] for r in rows["local"]]
 
 
 def test_make_executor_keeps_submission_order(scheduler):
