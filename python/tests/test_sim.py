@@ -14,7 +14,7 @@ from shapely.geometry import Point, Polygon  # noqa: E402
 
 import apapf  # noqa: E402
 import apapf.sim  # noqa: E402
-from conftest import run_cli  # noqa: E402
+from conftest import REPO, run_cli  # noqa: E402
 
 
 def _shape(o: dict):
@@ -96,24 +96,7 @@ def test_bad_input_is_one_line(tmp_path):
     assert proc.stderr.startswith("apapf: error:") and proc.stderr.count("\n") == 1
 
 
-HIDDEN_BOX = """
-name = "hidden-box"
-bounds = { min = [0, 0], max = [120, 40] }
-start = { x = 5, y = 20, theta = 0 }
-goal = { x = 110, y = 20, tolerance = 3 }
-
-[[obstacles]]
-id = 1
-type = "rectangle"
-center = [20, 20]
-size = [1, 16]
-
-[[hidden]]
-id = 50
-type = "rectangle"
-center = [28, 20]
-size = [2, 3]
-"""
+HIDDEN_BOX = (REPO / "crates" / "apapf" / "tests" / "data" / "hidden_box.toml").read_text()
 
 
 def test_hidden_obstacles_of_a_scenario_file_and_sensor_occlusion(tmp_path):

@@ -162,24 +162,7 @@ fn city_drive_script_loads() {
 #[test]
 fn hidden_obstacles_from_a_scenario_file_are_sensed_and_avoided() {
     use apapf::io::{parse_scenario_file_str, scenario_file_to_json, scenario_file_to_toml, ScenarioFormat};
-    let text = r#"
-name = "hidden-box"
-bounds = { min = [0, 0], max = [120, 40] }
-start = { x = 5, y = 20, theta = 0 }
-goal = { x = 110, y = 20, tolerance = 3 }
-
-[[obstacles]]
-id = 1
-type = "rectangle"
-center = [60, 2]
-size = [120, 4]
-
-[[hidden]]
-id = 50
-type = "rectangle"
-center = [60, 20]
-size = [2, 3]
-"#;
+    let text = include_str!("data/hidden_box.toml");
     let f = parse_scenario_file_str(text, ScenarioFormat::Toml, "hidden.toml").unwrap();
     assert_eq!(f.hidden.len(), 1);
     assert_eq!(f.scenario.world.obstacles().len(), 1, "the planner's map has no hidden obstacle");
@@ -187,7 +170,7 @@ size = [2, 3]
         let g = parse_scenario_file_str(&again, format, "again").unwrap();
         assert_eq!(g.hidden, f.hidden);
     }
-    let log = simulate(&f.scenario, &f.events, &f.hidden, &config(), 2).unwrap();
+    let log = simulate(&f.scenario, &f.events, &f.hidden, &config(), 1).unwrap();
     assert_eq!(log.status, SimStatus::Reached, "{}", log.reason);
     assert!(log.hidden[0].revealed_at.is_some(), "the sensor never saw the box");
     assert!(log.replans.iter().any(|r| r.cause == "sensor add 50"), "{:?}", log.replans);
