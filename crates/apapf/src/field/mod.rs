@@ -134,11 +134,8 @@ impl<'a> ForceField<'a> {
         let d = self.goal - s;
         let len = d.length();
         let a = if len > self.config.attractive_saturation && len > 0.0 { d * (self.config.attractive_saturation / len) } else { d };
-        if self.config.length_scale == 1.0 {
-            a
-        } else {
-            a / self.config.length_scale
-        }
+        // Dividing by a length scale of 1 is exact, so the paper car's forces are unchanged.
+        a / self.config.length_scale
     }
 
     /// Components at the vehicle pose.
@@ -151,7 +148,7 @@ impl<'a> ForceField<'a> {
         let weights = self.weights;
         self.world.for_each_near(&self.footprint, pose, self.config.cutoff, |p| {
             clearance = clearance.min(p.distance);
-            let d = if unit == 1.0 { p.distance.max(min_d) } else { p.distance.max(min_d) / unit };
+            let d = p.distance.max(min_d) / unit;
             // eq. 2: (s - s_ob) / |s - s_ob|^4 = unit * d^-3
             rep += p.away * (weights.repulsive(p.index) / (d * d * d));
         });

@@ -136,16 +136,17 @@ pub fn sweep_contact(world: &World, fp: &Footprint, cap: f64, motions: &[Motion]
         if k1 < k0 || k1 >= motions.len() {
             continue; // not consecutive on the motion (cannot happen for resampled poses)
         }
-        // The stretch from sample i-1 to sample i, as (primitive, from, to) pieces.
-        let pieces: Vec<(usize, f64, f64)> = (k0..=k1).map(|k| (k, if k == k0 { u0 } else { 0.0 }, if k == k1 { u1 } else { motions[k].extent() })).collect();
-        let total: f64 = pieces.iter().map(|&(k, a, b)| motions[k].displacement(a, b, reach)).sum();
+        // The stretch from sample i-1 to sample i, as (primitive, from, to) pieces;
+        // computed on the fly: this runs for every sample pair of every evaluation.
+        let piece = |k: usize| (k, if k == k0 { u0 } else { 0.0 }, if k == k1 { u1 } else { motions[k].extent() });
+        let total: f64 = (k0..=k1).map(piece).map(|(k, a, b)| motions[k].displacement(a, b, reach)).sum();
         if certified(c0, c1, total) {
             continue;
         }
         // Clearance at every primitive boundary inside the stretch, then each piece alone.
         let mut start_c = c0;
-        for (j, &(k, a, b)) in pieces.iter().enumerate() {
-            let end_c = if j + 1 == pieces.len() {
+        for (k, a, b) in (k0..=k1).map(piece) {
+            let end_c = if k == k1 {
                 c1
             } else {
                 if queries_left == 0 {
