@@ -11,7 +11,7 @@ use crate::vehicle::Vehicle;
 use crate::world::{Obstacle, World};
 use parry2d_f64::math::Pose as PPose;
 use parry2d_f64::query::{self, Ray};
-use parry2d_f64::shape::{Ball, ConvexPolygon, SharedShape};
+use parry2d_f64::shape::{Ball, ConvexPolygon};
 use serde::{Deserialize, Serialize};
 
 /// Largest angle one chord of the sector's arc spans (radians, 5 degrees).
@@ -113,24 +113,13 @@ impl RangeSensor {
         }
         let Ok((place, shape)) = target.shape.to_parry() else { return false };
         let o = self.origin(vehicle, pose);
-        // Only obstacles that reach into the sensor's disc can hide anything.
-        let occluders: Vec<(PPose, SharedShape)> = world
-            .obstacles()
-            .iter()
-            .filter(|ob| ob.id != target.id)
-            .filter_map(|ob| ob.shape.to_parry().ok())
-            .filter(|(p, sh)| {
-                let b = sh.compute_aabb(p);
-                (o.clamp(b.mins, b.maxs) - o).length() <= self.range_m
-            })
-            .collect();
         let rays = ((self.fov_rad / RAY_STEP).ceil() as usize).max(1);
         let first = pose.theta - 0.5 * self.fov_rad;
         (0..=rays).any(|k| {
             let a = first + self.fov_rad * k as f64 / rays as f64;
-            let ray = Ray::new(o, Vec2::new(a.cos(), a.sin()));
-            let Some(hit) = shape.cast_ray(&place, &ray, self.range_m, true) else { return false };
-            !occluders.iter().any(|(p, sh)| sh.cast_ray(p, &ray, hit, true).is_some_and(|t| t < hit))
+            let dir = Vec2::new(a.cos(), a.sin());
+            let Some(hit) = shape.cast_ray(&place, &Ray::new(o, dir), self.range_m, true) else { return false };
+            world.ray_hit(o, dir, hit, Some(target.id)).is_none_or(|t| t >= hit)
         })
     }
 }

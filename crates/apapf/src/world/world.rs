@@ -235,6 +235,23 @@ impl World {
         hit
     }
 
+    /// Distance from `origin` along the unit direction `dir` to the first obstacle the
+    /// ray hits within `max_distance` (an origin inside an obstacle hits at 0), not
+    /// counting obstacle `skip`; `None` if it hits none. The bounds do not stop rays.
+    pub fn ray_hit(&self, origin: Vec2, dir: Vec2, max_distance: f64, skip: Option<ObstacleId>) -> Option<f64> {
+        let end = origin + dir * max_distance;
+        let aabb = Aabb::new(origin.min(end), origin.max(end));
+        let ray = query::Ray::new(origin, dir);
+        self.bvh
+            .intersect_aabb(&aabb)
+            .filter(|&i| Some(self.obstacles[i as usize].id) != skip)
+            .filter_map(|i| {
+                let c = &self.colliders[i as usize];
+                c.shape.cast_ray(&c.pose, &ray, max_distance, true)
+            })
+            .min_by(f64::total_cmp)
+    }
+
     /// Calls `f` for every obstacle within `radius` of the footprint at `pose`, with
     /// the signed distance and closest points (paper eq. 2's `s_ob_i`, measured from
     /// the footprint rather than a point).
@@ -397,6 +414,25 @@ mod tests {
             }
             assert_eq!(i, got.len(), "pose {pose:?}");
         }
+    }
+
+    #[test]
+    fn a_ray_stops_at_the_nearest_obstacle_it_may_skip() {
+        use crate::geometry::{vec2, Shape};
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 100.0),
+            vec![
+                Obstacle::new(1, Shape::Circle { center: [30.0, 50.0], radius: 2.0 }),
+                Obstacle::new(2, Shape::Rectangle { center: [60.0, 50.0], size: [4.0, 10.0], angle: 0.0 }),
+            ],
+        )
+        .unwrap();
+        let (o, east) = (vec2(10.0, 50.0), vec2(1.0, 0.0));
+        assert!((w.ray_hit(o, east, 100.0, None).unwrap() - 18.0).abs() < 1e-9);
+        assert!((w.ray_hit(o, east, 100.0, Some(ObstacleId(1))).unwrap() - 48.0).abs() < 1e-9);
+        assert_eq!(w.ray_hit(o, east, 10.0, None), None, "out of reach");
+        assert_eq!(w.ray_hit(o, vec2(0.0, 1.0), 100.0, None), None, "the bounds do not stop rays");
+        assert_eq!(w.ray_hit(vec2(30.0, 50.0), east, 5.0, None), Some(0.0), "from inside");
     }
 
     #[test]
