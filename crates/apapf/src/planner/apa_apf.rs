@@ -653,8 +653,18 @@ impl ApaApf {
 
     fn absorb_population(&mut self, started: Instant) {
         let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), b.genes.clone()));
-        self.checks += self.ga.population().iter().map(|i| i.eval.payload.checks).sum::<u64>();
-        if let Some((e, genes)) = best {
+        self.checks += self.population_checks();
+        self.offer_with_prior(best, started);
+    }
+
+    /// Collision checks spent on the current population's evaluations.
+    fn population_checks(&self) -> u64 {
+        self.ga.population().iter().map(|i| i.eval.payload.checks).sum()
+    }
+
+    /// Offers an evaluated individual, with the bank path it was rolled out on.
+    fn offer_with_prior(&mut self, chosen: Option<(Evaluation<Candidate>, Vec<f64>)>, started: Instant) {
+        if let Some((e, genes)) = chosen {
             let prior = self.bank.get(e.payload.prior).map(|p| p.points.clone()).unwrap_or_default();
             self.offer(&e, &genes, prior, started);
         }
@@ -712,12 +722,9 @@ impl ApaApf {
             } else {
                 self.ga.population().iter().filter(|i| i.eval.valid).min_by(|a, b| cost(a).total_cmp(&cost(b))).map(|i| (i.eval.clone(), i.genes.clone()))
             };
-            self.checks += self.ga.population().iter().map(|i| i.eval.payload.checks).sum::<u64>();
+            self.checks += self.population_checks();
             self.ga = backup;
-            if let Some((e, genes)) = partial {
-                let prior = self.bank.get(e.payload.prior).map(|p| p.points.clone()).unwrap_or_default();
-                self.offer(&e, &genes, prior, started);
-            }
+            self.offer_with_prior(partial, started);
             return if interrupted { Evolved::Interrupted } else { Evolved::Deadline };
         }
         self.population_stale = false;
