@@ -18,6 +18,7 @@ from typing import NoReturn
 import apapf
 
 from ._atomic import write_text_atomic
+from .experiments._runs import out_dir as _out_dir
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 1
@@ -208,17 +209,6 @@ def _scenario(args: argparse.Namespace) -> apapf.Scenario:
     if getattr(args, "start", None) or getattr(args, "goal", None):
         scn = scn.with_task(start=args.start, goal=args.goal)
     return scn
-
-
-def _out_dir(path: str) -> Path:
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise OSError(f"--out {path}: cannot create the folder: {e.strerror or e}") from None
-    if not out.is_dir():
-        raise OSError(f"--out {path}: not a folder")
-    return out
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:

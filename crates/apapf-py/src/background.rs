@@ -249,9 +249,9 @@ impl PyAnytimePlanner {
         };
         let update = parse_world_update_str(event, ScenarioFormat::Json, "update").map_err(crate::to_py_err)?;
         let mut state = self.lock();
-        let mut world = World::clone(&state.world);
-        update.apply(&mut world).map_err(|e| crate::to_py_err(e.in_field("update")))?;
-        state.world = Arc::new(world);
+        // An update either applies whole or leaves the world as it was; the copy is
+        // made only while a metrics computation still reads the previous world.
+        update.apply(Arc::make_mut(&mut state.world)).map_err(|e| crate::to_py_err(e.in_field("update")))?;
         state.world_version += 1;
         // Sent under the lock, so the planner gets updates in the order they were checked.
         sender.send(update);

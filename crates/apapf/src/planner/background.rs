@@ -78,8 +78,17 @@ impl Shared {
     /// A new best plan in the middle of a slice: the latest snapshot with that plan.
     fn publish_best(&self, plan: &Plan) {
         let mut guard = self.lock();
-        let mut next = Snapshot::clone(&guard);
-        next.best = Some(plan.clone());
+        // Everything but the plan as it was (the old best is not copied just to be replaced).
+        let s = &**guard;
+        let next = Snapshot {
+            best: Some(plan.clone()),
+            progress: s.progress.clone(),
+            status: s.status,
+            running: s.running,
+            elapsed_s: s.elapsed_s,
+            slices: s.slices,
+            error: s.error.clone(),
+        };
         *guard = Arc::new(next);
     }
 
