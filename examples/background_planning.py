@@ -29,14 +29,18 @@ with apapf.AnytimePlanner(scenario, planner="apa-apf", seed=0) as planner:
         best = planner.best()  # never waits for the solver
         if best is not None and best.metrics["cost"] != last_cost:
             last_cost = best.metrics["cost"]
-            print(f"{time.monotonic() - started:6.3f} s  best cost {last_cost:.4f}  "
-                  f"length {best.metrics['length']:.1f} m  generations {planner.progress()['generations']:.0f}")
+            print(
+                f"{time.monotonic() - started:6.3f} s  best cost {last_cost:.4f}  "
+                f"length {best.metrics['length']:.1f} m  generations {planner.progress()['generations']:.0f}"
+            )
         planner.wait(timeout=0.01)
     result = planner.join()
 
 if result is None:
     sys.exit(f"no plan within {budget_s} s")
-print(f"final: {result.status}, cost {result.metrics['cost']:.4f}, {len(result.poses)} poses, "
-      f"solved {result.timing['solve_s']:.2f} s; the main thread looped {other_work // 499500} times meanwhile")
+print(
+    f"final: {result.status}, cost {result.metrics['cost']:.4f}, {len(result.poses)} poses, "
+    f"solved {result.timing['solve_s']:.2f} s; the main thread looped {other_work // 499500} times meanwhile"
+)
 plotting.save_plan_png(scenario, result, out / "background_plan.png")
 print(f"figure in {out}/")

@@ -23,20 +23,25 @@ xml = Path(sys.argv[2]) if len(sys.argv) > 2 else data / "commonroad" / "ZAM_Tut
 out.mkdir(parents=True, exist_ok=True)
 
 scenario, info = commonroad.load(xml)  # lanelets -> drivable area, BMW 320i, start/goal
-print(f"{scenario.name}: {info['counts']['static']} static, {info['counts']['dynamic']} dynamic obstacles, "
-      f"{len(info['events'])} events for the simulation; speed {scenario.vehicle['speed']:.1f} m/s, dt {info['dt']} s")
+print(
+    f"{scenario.name}: {info['counts']['static']} static, {info['counts']['dynamic']} dynamic obstacles, "
+    f"{len(info['events'])} events for the simulation; speed {scenario.vehicle['speed']:.1f} m/s, dt {info['dt']} s"
+)
 
 result = apapf.plan(scenario, "apa-apf", seed=0, time=3.0)  # static world: traffic is not planned around
 print(f"apa-apf: {result.status}, {len(result.poses)} poses")
 if not result.reached:
     sys.exit(f"no plan reached the goal ({result.status})")
 
-trajectory = commonroad.to_trajectory(result, info["dt"], initial_time_step=info["initial_time_step"],
-                                      vehicle=scenario.vehicle)
+trajectory = commonroad.to_trajectory(
+    result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scenario.vehicle
+)
 commonroad.write_solution(out / "solution.xml", xml, trajectory, computation_time=result.timing["solve_s"])
 verdict = commonroad.check(xml, trajectory)
 d = verdict["details"]
-print(f"drivability checker: collision-free {verdict['collision_free']}, KS-feasible {verdict['feasible']}, "
-      f"CommonRoad goal reached {d['goal_reached']} (dynamic hits: {d['dynamic_hits'] or 'none'})")
+print(
+    f"drivability checker: collision-free {verdict['collision_free']}, KS-feasible {verdict['feasible']}, "
+    f"CommonRoad goal reached {d['goal_reached']} (dynamic hits: {d['dynamic_hits'] or 'none'})"
+)
 plotting.save_plan_png(scenario, result, out / "commonroad_plan.png")
 print(f"solution.xml and commonroad_plan.png in {out}/")

@@ -31,8 +31,10 @@ scenario = apapf.Scenario.from_dict(
 )
 result = apapf.plan(scenario, planner="naive-apf")
 metrics = apapf.evaluate(scenario, result.poses)  # the same evaluator every planner uses
-print(f"{scenario.name}: {result.status}, length {metrics['length']:.1f} m, "
-      f"min clearance {metrics['min_clearance']:.2f} m, cost {metrics['cost']:.3f}")
+print(
+    f"{scenario.name}: {result.status}, length {metrics['length']:.1f} m, "
+    f"min clearance {metrics['min_clearance']:.2f} m, cost {metrics['cost']:.3f}"
+)
 
 scenario.export(out / "parking-lot.toml")
 assert apapf.load_scenario(out / "parking-lot.toml").obstacles == scenario.obstacles

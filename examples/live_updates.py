@@ -23,8 +23,9 @@ with apapf.AnytimePlanner(scenario, planner="apa-apf", seed=0) as planner:
     before = planner.best()
     # A parked car appears halfway along the current plan.
     x, y, theta = (float(v) for v in before.poses[len(before.poses) // 2, :3])
-    planner.update({"action": "add", "id": 5000, "type": "rectangle", "center": [x, y], "size": [4.5, 2.0],
-                    "angle": theta})
+    planner.update(
+        {"action": "add", "id": 5000, "type": "rectangle", "center": [x, y], "size": [4.5, 2.0], "angle": theta}
+    )
     sent = time.monotonic()
     # best() is scored in the world with the new car: the old plan reads as colliding
     # until the planner has replanned (new plans are published the moment they exist).
@@ -37,8 +38,10 @@ with apapf.AnytimePlanner(scenario, planner="apa-apf", seed=0) as planner:
     world_now = apapf.Scenario.from_dict({**scenario.to_dict(), "obstacles": planner.obstacles})
 
 print(f"first plan: cost {before.metrics['cost']:.3f}; obstacle sent at ({x:.1f}, {y:.1f})")
-print(f"valid plan in the new world {reacted_ms:.1f} ms later (polling included); "
-      f"after 1 s more: cost {after.metrics['cost']:.3f}, min clearance {after.metrics['min_clearance']:.2f} m")
+print(
+    f"valid plan in the new world {reacted_ms:.1f} ms later (polling included); "
+    f"after 1 s more: cost {after.metrics['cost']:.3f}, min clearance {after.metrics['min_clearance']:.2f} m"
+)
 assert after.metrics["collision_free"] and after.reached
 plotting.save_plan_png(scenario, before, out / "live_before.png")
 plotting.save_plan_png(world_now, after, out / "live_after.png")

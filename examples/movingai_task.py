@@ -28,8 +28,9 @@ def synthetic_street(out: Path) -> tuple[Path, slice]:
     map_path = out / "street.map"
     map_path.write_text("type octile\nheight 12\nwidth 60\nmap\n" + "\n".join(rows) + "\n")
     tasks = [(3, 5, 55, 6), (10, 6, 40, 4), (50, 5, 5, 6)]
-    lines = ["version 1"] + [f"{b}\tstreet.map\t60\t12\t{sx}\t{sy}\t{gx}\t{gy}\t{abs(gx - sx)}"
-                             for b, (sx, sy, gx, gy) in enumerate(tasks)]
+    lines = ["version 1"] + [
+        f"{b}\tstreet.map\t60\t12\t{sx}\t{sy}\t{gx}\t{gy}\t{abs(gx - sx)}" for b, (sx, sy, gx, gy) in enumerate(tasks)
+    ]
     map_path.with_name("street.map.scen").write_text("\n".join(lines) + "\n")
     return map_path, slice(0, 3)
 
@@ -53,7 +54,9 @@ def main(out: Path) -> int:
         result = apapf.plan(scn, planner="apa-apf", seed=0, time=1.0)
         m = result.metrics
         length = f"{m['length']:.1f} m" if m["length"] is not None else "-"
-        print(f"task {task['index']} (bucket {task['bucket']}): {result.status}, length {length}, drivable {m['drivable']}")
+        print(
+            f"task {task['index']} (bucket {task['bucket']}): {result.status}, length {length}, drivable {m['drivable']}"
+        )
         if result.reached:
             last = (scn, result)
     if last is not None:

@@ -21,7 +21,9 @@ for name in ("open", "trap"):
     scenario = apapf.load_scenario(name)
     result = apapf.plan(scenario, planner="naive-apf", seed=0, time=1.0)
     where = "" if result.status_location is None else " at ({:.1f}, {:.1f}) m".format(*result.status_location)
-    print(f"{name:>5}: {result.status}{where}, {result.metrics['length']:.1f} m in {result.timing['solve_s'] * 1e3:.2f} ms")
+    print(
+        f"{name:>5}: {result.status}{where}, {result.metrics['length']:.1f} m in {result.timing['solve_s'] * 1e3:.2f} ms"
+    )
     plotting.save_plan_png(scenario, result, out / f"naive_{name}.png")
 
 print(f"figures in {out}/")

@@ -26,7 +26,9 @@ def main() -> None:
     print(f"{log['scenario']}: {log['status']} - {log['reason']}")
     print(f"{log['cycles']} cycles, {log['distance_m']:.1f} m driven, stood still {log['stopped_cycles']} cycles")
     for r in log["replans"]:
-        print(f"  t = {r['time']:5.1f} s  {r['cause']:<16} {r['method']:<13} {r['latency_ms']:.3f} ms  valid={r['valid']}")
+        print(
+            f"  t = {r['time']:5.1f} s  {r['cause']:<16} {r['method']:<13} {r['latency_ms']:.3f} ms  valid={r['valid']}"
+        )
     apapf.sim.write_sim_json(log, out / "sim.json")
     apapf.sim.save_animation(log, apapf.sim.scenario_of(spec), out / "sim.gif", max_frames=60)
     apapf.sim.save_final_png(log, apapf.sim.scenario_of(spec), out / "sim.png")

@@ -51,7 +51,12 @@ fuzz_target!(|data: &[u8]| {
             Scenario::new("fuzz", world, Vehicle::small_robot(), task).unwrap()
         }
     };
-    let weights = Weights { attractive: n.next(), directive: n.next(), repulsive: vec![n.next(), n.next()], default_repulsive: n.next() };
+    let weights = Weights {
+        attractive: n.next(),
+        directive: n.next(),
+        repulsive: vec![n.next(), n.next()],
+        default_repulsive: n.next(),
+    };
     let prior = [scenario.task.start.position(), vec2(n.next(), n.next()), scenario.task.goal.position()];
     let config = RolloutConfig { max_steps: Some(300), ..RolloutConfig::default() };
     let r = rollout(&scenario, &weights, if mode & 1 == 0 { None } else { Some(&prior) }, &config);
@@ -63,7 +68,11 @@ fuzz_target!(|data: &[u8]| {
     let raw = mode & 0x40 != 0;
     let mut coord = |m: f64| {
         let v = n.next();
-        if raw { v } else { v.rem_euclid(m) }
+        if raw {
+            v
+        } else {
+            v.rem_euclid(m)
+        }
     };
     let poses: Vec<Pose> = (0..(mode as usize % 8)).map(|_| Pose::new(coord(100.0), coord(60.0), coord(7.0))).collect();
     let m = evaluate(&scenario, &poses);

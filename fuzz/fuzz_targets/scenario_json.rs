@@ -9,7 +9,8 @@ fuzz_target!(|data: &[u8]| {
     match parse_scenario_file_str(text, ScenarioFormat::Json, "fuzz.json") {
         Ok(file) => {
             let again = scenario_file_to_json(&file);
-            parse_scenario_file_str(&again, ScenarioFormat::Json, "again.json").expect("a loaded scenario saves and loads again");
+            parse_scenario_file_str(&again, ScenarioFormat::Json, "again.json")
+                .expect("a loaded scenario saves and loads again");
         }
         Err(e) => assert!(e.is_user_error() && e.to_string().starts_with("fuzz.json"), "{e}"),
     }

@@ -9,7 +9,8 @@ fuzz_target!(|data: &[u8]| {
     match parse_scenario_file_str(text, ScenarioFormat::Toml, "fuzz.toml") {
         Ok(file) => {
             let again = scenario_file_to_toml(&file);
-            parse_scenario_file_str(&again, ScenarioFormat::Toml, "again.toml").expect("a loaded scenario saves and loads again");
+            parse_scenario_file_str(&again, ScenarioFormat::Toml, "again.toml")
+                .expect("a loaded scenario saves and loads again");
         }
         Err(e) => assert!(e.is_user_error() && e.to_string().starts_with("fuzz.toml"), "{e}"),
     }

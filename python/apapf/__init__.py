@@ -361,7 +361,16 @@ def _plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing
     )
 
 
-_METRIC_KEYS = ("length", "min_clearance", "mean_clearance", "smoothness", "max_curvature", "drivable", "safety", "cost")
+_METRIC_KEYS = (
+    "length",
+    "min_clearance",
+    "mean_clearance",
+    "smoothness",
+    "max_curvature",
+    "drivable",
+    "safety",
+    "cost",
+)
 
 
 def _evaluate_raw(scn: Scenario, poses: np.ndarray) -> tuple[dict[str, Any], float]:
@@ -397,9 +406,7 @@ def evaluate(scenario: Scenario | str, poses: Any) -> dict[str, Any]:
     return dict(_core.evaluate(scn._inner, poses)["metrics"])
 
 
-def sample_field(
-    scenario: Scenario | str, nx: int = 40, ny: int = 40, prior: Any = None
-) -> dict[str, np.ndarray]:
+def sample_field(scenario: Scenario | str, nx: int = 40, ny: int = 40, prior: Any = None) -> dict[str, np.ndarray]:
     """Samples the force field on an ``nx`` x ``ny`` grid over the scenario's bounds.
 
     Returns ``{"xs": (nx,), "ys": (ny,), "attractive": (ny, nx, 2), "repulsive": (ny, nx, 2),

@@ -41,17 +41,15 @@ def atomic_path(target: str | os.PathLike[str]) -> Iterator[Path]:
 
 def write_text_atomic(target: str | os.PathLike[str], text: str) -> None:
     """Writes ``text`` (UTF-8) to ``target`` whole or not at all."""
-    with atomic_path(target) as tmp:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
+    with atomic_path(target) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def write_bytes_atomic(target: str | os.PathLike[str], data: bytes) -> None:
     """Writes ``data`` to ``target`` whole or not at all."""
-    with atomic_path(target) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+    with atomic_path(target) as tmp, open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())

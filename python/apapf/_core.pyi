@@ -44,9 +44,7 @@ def parse_scenario(text: str, format: str, origin: str = "<string>") -> Scenario
 def list_vehicles() -> list[tuple[str, str]]: ...
 def vehicle_preset(name: str) -> dict[str, Any]: ...
 def list_planners() -> list[tuple[str, str]]: ...
-def plan(
-    scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1
-) -> dict[str, Any]:
+def plan(scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1) -> dict[str, Any]:
     """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s,
     history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None),
     tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None)."""
@@ -61,8 +59,13 @@ def sample_field(
 
 # --- rrt ---
 def elliptic_rrt_iterations(
-    scenario: Scenario, iterations: int, seed: int = 0, elliptic_limit: bool = True, limit_length: str = "raw",
-    margin: float = 0.0, with_trees: bool = True,
+    scenario: Scenario,
+    iterations: int,
+    seed: int = 0,
+    elliptic_limit: bool = True,
+    limit_length: str = "raw",
+    margin: float = 0.0,
+    with_trees: bool = True,
 ) -> list[dict[str, Any]]:
     """One dict per iteration: index, major_axis (None: whole bounds), nodes, samples, collision_checks,
     path_length, raw_length, best_length (None without a path), path / raw_path ((M, 2) float64 or None),
@@ -70,13 +73,21 @@ def elliptic_rrt_iterations(
 
 # --- experiments ---
 def sample_anytime(
-    scenario: Scenario, planner: str, times: list[float], seed: int = 0, threads: int = 1,
+    scenario: Scenario,
+    planner: str,
+    times: list[float],
+    seed: int = 0,
+    threads: int = 1,
     margin: float | None = None,
 ) -> list[dict[str, Any]]:
     """One dict per time: time_s, elapsed_s, status, poses ((N, 4) float64), progress."""
 
 def time_to_first_solution(
-    scenario: Scenario, planner: str, seed: int = 0, max_time: float = 10.0, threads: int = 1,
+    scenario: Scenario,
+    planner: str,
+    seed: int = 0,
+    max_time: float = 10.0,
+    threads: int = 1,
     margin: float | None = None,
 ) -> dict[str, Any]:
     """Keys: status, solved, solve_s, poses ((N, 4) float64), progress."""
@@ -152,8 +163,12 @@ class GridMap:
         """(load_s, world_s): parse time and grid-to-world time in seconds."""
     def task_scenario(self, task: dict[str, Any], vehicle: str = "paper-car", name: str | None = None) -> Scenario: ...
     def scenario(
-        self, start: tuple[float, float, float], goal: tuple[float, float], vehicle: str = "small-robot",
-        tolerance: float | None = None, name: str | None = None,
+        self,
+        start: tuple[float, float, float],
+        goal: tuple[float, float],
+        vehicle: str = "small-robot",
+        tolerance: float | None = None,
+        name: str | None = None,
     ) -> Scenario: ...
 
 def load_movingai_map(path: str | PathLike[str], resolution: float = 2.0) -> GridMap: ...
@@ -176,10 +191,20 @@ class FootprintChecker:
 
 # --- sim ---
 def simulate(
-    scenario: str | Scenario, seed: int = 0, cycle_s: float = 0.2, generations: int = 2,
-    wall_clock: float | None = None, sensor_range: float = 25.0, sensor_fov: float = 2.1,
-    sensor_occlusion: bool = True, max_time: float = 300.0, stuck_cycles: int = 25, population: int = 40, record_timing: bool = True,
+    scenario: str | Scenario,
+    seed: int = 0,
+    cycle_s: float = 0.2,
+    generations: int = 2,
+    wall_clock: float | None = None,
+    sensor_range: float = 25.0,
+    sensor_fov: float = 2.1,
+    sensor_occlusion: bool = True,
+    max_time: float = 300.0,
+    stuck_cycles: int = 25,
+    population: int = 40,
+    record_timing: bool = True,
     plan_spacing: float = 2.0,
 ) -> str:
     """The SimLog (sim.json) as JSON text."""
+
 def list_sim_scenarios() -> list[tuple[str, str]]: ...

@@ -175,5 +175,7 @@ class AnytimePlanner:
             self._inner.wait(None)
 
     def __repr__(self) -> str:
-        return (f"AnytimePlanner(scenario={self.scenario.name!r}, planner={self.planner!r}, "
-                f"seed={self.seed}, running={self.running})")
+        return (
+            f"AnytimePlanner(scenario={self.scenario.name!r}, planner={self.planner!r}, "
+            f"seed={self.seed}, running={self.running})"
+        )

@@ -30,7 +30,16 @@ from ._core import InvalidInputError
 
 #: Columns of results.csv, in order.
 RESULT_COLUMNS = (
-    "task", "bucket", "status", "solve_s", "first_solution_s", "length", "cost", "min_clearance", "drivable", "valid",
+    "task",
+    "bucket",
+    "status",
+    "solve_s",
+    "first_solution_s",
+    "length",
+    "cost",
+    "min_clearance",
+    "drivable",
+    "valid",
     "note",
 )
 
@@ -88,6 +97,7 @@ def run_task(map_path: str, resolution: float | None, opts: dict[str, Any], task
     caches it); returns its results row. Runs in a worker, so it takes everything as
     arguments (a ``functools.partial`` of it is what the executor ships)."""
     import apapf
+
     from . import maps
 
     row: dict[str, Any] = {k: None for k in RESULT_COLUMNS}

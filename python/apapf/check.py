@@ -82,5 +82,7 @@ def densify(poses, spacing: float = 0.25) -> np.ndarray:
         n = max(1, math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / spacing))
         t = np.arange(1, n + 1)[:, None] / n
         dth = (b[2] - a[2] + math.pi) % (2 * math.pi) - math.pi
-        out.append(np.column_stack([a[0] + t[:, 0] * (b[0] - a[0]), a[1] + t[:, 0] * (b[1] - a[1]), a[2] + t[:, 0] * dth]))
+        out.append(
+            np.column_stack([a[0] + t[:, 0] * (b[0] - a[0]), a[1] + t[:, 0] * (b[1] - a[1]), a[2] + t[:, 0] * dth])
+        )
     return np.vstack(out)

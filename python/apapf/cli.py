@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -107,15 +106,20 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--goal", type=_goal, help="goal position x,y (m)")
     pl.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     pl.add_argument("--no-png", action="store_true", help="skip plan.png")
-    pl.add_argument("--export", type=_export_formats, metavar="csv,path",
-                    help="also write DIR/plan.csv (x,y,theta,t) and/or DIR/path.json (nav_msgs/Path shape)")
+    pl.add_argument(
+        "--export",
+        type=_export_formats,
+        metavar="csv,path",
+        help="also write DIR/plan.csv (x,y,theta,t) and/or DIR/path.json (nav_msgs/Path shape)",
+    )
     pl.add_argument("--frame", default="map", help="frame_id of path.json (default map)")
     _add_map_options(pl)
 
     d = sub.add_parser("demo", help="naive APF vs RRT vs APA-APF on paper-city; figures, summary.md, index.html")
     d.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    d.add_argument("--budget", type=_positive_float, default=10.0,
-                   help="APA-APF optimisation budget in seconds (default 10)")
+    d.add_argument(
+        "--budget", type=_positive_float, default=10.0, help="APA-APF optimisation budget in seconds (default 10)"
+    )
     d.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of RRT and APA-APF (default 0)")
     d.add_argument("--threads", type=_positive_int, default=2, help="APA-APF worker threads (default 2)")
 
@@ -125,10 +129,13 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--start", type=_start, help="start pose x,y,theta")
     f.add_argument("--goal", type=_goal, help="goal position x,y")
     f.add_argument("--grid", type=_positive_int, default=30, help="samples per axis (default 30)")
-    f.add_argument("--prior", metavar="rrt|FILE",
-                   help="also draw the directive field (Fig. 8e) of a prior path into directive.png: "
-                        "'rrt' plans one with RRT, FILE is a CSV (x,y per line, optional header) or "
-                        "JSON ([[x, y], ...]) of points")
+    f.add_argument(
+        "--prior",
+        metavar="rrt|FILE",
+        help="also draw the directive field (Fig. 8e) of a prior path into directive.png: "
+        "'rrt' plans one with RRT, FILE is a CSV (x,y per line, optional header) or "
+        "JSON ([[x, y], ...]) of points",
+    )
     f.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the --prior rrt path (default 0)")
     f.add_argument("--out", required=True, metavar="DIR")
     _add_map_options(f)
@@ -137,24 +144,44 @@ def build_parser() -> argparse.ArgumentParser:
 
     # --- sim (closed-loop driving simulation, issue 5) ---
     sm = sub.add_parser("sim", help="closed-loop driving simulation; writes DIR/sim.json and DIR/sim.gif")
-    sm.add_argument("scenario", metavar="SCENARIO",
-                    help="scripted built-in (street-drive, city-drive[:seed=N]), a scenario file with [[events]], "
-                         "or any built-in")
+    sm.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help="scripted built-in (street-drive, city-drive[:seed=N]), a scenario file with [[events]], or any built-in",
+    )
     sm.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     sm.add_argument("--seed", type=_nonneg_int, default=0, help="planner seed (default 0)")
     budget = sm.add_mutually_exclusive_group()
-    budget.add_argument("--cycles-generations", type=_positive_int, default=2, metavar="N",
-                        help="GA generations per cycle: deterministic (default 2)")
+    budget.add_argument(
+        "--cycles-generations",
+        type=_positive_int,
+        default=2,
+        metavar="N",
+        help="GA generations per cycle: deterministic (default 2)",
+    )
     budget.add_argument("--wall-clock", type=_positive_float, metavar="S", help="seconds of planning per cycle instead")
-    sm.add_argument("--cycle", type=_positive_float, default=0.2, help="planning/control cycle in seconds (default 0.2)")
-    sm.add_argument("--max-time", type=_positive_float, default=300.0, help="simulated time limit in seconds (default 300)")
+    sm.add_argument(
+        "--cycle", type=_positive_float, default=0.2, help="planning/control cycle in seconds (default 0.2)"
+    )
+    sm.add_argument(
+        "--max-time", type=_positive_float, default=300.0, help="simulated time limit in seconds (default 300)"
+    )
     sm.add_argument("--sensor-range", type=_positive_float, default=25.0, help="sensor range in metres (default 25)")
-    sm.add_argument("--sensor-fov", type=_positive_float, default=2.1, help="sensor field of view in radians (default 2.1)")
-    sm.add_argument("--no-occlusion", action="store_true", help="let the sensor see through obstacles (default: they hide what is behind)")
+    sm.add_argument(
+        "--sensor-fov", type=_positive_float, default=2.1, help="sensor field of view in radians (default 2.1)"
+    )
+    sm.add_argument(
+        "--no-occlusion",
+        action="store_true",
+        help="let the sensor see through obstacles (default: they hide what is behind)",
+    )
     sm.add_argument("--population", type=_positive_int, default=40, help="GA population (default 40)")
     sm.add_argument("--frames", type=_positive_int, default=120, help="animation frames at most (default 120)")
-    sm.add_argument("--no-timing", action="store_true",
-                    help="write latency_ms as null, so deterministic runs give identical sim.json")
+    sm.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="write latency_ms as null, so deterministic runs give identical sim.json",
+    )
     sm.add_argument("--no-animation", action="store_true", help="skip sim.gif")
     sm.add_argument("--mp4", action="store_true", help="also write sim.mp4 (when ffmpeg is on PATH)")
 
@@ -287,8 +314,9 @@ def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace) -> apapf.
     worker = threading.Thread(target=work, name="apapf-plan", daemon=True)
     started = time.monotonic()
     worker.start()
-    with tqdm(total=args.time, unit="s", desc=f"{args.planner}", leave=False,
-              bar_format="{desc}: {bar} {n:.1f}/{total:.1f} s") as bar:
+    with tqdm(
+        total=args.time, unit="s", desc=f"{args.planner}", leave=False, bar_format="{desc}: {bar} {n:.1f}/{total:.1f} s"
+    ) as bar:
         while worker.is_alive():
             worker.join(0.1)
             bar.n = min(time.monotonic() - started, args.time)
@@ -313,8 +341,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
     out = _out_dir(args.out)
-    results = run_demo(out, budget=args.budget, seed=args.seed, threads=args.threads,
-                       progress=sys.stderr.isatty())
+    results = run_demo(out, budget=args.budget, seed=args.seed, threads=args.threads, progress=sys.stderr.isatty())
     for key, run in results["runs"].items():
         length = run["length"]
         extra = f", length {length:.1f} m" if isinstance(length, (int, float)) else ""
@@ -399,12 +426,16 @@ def _json_points(spec: str, text: str) -> list[tuple[float, float]]:
     if isinstance(doc, dict):
         doc = doc.get("points", doc.get("prior"))
     if not isinstance(doc, list):
-        raise ValueError(f"--prior {spec}: expected a list of [x, y] points (or {{\"points\": [...]}})")
+        raise ValueError(f'--prior {spec}: expected a list of [x, y] points (or {{"points": [...]}})')
     points = []
     for i, p in enumerate(doc):
         if isinstance(p, dict):
             p = [p.get("x"), p.get("y")]
-        ok = isinstance(p, list) and len(p) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in p)
+        ok = (
+            isinstance(p, list)
+            and len(p) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in p)
+        )
         if not ok:
             raise ValueError(f"--prior {spec}: point {i}: expected [x, y] numbers, got {p!r}")
         points.append((float(p[0]), float(p[1])))
@@ -432,6 +463,7 @@ COMMANDS = {
 
 # --- Real maps (MovingAI, ROS map_server), export and batch runs (issue 6) ---
 
+
 def _export_formats(text: str) -> list[str]:
     from .export import parse_formats
 
@@ -455,12 +487,17 @@ def _add_map_options(p: argparse.ArgumentParser) -> None:
     from .maps import DEFAULT_RESOLUTION
 
     g = p.add_argument_group("maps (SCENARIO is a MovingAI .map or a ROS map .yaml; see docs/maps.md)")
-    g.add_argument("--resolution", type=_positive_metres, metavar="M",
-                   help=f"MovingAI metres per cell (default {DEFAULT_RESOLUTION:g})")
+    g.add_argument(
+        "--resolution",
+        type=_positive_metres,
+        metavar="M",
+        help=f"MovingAI metres per cell (default {DEFAULT_RESOLUTION:g})",
+    )
     g.add_argument("--scen", metavar="FILE", help="MovingAI .scen file of the task (with --task)")
     g.add_argument("--task", type=_nonneg_int, metavar="K", help="task number in --scen, 0-based in file order")
-    g.add_argument("--unknown", choices=("blocked", "free"),
-                   help="ROS maps: unknown cells are blocked (default) or free")
+    g.add_argument(
+        "--unknown", choices=("blocked", "free"), help="ROS maps: unknown cells are blocked (default) or free"
+    )
 
 
 _MAP_OPTIONS = ("resolution", "scen", "task", "unknown")
@@ -476,8 +513,14 @@ def _map_scenario(args: argparse.Namespace) -> apapf.Scenario:
     """The scenario of a map SCENARIO: a .scen task, or --start/--goal; the vehicle
     goes in before the task is built (the start heading depends on it)."""
     return apapf.load_scenario(
-        args.scenario, resolution=args.resolution, scen=args.scen, task=args.task, start=args.start,
-        goal=args.goal, vehicle=args.vehicle, unknown=args.unknown,
+        args.scenario,
+        resolution=args.resolution,
+        scen=args.scen,
+        task=args.task,
+        start=args.start,
+        goal=args.goal,
+        vehicle=args.vehicle,
+        unknown=args.unknown,
     )
 
 
@@ -493,9 +536,13 @@ def _add_batch_parser(sub) -> None:
     b.add_argument("--resolution", type=_positive_metres, metavar="M", help="metres per cell (default 2)")
     b.add_argument("--vehicle", help="vehicle preset (default paper-car)")
     b.add_argument("--jobs", type=_positive_int, default=1, help="worker processes (default 1)")
-    b.add_argument("--executor", default="local", metavar="local|tcp://HOST:PORT",
-                   help="where tasks run: local worker processes (default) or a Dask scheduler address "
-                        "(needs the `dask` extra; every worker must read MAP)")
+    b.add_argument(
+        "--executor",
+        default="local",
+        metavar="local|tcp://HOST:PORT",
+        help="where tasks run: local worker processes (default) or a Dask scheduler address "
+        "(needs the `dask` extra; every worker must read MAP)",
+    )
     b.add_argument("--out", required=True, metavar="DIR", help="output folder for results.csv")
 
 
@@ -516,8 +563,16 @@ def cmd_batch(args: argparse.Namespace) -> int:
     on_done, close = batch.progress_callback(len(tasks), f"{Path(args.map).stem} {args.planner}")
     try:
         rows = batch.run_batch(
-            args.map, tasks, planner=args.planner, time=args.time, seed=args.seed, resolution=args.resolution,
-            vehicle=args.vehicle, jobs=args.jobs, executor=args.executor, on_done=on_done,
+            args.map,
+            tasks,
+            planner=args.planner,
+            time=args.time,
+            seed=args.seed,
+            resolution=args.resolution,
+            vehicle=args.vehicle,
+            jobs=args.jobs,
+            executor=args.executor,
+            on_done=on_done,
         )
     finally:
         close()

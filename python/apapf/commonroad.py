@@ -127,7 +127,11 @@ def _shape_doc(shape: Any) -> dict[str, Any]:
             "angle": float(shape.orientation),
         }
     if isinstance(shape, Circle):
-        return {"type": "circle", "center": [float(shape.center[0]), float(shape.center[1])], "radius": float(shape.radius)}
+        return {
+            "type": "circle",
+            "center": [float(shape.center[0]), float(shape.center[1])],
+            "radius": float(shape.radius),
+        }
     if isinstance(shape, Polygon):
         return {"type": "polygon", "points": _points(shape.vertices)}
     if isinstance(shape, ShapeGroup):
@@ -188,7 +192,10 @@ def _convex_pieces(geom) -> list[list[tuple[float, float]]]:
             merged = ring_a + ring_b[1:-1]
             n = len(merged)
             iu, iv = len(ring_a) - 1, 0
-            if not (convex_at(merged[iu - 1], merged[iu], merged[(iu + 1) % n]) and convex_at(merged[iv - 1], merged[iv], merged[(iv + 1) % n])):
+            if not (
+                convex_at(merged[iu - 1], merged[iu], merged[(iu + 1) % n])
+                and convex_at(merged[iv - 1], merged[iv], merged[(iv + 1) % n])
+            ):
                 continue
             pieces[a] = merged
             del pieces[b]
@@ -359,7 +366,11 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     b = vehicle["length"] / 2 - vehicle["rear_overhang"]  # centre to rear axle
     theta0 = float(init.orientation)
     centre0 = np.asarray(init.position, dtype=float)
-    start = {"x": float(centre0[0] - b * math.cos(theta0)), "y": float(centre0[1] - b * math.sin(theta0)), "theta": theta0}
+    start = {
+        "x": float(centre0[0] - b * math.cos(theta0)),
+        "y": float(centre0[1] - b * math.sin(theta0)),
+        "theta": theta0,
+    }
 
     # Road network: everything inside the bounds but off the lanelets is one obstacle.
     road = _drivable_area(scenario)
@@ -370,7 +381,9 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     ids: dict[int, Any] = {}
     road_parts = _polygon_parts(offroad_area) if offroad else []
     if road_parts:
-        obstacles.append({"id": 1, "type": "compound", "parts": road_parts} if len(road_parts) > 1 else {"id": 1, **road_parts[0]})
+        obstacles.append(
+            {"id": 1, "type": "compound", "parts": road_parts} if len(road_parts) > 1 else {"id": 1, **road_parts[0]}
+        )
         ids[1] = "road"
     next_id = 2
     for obs in scenario.static_obstacles:
@@ -448,9 +461,7 @@ def _dynamic(scenario, dt: float, first_id: int) -> tuple[list[dict[str, Any]], 
             continue
         oid = next_id
         next_id += 1
-        dynamic.append(
-            {"id": oid, "commonroad_id": obs.obstacle_id, "type": obs.obstacle_type.name, "states": states}
-        )
+        dynamic.append({"id": oid, "commonroad_id": obs.obstacle_id, "type": obs.obstacle_type.name, "states": states})
         events.append({"time": states[0]["time"], "action": "add", "id": oid, **states[0]["shape"]})
         for s in states[1:]:
             events.append({"time": s["time"], "action": "move", "id": oid, **s["shape"]})
@@ -474,7 +485,12 @@ def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: fl
         centre = np.array(area.centroid.coords[0])
         if not area.contains(Point(centre)):
             centre = np.array(area.representative_point().coords[0])
-        tolerance = max(MIN_GOAL_TOLERANCE, float(area.exterior.distance(Point(centre))) if area.geom_type == "Polygon" else float(area.boundary.distance(Point(centre))))
+        tolerance = max(
+            MIN_GOAL_TOLERANCE,
+            float(area.exterior.distance(Point(centre)))
+            if area.geom_type == "Polygon"
+            else float(area.boundary.distance(Point(centre))),
+        )
         source = "position"
     else:
         # Goal by time (and maybe velocity) only: drive along the lane at the planning
@@ -489,7 +505,11 @@ def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: fl
     direction = heading if heading is not None else _lane_heading(scenario, centre)
     if direction is None:
         direction = math.atan2(centre[1] - centre0[1], centre[0] - centre0[0])
-    goal = {"x": float(centre[0] - b * math.cos(direction)), "y": float(centre[1] - b * math.sin(direction)), "tolerance": tolerance}
+    goal = {
+        "x": float(centre[0] - b * math.cos(direction)),
+        "y": float(centre[1] - b * math.sin(direction)),
+        "tolerance": tolerance,
+    }
     if heading is not None:
         goal["heading"] = heading
         goal["heading_tolerance"] = max(heading_tol, 1e-3)
@@ -509,19 +529,20 @@ def _uniform_poses(poses: np.ndarray, dt: float) -> np.ndarray:
     if not np.all(np.isfinite(poses)):
         raise InvalidInputError("poses: must be finite")
     theta = np.unwrap(poses[:, 2])
-    if poses.shape[1] >= 4:
-        t = poses[:, 3] - poses[0, 3]
-    else:
-        t = np.arange(len(poses)) * dt
+    t = poses[:, 3] - poses[0, 3] if poses.shape[1] >= 4 else np.arange(len(poses)) * dt
     if np.any(np.diff(t) <= 0):
         raise InvalidInputError("poses: time column must increase")
     if np.allclose(np.diff(t), dt, rtol=0, atol=1e-9 * max(dt, 1.0)):
         return np.column_stack([poses[:, 0], poses[:, 1], theta])
     grid = np.arange(0.0, t[-1] + 1e-9, dt)
-    return np.column_stack([np.interp(grid, t, poses[:, 0]), np.interp(grid, t, poses[:, 1]), np.interp(grid, t, theta)])
+    return np.column_stack(
+        [np.interp(grid, t, poses[:, 0]), np.interp(grid, t, poses[:, 1]), np.interp(grid, t, theta)]
+    )
 
 
-def to_trajectory(result: PlanResult | np.ndarray, dt: float, *, initial_time_step: int = 0, vehicle: dict | None = None):
+def to_trajectory(
+    result: PlanResult | np.ndarray, dt: float, *, initial_time_step: int = 0, vehicle: dict | None = None
+):
     """A plan as a CommonRoad trajectory of KS states (vehicle model KS, type 2).
 
     Each state has the vehicle-centre ``position`` (rear axle + ``b`` along the
@@ -621,12 +642,12 @@ def check(path: str | os.PathLike[str], trajectory, planning_problem_id: int | N
     """
     _require()
     import commonroad_dc.feasibility.feasibility_checker as feasibility
+    from commonroad.common.solution import VehicleModel, VehicleType
     from commonroad.prediction.prediction import TrajectoryPrediction
     from commonroad.scenario.trajectory import Trajectory
     from commonroad_dc.boundary.boundary import create_road_boundary_obstacle
     from commonroad_dc.collision.collision_detection.pycrcc_collision_dispatch import create_collision_object
     from commonroad_dc.feasibility.vehicle_dynamics import VehicleDynamics
-    from commonroad.common.solution import VehicleModel, VehicleType
 
     t0 = time.perf_counter()
     path = Path(path)
@@ -643,9 +664,7 @@ def check(path: str | os.PathLike[str], trajectory, planning_problem_id: int | N
             return None
         # First state whose rectangle touches the obstacle at that time step.
         for state in trajectory.state_list:
-            single = create_collision_object(
-                TrajectoryPrediction(Trajectory(state.time_step, [state]), dynamics.shape)
-            )
+            single = create_collision_object(TrajectoryPrediction(Trajectory(state.time_step, [state]), dynamics.shape))
             if single.collide(other):
                 return int(state.time_step)
         return int(trajectory.initial_time_step)

@@ -116,8 +116,14 @@ def _stages(total: int, enabled: bool) -> Iterator[Callable[[str], None]]:
             bar.close()
 
 
-def run_demo(out: str | os.PathLike[str], *, budget: float = DEFAULT_BUDGET_S, seed: int = 0,
-             threads: int = 2, progress: bool = True) -> dict[str, Any]:
+def run_demo(
+    out: str | os.PathLike[str],
+    *,
+    budget: float = DEFAULT_BUDGET_S,
+    seed: int = 0,
+    threads: int = 2,
+    progress: bool = True,
+) -> dict[str, Any]:
     """Runs the demo into folder ``out`` and returns the results.json document.
 
     ``budget`` is the APA-APF anytime budget in seconds; ``seed`` seeds RRT and APA-APF.
@@ -147,8 +153,11 @@ def run_demo(out: str | os.PathLike[str], *, budget: float = DEFAULT_BUDGET_S, s
         plotting.save_plan_png(scn, plans["rrt"], out / "rrt.png")
         plotting.save_plan_png(scn, plans["apa_apf"], out / "apa_apf.png")
         stage("overview")
-        panels = [("naive APF (eq. 2)", plans["naive"]), ("RRT prior path", plans["rrt"]),
-                  (f"APA-APF ({budget:g} s)", plans["apa_apf"])]
+        panels = [
+            ("naive APF (eq. 2)", plans["naive"]),
+            ("RRT prior path", plans["rrt"]),
+            (f"APA-APF ({budget:g} s)", plans["apa_apf"]),
+        ]
         plotting.save_figure(plotting.overview_figure(scn, panels), out / "overview.png")
         stage("convergence")
         history = plans["apa_apf"].history
@@ -176,18 +185,30 @@ def _drive(out: Path, seed: int) -> dict[str, Any]:
     sim.save_animation(log, scn, out / "drive.gif", max_frames=40)
     sim.write_sim_json(log, out / "sim.json")
     replans = [{k: r.get(k) for k in ("time", "cause", "latency_ms", "valid", "method")} for r in log["replans"]]
-    return apapf._json_safe({"scenario": log["scenario"], "status": log["status"], "reason": log["reason"],
-                             "time_s": log["time_s"], "distance_m": log["distance_m"], "replans": replans})
+    return apapf._json_safe(
+        {
+            "scenario": log["scenario"],
+            "status": log["status"],
+            "reason": log["reason"],
+            "time_s": log["time_s"],
+            "distance_m": log["distance_m"],
+            "replans": replans,
+        }
+    )
 
 
 def _drive_story(drive: dict[str, Any] | None) -> list[str]:
     if not drive:
         return []
-    lines = [f"Simulated drive on `{drive['scenario']}` for {format_value(drive['time_s'])} s: the car drove "
-             f"{format_value(drive['distance_m'])} m, final status `{drive['status']}` ({drive['reason']})."]
+    lines = [
+        f"Simulated drive on `{drive['scenario']}` for {format_value(drive['time_s'])} s: the car drove "
+        f"{format_value(drive['distance_m'])} m, final status `{drive['status']}` ({drive['reason']})."
+    ]
     for r in drive["replans"]:
-        lines.append(f"At {format_value(r['time'])} s ({r['cause']}), APA-APF had a valid plan again after "
-                     f"{format_value(r['latency_ms'])} ms ({r['method']}); valid: {format_value(r['valid'])}.")
+        lines.append(
+            f"At {format_value(r['time'])} s ({r['cause']}), APA-APF had a valid plan again after "
+            f"{format_value(r['latency_ms'])} ms ({r['method']}); valid: {format_value(r['valid'])}."
+        )
     return lines
 
 
@@ -207,28 +228,38 @@ def _story(results: dict[str, Any]) -> list[str]:
     if naive["status"] == "reached":
         lines.append("Naive APF reached the goal on this map (no local minimum this time).")
     else:
-        lines.append(f"Naive APF (paper eq. 2) stopped with status `{naive['status']}`{where}: "
-                     "attraction and repulsion alone do not get it through the city.")
+        lines.append(
+            f"Naive APF (paper eq. 2) stopped with status `{naive['status']}`{where}: "
+            "attraction and repulsion alone do not get it through the city."
+        )
     if rrt["status"] == "reached":
-        lines.append(f"RRT found a geometric prior path of {format_value(rrt['length'])} m in "
-                     f"{format_value(rrt['solve_s'])} s (a polyline; drivable: {format_value(rrt['drivable'])}).")
+        lines.append(
+            f"RRT found a geometric prior path of {format_value(rrt['length'])} m in "
+            f"{format_value(rrt['solve_s'])} s (a polyline; drivable: {format_value(rrt['drivable'])})."
+        )
     else:
         lines.append(f"RRT did not find a prior path in {format_value(rrt['budget_s'])} s (status `{rrt['status']}`).")
     fv = apa.get("first_valid_plan_s")
     if apa["status"] == "reached":
-        lines.append(f"APA-APF reached the goal; its first valid plan came after {format_value(fv)} s, and after "
-                     f"{format_value(apa['solve_s'])} s of optimisation the best plan is {format_value(apa['length'])} m long "
-                     f"with cost {format_value(apa['cost'])}, min clearance {format_value(apa['min_clearance'])} m, "
-                     f"drivable: {format_value(apa['drivable'])}.")
+        lines.append(
+            f"APA-APF reached the goal; its first valid plan came after {format_value(fv)} s, and after "
+            f"{format_value(apa['solve_s'])} s of optimisation the best plan is {format_value(apa['length'])} m long "
+            f"with cost {format_value(apa['cost'])}, min clearance {format_value(apa['min_clearance'])} m, "
+            f"drivable: {format_value(apa['drivable'])}."
+        )
     else:
         lines.append(f"APA-APF found no valid plan in {format_value(apa['budget_s'])} s (status `{apa['status']}`).")
-    lines.append(f"With a budget of only {format_value(first['budget_s'])} s, APA-APF ended with status "
-                 f"`{first['status']}`" + (f" and cost {format_value(first['cost'])}." if first["status"] == "reached" else "."))
+    lines.append(
+        f"With a budget of only {format_value(first['budget_s'])} s, APA-APF ended with status "
+        f"`{first['status']}`" + (f" and cost {format_value(first['cost'])}." if first["status"] == "reached" else ".")
+    )
     return lines + _drive_story(results.get("drive"))
 
 
-DRIVE_NOTE = ("The drive is a short closed-loop simulation (sim.json, drive.gif): the planner keeps optimising "
-              "while the car drives, and it may end before the goal when its time is up.")
+DRIVE_NOTE = (
+    "The drive is a short closed-loop simulation (sim.json, drive.gif): the planner keeps optimising "
+    "while the car drives, and it may end before the goal when its time is up."
+)
 
 
 def summary_markdown(results: dict[str, Any]) -> str:
@@ -239,11 +270,18 @@ def summary_markdown(results: dict[str, Any]) -> str:
     lines += ["", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     lines += ["| " + " | ".join(row) + " |" for row in _table_rows(results)]
     fv = results["runs"]["apa_apf"].get("first_valid_plan_s")
-    lines += ["", f"APA-APF first valid plan: {format_value(fv)} s (seed {results['seed']}, "
-              f"{results['threads']} threads). Metrics of a run that did not reach the goal score only "
-              "the part it drove, so they are not comparable with the others.", "", DRIVE_NOTE, "",
-              "Figures: overview.png, naive.png, rrt.png, apa_apf.png, convergence.png, drive.png, drive.gif; "
-              "raw numbers: results.json, sim.json.", ""]
+    lines += [
+        "",
+        f"APA-APF first valid plan: {format_value(fv)} s (seed {results['seed']}, "
+        f"{results['threads']} threads). Metrics of a run that did not reach the goal score only "
+        "the part it drove, so they are not comparable with the others.",
+        "",
+        DRIVE_NOTE,
+        "",
+        "Figures: overview.png, naive.png, rrt.png, apa_apf.png, convergence.png, drive.png, drive.gif; "
+        "raw numbers: results.json, sim.json.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -253,13 +291,15 @@ def index_html(results: dict[str, Any], figures: list[str]) -> str:
     headers = "".join(f"<th>{e(h)}</th>" for h in ["run"] + [h for _, h in COLUMNS])
     rows = "\n".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in _table_rows(results))
     story = "\n".join(f"<li>{e(s)}</li>" for s in _story(results))
-    imgs = "\n".join(f'<figure><img src="{e(f)}" alt="{e(f)}"><figcaption>{e(f)}</figcaption></figure>' for f in figures)
+    imgs = "\n".join(
+        f'<figure><img src="{e(f)}" alt="{e(f)}"><figcaption>{e(f)}</figcaption></figure>' for f in figures
+    )
     fv = format_value(results["runs"]["apa_apf"].get("first_valid_plan_s"))
     return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>apapf demo: {e(results['scenario'])}</title>
+<html lang="en"><head><meta charset="utf-8"><title>apapf demo: {e(results["scenario"])}</title>
 <style>body{{font-family:sans-serif;max-width:1400px;margin:auto}} table{{border-collapse:collapse}}
 td,th{{border:1px solid #aaa;padding:3px 8px;text-align:right}} img{{max-width:100%}}</style></head>
-<body><h1>apapf demo: {e(results['scenario'])}</h1>
+<body><h1>apapf demo: {e(results["scenario"])}</h1>
 <ul>
 {story}
 </ul>

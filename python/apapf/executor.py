@@ -61,7 +61,8 @@ def make_executor(spec: str = "local", jobs: int = 1, *, inline_single: bool = F
         pool = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
         with pool:
             yield lambda fn, items, on_done=None: _map_futures(
-                [pool.submit(fn, item) for item in items], concurrent.futures.as_completed, on_done)
+                [pool.submit(fn, item) for item in items], concurrent.futures.as_completed, on_done
+            )
         return
     try:
         import distributed
@@ -76,6 +77,7 @@ def make_executor(spec: str = "local", jobs: int = 1, *, inline_single: bool = F
             f"--executor {spec}: no Dask scheduler reachable at {spec} within {CONNECT_TIMEOUT_S:g} s ({e})"
         ) from None
     with client:
+
         def map_runs(fn: Callable[[Any], Any], items: Iterable[Any], on_done=None) -> list[Any]:
             # pure=False: identical items (same task twice) are separate runs, not one cached result.
             futures = [client.submit(fn, item, pure=False) for item in items]

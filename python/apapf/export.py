@@ -79,10 +79,12 @@ def nav_path_dict(result: Any, frame: str = "map", stamp: float = 0.0) -> dict[s
         raise InvalidInputError(f"stamp: must be a non-negative number of seconds, got {stamp!r}")
     poses = []
     for x, y, theta, t in _poses(result):
-        poses.append({
-            "header": {"frame_id": frame, "stamp": _stamp(stamp + t)},
-            "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": yaw_quaternion(theta)},
-        })
+        poses.append(
+            {
+                "header": {"frame_id": frame, "stamp": _stamp(stamp + t)},
+                "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": yaw_quaternion(theta)},
+            }
+        )
     return {"header": {"frame_id": frame, "stamp": _stamp(stamp)}, "poses": poses}
 
 
@@ -96,9 +98,7 @@ def parse_formats(text: str) -> list[str]:
     names = [n.strip() for n in str(text).split(",") if n.strip()]
     bad = [n for n in names if n not in EXPORT_FILES]
     if not names or bad:
-        raise InvalidInputError(
-            f"export: expected a comma-separated list of {', '.join(EXPORT_FILES)}, got {text!r}"
-        )
+        raise InvalidInputError(f"export: expected a comma-separated list of {', '.join(EXPORT_FILES)}, got {text!r}")
     return list(dict.fromkeys(names))
 
 

@@ -65,7 +65,9 @@ class GridMap:
     height = property(lambda self: self._inner.height, doc="Rows.")
     resolution = property(lambda self: self._inner.resolution, doc="Metres per cell.")
     bounds = property(lambda self: self._inner.bounds, doc="``(min_x, min_y, max_x, max_y)`` in metres.")
-    unknown = property(lambda self: self._inner.unknown, doc='How unknown cells were treated: ``"blocked"`` or ``"free"``.')
+    unknown = property(
+        lambda self: self._inner.unknown, doc='How unknown cells were treated: ``"blocked"`` or ``"free"``.'
+    )
     obstacle_count = property(lambda self: self._inner.obstacle_count)
 
     @property
@@ -238,7 +240,9 @@ def map_scenario(
     shown = os.fspath(path)
     kind = map_kind(shown)
     if kind == "ros" and (scen is not None or task is not None):
-        raise InvalidInputError(f"{shown}: --scen/--task apply to MovingAI .map files; give --start and --goal for a ROS map")
+        raise InvalidInputError(
+            f"{shown}: --scen/--task apply to MovingAI .map files; give --start and --goal for a ROS map"
+        )
     if kind == "movingai" and unknown is not None:
         raise InvalidInputError(f"{shown}: --unknown applies to ROS maps (MovingAI maps have no unknown cells)")
     grid = load_map(shown, resolution=resolution, unknown=unknown)

@@ -109,10 +109,14 @@ def draw_task(ax: Axes, scenario: Scenario) -> None:
     """Start footprint with a heading arrow; goal point with its tolerance circle."""
     sx, sy, st = scenario.start
     v = scenario.vehicle
-    ax.add_patch(Polygon(footprint_corners(v, sx, sy, st), closed=True, facecolor=START_COLOR, alpha=0.6, edgecolor=START_COLOR))
+    ax.add_patch(
+        Polygon(footprint_corners(v, sx, sy, st), closed=True, facecolor=START_COLOR, alpha=0.6, edgecolor=START_COLOR)
+    )
     arrow = max(v["length"], 1e-3)
     ax.annotate(
-        "", xy=(sx + arrow * math.cos(st), sy + arrow * math.sin(st)), xytext=(sx, sy),
+        "",
+        xy=(sx + arrow * math.cos(st), sy + arrow * math.sin(st)),
+        xytext=(sx, sy),
         arrowprops={"arrowstyle": "->", "color": START_COLOR, "lw": 1.5},
     )
     ax.plot([sx], [sy], "o", color=START_COLOR, ms=4, label="start")
@@ -121,8 +125,15 @@ def draw_task(ax: Axes, scenario: Scenario) -> None:
     ax.plot([g["x"]], [g["y"]], "*", color=GOAL_COLOR, ms=10, label="goal")
 
 
-def draw_plan(ax: Axes, scenario: Scenario, poses: np.ndarray, *, footprint_spacing: float | None = None,
-              color: str = PLAN_COLOR, label: str | None = "plan") -> None:
+def draw_plan(
+    ax: Axes,
+    scenario: Scenario,
+    poses: np.ndarray,
+    *,
+    footprint_spacing: float | None = None,
+    color: str = PLAN_COLOR,
+    label: str | None = "plan",
+) -> None:
     """The plan's rear-axle path with the vehicle footprint every ``footprint_spacing``
     metres (default: 1.5 vehicle lengths, at most ~60 footprints)."""
     if len(poses) == 0:
@@ -176,12 +187,33 @@ def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamli
             Vn = np.where(shown, V / mag, 0.0)
             logmag = np.where(shown, np.log10(np.where(mag > 0, mag, 1.0)), np.nan)
         if streamlines and np.count_nonzero(shown) > 4:
-            ax.streamplot(xs, ys, np.where(shown, Un, np.nan), np.where(shown, Vn, np.nan),
-                          color="#4c72b0", density=1.2, linewidth=0.6, arrowsize=0.7)
+            ax.streamplot(
+                xs,
+                ys,
+                np.where(shown, Un, np.nan),
+                np.where(shown, Vn, np.nan),
+                color="#4c72b0",
+                density=1.2,
+                linewidth=0.6,
+                arrowsize=0.7,
+            )
         step = min(xs[1] - xs[0], ys[1] - ys[0])
-        q = ax.quiver(X[shown], Y[shown], Un[shown], Vn[shown], logmag[shown], cmap="viridis",
-                      angles="xy", scale_units="xy", scale=1.0 / (0.85 * step), pivot="mid",
-                      width=0.0035, headwidth=3.5, headlength=4.0, headaxislength=3.5)
+        q = ax.quiver(
+            X[shown],
+            Y[shown],
+            Un[shown],
+            Vn[shown],
+            logmag[shown],
+            cmap="viridis",
+            angles="xy",
+            scale_units="xy",
+            scale=1.0 / (0.85 * step),
+            pivot="mid",
+            width=0.0035,
+            headwidth=3.5,
+            headlength=4.0,
+            headaxislength=3.5,
+        )
         if np.any(shown):
             fig.colorbar(q, ax=ax, shrink=0.7, label="log10 |F|")
         ax.set_title(title)
@@ -241,7 +273,9 @@ def overview_figure(scenario: Scenario, panels: Sequence[tuple[str, PlanResult]]
     return fig
 
 
-def convergence_figure(history: np.ndarray, columns: Sequence[str], *, title: str = "APA-APF: best cost over time") -> Figure:
+def convergence_figure(
+    history: np.ndarray, columns: Sequence[str], *, title: str = "APA-APF: best cost over time"
+) -> Figure:
     """The anytime curve (paper Fig. 11): best plan cost against solve time, as a step
     plot of the finite records; the first valid plan is marked."""
     col = {name: i for i, name in enumerate(columns)}
@@ -268,8 +302,9 @@ def convergence_figure(history: np.ndarray, columns: Sequence[str], *, title: st
 # --- RRT trees and the elliptic limit (paper Fig. 6, 7) ---
 
 
-def draw_tree(ax: Axes, edges: np.ndarray, *, color: str = TREE_COLOR, lw: float = 0.4,
-              label: str | None = "search tree") -> None:
+def draw_tree(
+    ax: Axes, edges: np.ndarray, *, color: str = TREE_COLOR, lw: float = 0.4, label: str | None = "search tree"
+) -> None:
     """A search tree as thin lines under everything else; ``edges`` is ``(E, 2, 2)``
     (``[parent, child]`` points, as :attr:`apapf.PlanResult.tree`)."""
     edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
@@ -278,8 +313,15 @@ def draw_tree(ax: Axes, edges: np.ndarray, *, color: str = TREE_COLOR, lw: float
     ax.add_collection(LineCollection(edges, colors=color, linewidths=lw, zorder=1.5, label=label))
 
 
-def draw_ellipse(ax: Axes, f1: Sequence[float], f2: Sequence[float], major_axis: float, *,
-                 color: str = GOAL_COLOR, label: str | None = None) -> None:
+def draw_ellipse(
+    ax: Axes,
+    f1: Sequence[float],
+    f2: Sequence[float],
+    major_axis: float,
+    *,
+    color: str = GOAL_COLOR,
+    label: str | None = None,
+) -> None:
     """The ellipse ``|p - f1| + |p - f2| <= major_axis`` (the sampling limit E_k, paper Fig. 3)."""
     from matplotlib.patches import Ellipse
 
@@ -288,8 +330,20 @@ def draw_ellipse(ax: Axes, f1: Sequence[float], f2: Sequence[float], major_axis:
     c = 0.5 * float(np.hypot(*(f2 - f1)))
     b = math.sqrt(max(a * a - c * c, 0.0))
     angle = math.degrees(math.atan2(f2[1] - f1[1], f2[0] - f1[0]))
-    ax.add_patch(Ellipse(tuple(0.5 * (f1 + f2)), 2 * a, 2 * b, angle=angle, fill=False, edgecolor=color,
-                         lw=1.3, ls="--", zorder=3, label=label))
+    ax.add_patch(
+        Ellipse(
+            tuple(0.5 * (f1 + f2)),
+            2 * a,
+            2 * b,
+            angle=angle,
+            fill=False,
+            edgecolor=color,
+            lw=1.3,
+            ls="--",
+            zorder=3,
+            label=label,
+        )
+    )
 
 
 def elliptic_trees_figure(scenario: Scenario, panels: Sequence[dict[str, Any]]) -> Figure:
@@ -315,8 +369,9 @@ def elliptic_trees_figure(scenario: Scenario, panels: Sequence[dict[str, Any]]) 
         region = "whole map" if panel.get("major_axis") is None else f"ellipse {panel['major_axis']:.0f} m"
         if panel.get("coverage") is not None:
             region += f" ({100 * panel['coverage']:.0f} % of the map)"
-        ax.set_title(f"iteration {panel['iteration']}: {panel['nodes']} nodes{extra}\nsampled in: {region}",
-                     fontsize=10)
+        ax.set_title(
+            f"iteration {panel['iteration']}: {panel['nodes']} nodes{extra}\nsampled in: {region}", fontsize=10
+        )
         ax.legend(loc="lower right", fontsize=7)
     fig.suptitle(f"{scenario.name}: RRT with elliptic sampling limits (Fig. 6)")
     fig.tight_layout()
@@ -336,8 +391,16 @@ def nodes_per_iteration_figure(curves: Sequence[tuple[str, np.ndarray]], *, titl
         color = colors[k % len(colors)]
         # Later curves dashed and beneath, so identical curves stay visible.
         style = {"ls": "-" if k == 0 else "--", "marker": "o" if k == 0 else "s", "zorder": 3 - 0.1 * k}
-        ax.plot(it, mean, color=color, lw=1.8 if k == 0 else 1.4, ms=4 if k == 0 else 6, mfc="none" if k else color,
-                label=f"{label}: mean", **style)
+        ax.plot(
+            it,
+            mean,
+            color=color,
+            lw=1.8 if k == 0 else 1.4,
+            ms=4 if k == 0 else 6,
+            mfc="none" if k else color,
+            label=f"{label}: mean",
+            **style,
+        )
         ax.fill_between(it, mean - std, mean + std, color=color, alpha=0.15, label=f"{label}: mean ± std")
         ax.plot(it, q1, ":", color=color, lw=1.0)
         ax.plot(it, q3, ":", color=color, lw=1.0, label=f"{label}: quartiles")
@@ -368,9 +431,21 @@ def directive_figure(scenario: Scenario, samples: dict[str, np.ndarray], prior: 
     mag = np.hypot(U, V)
     shown = free & (mag > 0)
     step = min(xs[1] - xs[0], ys[1] - ys[0])
-    ax.quiver(X[shown], Y[shown], U[shown] / mag[shown], V[shown] / mag[shown], color="#4c72b0",
-              angles="xy", scale_units="xy", scale=1.0 / (0.85 * step), pivot="mid",
-              width=0.0035, headwidth=3.5, headlength=4.0, headaxislength=3.5)
+    ax.quiver(
+        X[shown],
+        Y[shown],
+        U[shown] / mag[shown],
+        V[shown] / mag[shown],
+        color="#4c72b0",
+        angles="xy",
+        scale_units="xy",
+        scale=1.0 / (0.85 * step),
+        pivot="mid",
+        width=0.0035,
+        headwidth=3.5,
+        headlength=4.0,
+        headaxislength=3.5,
+    )
     prior = np.asarray(prior, dtype=float)
     ax.plot(prior[:, 0], prior[:, 1], "-o", color="#c44e52", lw=2.0, ms=4, label="prior path")
     draw_task(ax, scenario)
@@ -380,6 +455,7 @@ def directive_figure(scenario: Scenario, samples: dict[str, np.ndarray], prior: 
     return fig
 
 
-def save_directive_png(scenario: Scenario, samples: dict[str, np.ndarray], prior: np.ndarray,
-                       path: str | os.PathLike[str]) -> None:
+def save_directive_png(
+    scenario: Scenario, samples: dict[str, np.ndarray], prior: np.ndarray, path: str | os.PathLike[str]
+) -> None:
     save_figure(directive_figure(scenario, samples, prior), path)

@@ -34,8 +34,22 @@ def _draw_field(ax: Any, scenario: Any, samples: Mapping[str, np.ndarray], key: 
     U = F[..., 0][shown] / mag[shown]
     V = F[..., 1][shown] / mag[shown]
     step = min(xs[1] - xs[0], ys[1] - ys[0])
-    ax.quiver(X[shown], Y[shown], U, V, np.log10(mag[shown]), cmap="viridis", angles="xy", scale_units="xy",
-              scale=1.0 / (0.8 * step), pivot="mid", width=0.004, headwidth=3.5, headlength=4.0, headaxislength=3.5)
+    ax.quiver(
+        X[shown],
+        Y[shown],
+        U,
+        V,
+        np.log10(mag[shown]),
+        cmap="viridis",
+        angles="xy",
+        scale_units="xy",
+        scale=1.0 / (0.8 * step),
+        pivot="mid",
+        width=0.004,
+        headwidth=3.5,
+        headlength=4.0,
+        headaxislength=3.5,
+    )
 
 
 def _fmt(v: Any, spec: str = ".1f", unit: str = "") -> str:
@@ -85,8 +99,9 @@ def _fig8_panels(res: Mapping[str, Any]) -> list[tuple[str, Callable[[Any], None
     return [("a", a), ("b", b), ("c", c), ("d", d), ("e", e), ("f", f)]
 
 
-def save_fig8(res: Mapping[str, Any], combined: str | os.PathLike[str],
-              separate: Mapping[str, str | os.PathLike[str]]) -> None:
+def save_fig8(
+    res: Mapping[str, Any], combined: str | os.PathLike[str], separate: Mapping[str, str | os.PathLike[str]]
+) -> None:
     """Fig. 8 as one 2 x 3 figure and one PNG per panel."""
     panels = _fig8_panels(res)
     fig, axes = plt.subplots(2, 3, figsize=(16, 8.5))
@@ -132,8 +147,9 @@ def save_fig9(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -
     save_figure(fig, path)
 
 
-def save_fig11(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str],
-               failed: Mapping[str, str] | None = None) -> None:
+def save_fig11(
+    rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str], failed: Mapping[str, str] | None = None
+) -> None:
     """(a) APA-APF's length, safety and smoothness terms over time (mean over
     seeds, band = min..max); (b) best cost over time per method, mean and min..max
     band over the seeds with a valid plan. ``failed`` maps a method to the reason
@@ -145,8 +161,11 @@ def save_fig11(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str],
     def curve(method: str, key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         mean, lo, hi = [], [], []
         for t in times:
-            v = [r[key] for r in rows if r["method"] == method and r["time_s"] == t
-                 and r[key] is not None and math.isfinite(r[key])]
+            v = [
+                r[key]
+                for r in rows
+                if r["method"] == method and r["time_s"] == t and r[key] is not None and math.isfinite(r[key])
+            ]
             mean.append(np.mean(v) if v else np.nan)
             lo.append(np.min(v) if v else np.nan)
             hi.append(np.max(v) if v else np.nan)
@@ -162,8 +181,11 @@ def save_fig11(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str],
     ax_a.grid(True, alpha=0.3)
     ax_a.legend(fontsize=8)
 
-    labels = {"apa-apf": ("APA-APF", APA_COLOR), "naive-apf": ("naive APF", NAIVE_COLOR),
-              "rrt": ("RRT repeated + shortcuts", RRT_COLOR)}
+    labels = {
+        "apa-apf": ("APA-APF", APA_COLOR),
+        "naive-apf": ("naive APF", NAIVE_COLOR),
+        "rrt": ("RRT repeated + shortcuts", RRT_COLOR),
+    }
     notes = []
     for method, (label, color) in labels.items():
         m, lo, hi = curve(method, "cost")

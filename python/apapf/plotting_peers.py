@@ -3,9 +3,7 @@ rate, time to first valid plan and median cost over time per planner."""
 
 from __future__ import annotations
 
-from typing import Any
-
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,14 +33,20 @@ def peers_figure(data: dict[str, Any]) -> Figure:
     half of the runs have one)."""
     planners = list(data["planners"])
     limit = data["time_limit"]
-    fig, (ax_s, ax_t, ax_c) = plt.subplots(1, 3, figsize=(15, 0.45 * len(planners) + 3.5),
-                                           gridspec_kw={"width_ratios": [1, 1.3, 1.6]}, layout="constrained")
+    fig, (ax_s, ax_t, ax_c) = plt.subplots(
+        1,
+        3,
+        figsize=(15, 0.45 * len(planners) + 3.5),
+        gridspec_kw={"width_ratios": [1, 1.3, 1.6]},
+        layout="constrained",
+    )
     y = np.arange(len(planners))
     # APA-APF red, our other planners orange, OMPL's planners shades of blue and green.
     ompl = [p for p in planners if p.startswith("ompl-")]
     shades = plt.get_cmap("viridis")(np.linspace(0.05, 0.75, max(1, len(ompl))))
-    colours = ["tab:red" if p.startswith("apa-apf") else shades[ompl.index(p)] if p in ompl else "tab:orange"
-               for p in planners]
+    colours = [
+        "tab:red" if p.startswith("apa-apf") else shades[ompl.index(p)] if p in ompl else "tab:orange" for p in planners
+    ]
     rates = [100.0 * np.mean(data["planners"][p]["solved"]) for p in planners]
     ax_s.barh(y, rates, color=colours)
     ax_s.set_yticks(y, planners, fontsize=8)
@@ -59,7 +63,9 @@ def peers_figure(data: dict[str, Any]) -> Figure:
     ax_t.set_yticks(y, [""] * len(planners))
     ax_t.set_ylim(ax_s.get_ylim())
     ax_t.set_xscale("log")
-    shortest = min((v for d in data["planners"].values() for v in d["first_valid"] if v is not None and v > 0), default=1e-3)
+    shortest = min(
+        (v for d in data["planners"].values() for v in d["first_valid"] if v is not None and v > 0), default=1e-3
+    )
     ax_t.set_xlim(min(1e-3, 0.8 * shortest), 1.2 * limit)
     ax_t.set_xlabel("time to first valid plan (s), solved runs; bar = median")
     times = np.geomspace(1e-3, limit, 80)
@@ -78,6 +84,8 @@ def peers_figure(data: dict[str, Any]) -> Figure:
     ax_c.set_xlabel("time (s)")
     ax_c.set_ylabel("median best cost of runs with a valid plan")
     ax_c.legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"apapf bench peers: {data['experiment']}, {limit:g} s per run "
-                 "(red: APA-APF, orange: our other planners, blue-green: OMPL)")
+    fig.suptitle(
+        f"apapf bench peers: {data['experiment']}, {limit:g} s per run "
+        "(red: APA-APF, orange: our other planners, blue-green: OMPL)"
+    )
     return fig

@@ -31,8 +31,23 @@ from ._atomic import write_text_atomic
 
 #: Keys every sim.json has.
 SIM_JSON_KEYS = (
-    "scenario", "seed", "settings", "vehicle", "status", "reason", "time_s", "cycles", "distance_m",
-    "stopped_cycles", "trajectory", "events", "replans", "plans", "hidden", "final_obstacles", "planner_progress",
+    "scenario",
+    "seed",
+    "settings",
+    "vehicle",
+    "status",
+    "reason",
+    "time_s",
+    "cycles",
+    "distance_m",
+    "stopped_cycles",
+    "trajectory",
+    "events",
+    "replans",
+    "plans",
+    "hidden",
+    "final_obstacles",
+    "planner_progress",
 )
 
 HIDDEN_COLOR = "#ff7f0e"
@@ -81,9 +96,18 @@ def simulate(
     else:
         source = os.fspath(scenario)
     text = _core.simulate(
-        source, seed=seed, cycle_s=cycle_s, generations=generations, wall_clock=wall_clock,
-        sensor_range=sensor_range, sensor_fov=sensor_fov, sensor_occlusion=bool(sensor_occlusion), max_time=max_time,
-        stuck_cycles=stuck_cycles, population=population, record_timing=record_timing,
+        source,
+        seed=seed,
+        cycle_s=cycle_s,
+        generations=generations,
+        wall_clock=wall_clock,
+        sensor_range=sensor_range,
+        sensor_fov=sensor_fov,
+        sensor_occlusion=bool(sensor_occlusion),
+        max_time=max_time,
+        stuck_cycles=stuck_cycles,
+        population=population,
+        record_timing=record_timing,
     )
     return json.loads(text)
 
@@ -260,16 +284,15 @@ def save_animation(
         except ImportError:
             bar = None
     try:
-        with _atomic_media(target) as tmp:
-            with writer.saving(fig, str(tmp), dpi):
-                for t in times:
-                    draw(t)
-                    writer.grab_frame()
-                    if bar is not None:
-                        bar.update(1)
-                # Hold the last frame a moment.
-                for _ in range(max(1, fps // 2)):
-                    writer.grab_frame()
+        with _atomic_media(target) as tmp, writer.saving(fig, str(tmp), dpi):
+            for t in times:
+                draw(t)
+                writer.grab_frame()
+                if bar is not None:
+                    bar.update(1)
+            # Hold the last frame a moment.
+            for _ in range(max(1, fps // 2)):
+                writer.grab_frame()
     finally:
         if bar is not None:
             bar.close()
@@ -297,10 +320,17 @@ def run_sim_command(args: Any) -> int:
     scn = scenario_of(spec)
     out = _out_dir(args.out)
     log = simulate(
-        spec, seed=args.seed, cycle_s=args.cycle, generations=args.cycles_generations, wall_clock=args.wall_clock,
-        sensor_range=args.sensor_range, sensor_fov=args.sensor_fov, sensor_occlusion=not args.no_occlusion,
+        spec,
+        seed=args.seed,
+        cycle_s=args.cycle,
+        generations=args.cycles_generations,
+        wall_clock=args.wall_clock,
+        sensor_range=args.sensor_range,
+        sensor_fov=args.sensor_fov,
+        sensor_occlusion=not args.no_occlusion,
         max_time=args.max_time,
-        population=args.population, record_timing=not args.no_timing,
+        population=args.population,
+        record_timing=not args.no_timing,
     )
     write_sim_json(log, out / "sim.json")
     written = [out / "sim.json"]

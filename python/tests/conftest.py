@@ -16,7 +16,11 @@ REPO = Path(__file__).resolve().parents[2]
 def run_cli(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
     """Runs ``python -m apapf ARGS`` (the same entry point as the console script)."""
     return subprocess.run(
-        [sys.executable, "-m", "apapf", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout,
+        [sys.executable, "-m", "apapf", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
         env={**os.environ, "MPLBACKEND": "Agg"},
     )
 

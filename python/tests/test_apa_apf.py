@@ -9,9 +9,9 @@ import json
 import math
 
 import numpy as np
+from conftest import collisions, run_cli
 
 import apapf
-from conftest import collisions, run_cli
 
 
 def test_cli_apa_apf_writes_progress_csv(tmp_path):
@@ -24,7 +24,7 @@ def test_cli_apa_apf_writes_progress_csv(tmp_path):
     costs = [float(row["best_cost"]) for row in rows]
     times = [float(row["time_s"]) for row in rows]
     assert all(b >= a for a, b in zip(times, times[1:])), "time_s must not go back"
-    finite = [c for c in costs[next(i for i, c in enumerate(costs) if math.isfinite(c)):]]
+    finite = [c for c in costs[next(i for i, c in enumerate(costs) if math.isfinite(c)) :]]
     assert all(math.isfinite(c) for c in finite), "best cost became infinite after a valid plan"
     assert all(b <= a for a, b in zip(finite, finite[1:])), f"best cost rose: {finite}"
     doc = json.loads((out / "plan.json").read_text())

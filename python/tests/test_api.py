@@ -76,8 +76,12 @@ def test_from_dict_shorthands_and_errors():
     assert s.name == "mine" and s.start == (5.0, 20.0, 0.0) and len(s.obstacles) == 1
     with pytest.raises(InvalidInputError, match="radius"):
         apapf.Scenario.from_dict(
-            {"bounds": {"min": [0, 0], "max": [60, 40]}, "start": [5, 20, 0], "goal": [55, 20],
-             "obstacles": [{"type": "circle", "center": [30, 32], "radius": -1}]}
+            {
+                "bounds": {"min": [0, 0], "max": [60, 40]},
+                "start": [5, 20, 0],
+                "goal": [55, 20],
+                "obstacles": [{"type": "circle", "center": [30, 32], "radius": -1}],
+            }
         )
     with pytest.raises(InvalidInputError, match="start"):
         apapf.Scenario.from_dict({"bounds": {"min": [0, 0], "max": [60, 40]}, "start": [5, 20], "goal": [55, 20]})
@@ -91,7 +95,10 @@ def test_plan_result_types(open_scenario):
     assert r.planner == "naive-apf" and r.seed == 1
     assert r.timing["solve_s"] >= 0
     np.testing.assert_allclose(r.poses[0, :3], open_scenario.start)
-    assert math.hypot(r.poses[-1, 0] - open_scenario.goal["x"], r.poses[-1, 1] - open_scenario.goal["y"]) <= open_scenario.goal["tolerance"] + 1e-9
+    assert (
+        math.hypot(r.poses[-1, 0] - open_scenario.goal["x"], r.poses[-1, 1] - open_scenario.goal["y"])
+        <= open_scenario.goal["tolerance"] + 1e-9
+    )
     assert r.metrics["drivable"] is True
     assert r.metrics["min_clearance"] > 0
 

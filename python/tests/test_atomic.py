@@ -20,10 +20,9 @@ def test_replaces_whole_and_leaves_no_temp(tmp_path):
 def test_failure_keeps_old_file_and_removes_temp(tmp_path):
     target = tmp_path / "plan.json"
     target.write_text("old")
-    with pytest.raises(RuntimeError):
-        with atomic_path(target) as tmp:
-            tmp.write_text("half")
-            raise RuntimeError("crash mid-write")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("crash mid-write")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
 

@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 import pytest
+from conftest import collisions, is_png, run_cli
 
 import apapf
-from conftest import collisions, is_png, run_cli
 
 
 def _count_for(seconds: float) -> int:
@@ -313,13 +313,20 @@ def test_bad_updates_are_clear_errors_and_change_nothing(city, trap):
     before = planner.obstacles
     cases = [
         ({"action": "remove", "id": 123456789}, "update.id: no obstacle with id 123456789"),
-        ({"action": "add", "id": before[0]["id"], "type": "circle", "center": [1, 1], "radius": 1},
-         f"update.id: obstacle id {before[0]['id']} already exists"),
-        ({"action": "add", "id": 5, "type": "circle", "center": [1, float("nan")], "radius": 1},
-         "update: every number must be finite"),
+        (
+            {"action": "add", "id": before[0]["id"], "type": "circle", "center": [1, 1], "radius": 1},
+            f"update.id: obstacle id {before[0]['id']} already exists",
+        ),
+        (
+            {"action": "add", "id": 5, "type": "circle", "center": [1, float("nan")], "radius": 1},
+            "update: every number must be finite",
+        ),
         ({"action": "add", "id": 5, "type": "circle", "center": [1, 1], "radius": -1}, "update: radius"),
         ({"action": "teleport", "id": 5}, "update: action"),
-        ({"time": 2.0, "action": "remove", "id": before[0]["id"]}, "update: time: a live update applies when it is sent"),
+        (
+            {"time": 2.0, "action": "remove", "id": before[0]["id"]},
+            "update: time: a live update applies when it is sent",
+        ),
         ([1, 2], "update: must be a dict"),
     ]
     for event, message in cases:

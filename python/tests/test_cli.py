@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import is_png, run_cli
 
 METRIC_KEYS = {"length", "min_clearance", "mean_clearance", "smoothness", "max_curvature", "drivable", "safety", "cost"}
@@ -45,7 +44,7 @@ def test_plan_open_writes_schema_and_png(tmp_path):
     assert doc["status"] == "reached"
     assert doc["planner"] == "naive-apf"
     assert doc["seed"] == 3
-    assert METRIC_KEYS <= set(doc["metrics"]), doc["metrics"].keys()
+    assert set(doc["metrics"]) >= METRIC_KEYS, doc["metrics"].keys()
     assert isinstance(doc["metrics"]["drivable"], bool)
     assert doc["metrics"]["length"] > 0
     assert "solve_s" in doc["timing"]
@@ -97,7 +96,7 @@ def test_invalid_file_names_file_and_field(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(
         "[bounds]\nmin = [0, 0]\nmax = [50, 50]\n[start]\nx = 5\ny = 25\ntheta = 0\n"
-        "[goal]\nx = 45\ny = 25\n[[obstacles]]\ntype = \"circle\"\ncenter = [25, 25]\nradius = -3\n"
+        '[goal]\nx = 45\ny = 25\n[[obstacles]]\ntype = "circle"\ncenter = [25, 25]\nradius = -3\n'
     )
     proc = run_cli("plan", str(bad), "--out", str(tmp_path / "o"))
     assert_one_line_error(proc, "bad.toml", "radius")

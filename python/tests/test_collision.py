@@ -7,12 +7,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
+from conftest import collisions, footprint_polygon, obstacle_geometry
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import apapf
-from conftest import collisions, footprint_polygon, obstacle_geometry
 
 
 def test_checker_detects_a_known_overlap(trap):
@@ -41,7 +40,9 @@ def test_open_reaches_goal_without_collision(open_scenario):
 def test_trap_ends_in_local_minimum_never_collision(trap):
     r = apapf.plan(trap, planner="naive-apf")
     assert collisions(trap, r.poses) == []
-    assert r.status == "local_minimum", f"naive APF in the U trap should stall (paper Fig. 8c), got {r.status} at {r.status_location}"
+    assert r.status == "local_minimum", (
+        f"naive APF in the U trap should stall (paper Fig. 8c), got {r.status} at {r.status_location}"
+    )
     # The place it stalls is inside the U: between the arms, near the plan's end.
     x, y = r.status_location
     assert math.hypot(x - r.poses[-1, 0], y - r.poses[-1, 1]) < 5.0

@@ -35,8 +35,13 @@ EXPECTED_COUNTS = {
 }
 # Road scenarios where a static-world plan is possible; the loading bay's goal is a
 # parking bay off the lanelets (see test_loading_bay_goal_is_off_the_lanelets).
-SOLVABLE = ["ZAM_Tutorial-1_1_T-1.xml", "ZAM_Tutorial-1_2_T-1.xml", "USA_Lanker-1_1_T-1.xml",
-            "DEU_A9-3_1_T-1.xml", "USA_US101-3_3_T-1.xml"]
+SOLVABLE = [
+    "ZAM_Tutorial-1_1_T-1.xml",
+    "ZAM_Tutorial-1_2_T-1.xml",
+    "USA_Lanker-1_1_T-1.xml",
+    "DEU_A9-3_1_T-1.xml",
+    "USA_US101-3_3_T-1.xml",
+]
 
 
 def _file(name: str) -> Path:
@@ -58,7 +63,11 @@ def test_scenario_loads_with_its_obstacles(name):
     kw = {"offroad": False} if "Loading_Bay" in name else {}
     scn, info = cr.load(path, **kw)
     lanelets, static, dynamic = EXPECTED_COUNTS[name]
-    assert (info["counts"]["lanelets"], info["counts"]["static"], info["counts"]["dynamic"]) == (lanelets, static, dynamic)
+    assert (info["counts"]["lanelets"], info["counts"]["static"], info["counts"]["dynamic"]) == (
+        lanelets,
+        static,
+        dynamic,
+    )
     kinds = [v for v in info["ids"].values()]
     assert len(scn.obstacles) == static + (1 if info["counts"]["road_parts"] else 0)
     assert len(info["dynamic"]) == dynamic == len([k for k in kinds if k != "road"]) - static
@@ -124,7 +133,9 @@ def test_plan_passes_the_drivability_checker(name, tmp_path):
     result = apapf.plan(scn, "apa-apf", seed=0, time=3.0)
     assert result.reached, result.status
     traj = cr.to_trajectory(result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scn.vehicle)
-    assert [s.time_step for s in traj.state_list] == list(range(info["initial_time_step"], info["initial_time_step"] + len(traj.state_list)))
+    assert [s.time_step for s in traj.state_list] == list(
+        range(info["initial_time_step"], info["initial_time_step"] + len(traj.state_list))
+    )
     verdict = cr.check(path, traj)
     assert verdict["collision_free"], verdict["details"]
     assert verdict["feasible"], verdict["details"]

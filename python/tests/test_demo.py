@@ -7,7 +7,6 @@ import json
 import math
 
 import pytest
-
 from conftest import is_png, run_cli
 
 from apapf.demo import COLUMNS, RUNS

@@ -7,7 +7,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import REPO, is_png
 
 EXAMPLES = sorted((REPO / "examples").glob("*.py"))
@@ -21,7 +20,11 @@ def test_there_are_examples():
 def test_example_runs(script, tmp_path):
     out = tmp_path / "out"
     proc = subprocess.run(
-        [sys.executable, str(script), str(out)], capture_output=True, text=True, timeout=300, cwd=tmp_path,
+        [sys.executable, str(script), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
         env={**os.environ, "MPLBACKEND": "Agg"},
     )
     assert proc.returncode == 0, proc.stderr

@@ -8,7 +8,6 @@ import socket
 import sys
 
 import pytest
-
 from conftest import run_cli
 from test_maps_cli import street  # noqa: F401  (the fixture: a tiny MovingAI map + scen)
 
@@ -20,8 +19,9 @@ TIMING = {"solve_s", "first_solution_s"}
 
 @pytest.fixture(scope="module")
 def scheduler():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         yield cluster.scheduler_address
 
 
@@ -38,8 +38,22 @@ def test_batch_on_dask_matches_local(street, scheduler, tmp_path):  # noqa: F811
         # naive-apf: one deterministic rollout, whatever the machine's load. (Regression:
         # with rrt, an anytime planner here too, a loaded machine ran fewer elliptic
         # iterations within 0.2 s on one side and the best paths differed.)
-        r = run_cli("batch", str(m), "--scen", str(scen), "--planner", "naive-apf", "--time", "0.2", "--jobs", "2",
-                    "--executor", executor, "--out", str(outs[name]))
+        r = run_cli(
+            "batch",
+            str(m),
+            "--scen",
+            str(scen),
+            "--planner",
+            "naive-apf",
+            "--time",
+            "0.2",
+            "--jobs",
+            "2",
+            "--executor",
+            executor,
+            "--out",
+            str(outs[name]),
+        )
         assert r.returncode == 0, r.stderr
     local, dask = _untimed(outs["local"] / "results.csv"), _untimed(outs["dask"] / "results.csv")
     assert [row["task"] for row in dask] == ["0", "1", "2", "3"]
@@ -51,8 +65,20 @@ def test_bench_peers_on_dask_matches_local(scheduler, tmp_path):
     outs = {}
     for name, executor in (("local", "local"), ("dask", scheduler)):
         outs[name] = tmp_path / name
-        r = run_cli("bench", "peers", "--planners", "naive-apf,rrt", "--runs", "2", "--time", "0.2",
-                    "--executor", executor, "--out", str(outs[name]))
+        r = run_cli(
+            "bench",
+            "peers",
+            "--planners",
+            "naive-apf,rrt",
+            "--runs",
+            "2",
+            "--time",
+            "0.2",
+            "--executor",
+            executor,
+            "--out",
+            str(outs[name]),
+        )
         assert r.returncode == 0, r.stderr
     keep = ("task", "seed", "planner", "solved", "cost", "length", "min_clearance", "poses", "status")
     rows = {}
@@ -60,8 +86,10 @@ def test_bench_peers_on_dask_matches_local(scheduler, tmp_path):
         with open(out / "results.csv") as f:
             rows[name] = [tuple(row[k] for k in keep) for row in csv.DictReader(f)]
     assert [(r[0], r[2]) for r in rows["dask"]] == [
-        ("paper-city:seed=0", "naive-apf"), ("paper-city:seed=0", "rrt"),
-        ("paper-city:seed=1", "naive-apf"), ("paper-city:seed=1", "rrt"),
+        ("paper-city:seed=0", "naive-apf"),
+        ("paper-city:seed=0", "rrt"),
+        ("paper-city:seed=1", "naive-apf"),
+        ("paper-city:seed=1", "rrt"),
     ]
     # naive-apf is one deterministic rollout; rrt is anytime (its best path depends on
     # how many iterations fit in 0.2 s on a loaded machine), so only its identity counts.
@@ -97,9 +125,8 @@ def test_missing_dask_names_the_extra(monkeypatch):
     from apapf.executor import make_executor
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # import fails as if not installed
-    with pytest.raises(ValueError, match=r"apapf\[dask\]"):
-        with make_executor("tcp://127.0.0.1:8786"):
-            pass
+    with pytest.raises(ValueError, match=r"apapf\[dask\]"), make_executor("tcp://127.0.0.1:8786"):
+        pass
 
 
 def test_unreachable_scheduler_names_the_address(monkeypatch):
@@ -109,6 +136,5 @@ def test_unreachable_scheduler_names_the_address(monkeypatch):
         s.bind(("127.0.0.1", 0))
         address = f"tcp://127.0.0.1:{s.getsockname()[1]}"
     monkeypatch.setattr(executor, "CONNECT_TIMEOUT_S", 1.0)
-    with pytest.raises(ValueError, match=f"no Dask scheduler reachable at {address}"):
-        with executor.make_executor(address):
-            pass
+    with pytest.raises(ValueError, match=f"no Dask scheduler reachable at {address}"), executor.make_executor(address):
+        pass

@@ -52,8 +52,9 @@ def test_fig8_writes_six_panels_and_a_row_per_result(tmp_path):
 
 
 def test_fig9_rows_per_scenario_and_seed(tmp_path):
-    assert main(["experiment", "fig9", "--out", str(tmp_path), "--seeds", "1", "--distances", "3",
-                 "--max-time", "5"]) == 0
+    assert (
+        main(["experiment", "fig9", "--out", str(tmp_path), "--seeds", "1", "--distances", "3", "--max-time", "5"]) == 0
+    )
     assert is_png(tmp_path / "fig9.png")
     header, rows = read_csv(tmp_path / "fig9.csv")
     assert header == ["scenario", "distance_m", "rrt_ms", "apa_apf_ms"]
@@ -68,8 +69,7 @@ def test_fig9_rows_per_scenario_and_seed(tmp_path):
 
 
 def test_fig11_rows_per_method_seed_and_time(tmp_path):
-    assert main(["experiment", "fig11", "--out", str(tmp_path), "--seeds", "0", "--time", "0.5",
-                 "--samples", "5"]) == 0
+    assert main(["experiment", "fig11", "--out", str(tmp_path), "--seeds", "0", "--time", "0.5", "--samples", "5"]) == 0
     assert is_png(tmp_path / "fig11.png")
     header, rows = read_csv(tmp_path / "fig11.csv")
     assert header == ["method", "seed", "time_s", "cost", "length", "safety", "smoothness"]

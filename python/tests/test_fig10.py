@@ -7,8 +7,22 @@ from apapf.cli import main
 
 def test_fig10_writes_csv_png_and_table(tmp_path):
     out = tmp_path / "f10"
-    rc = main(["experiment", "fig10", "--trials", "2", "--population", "10", "--warm-generations", "0",
-               "--scenario", "paper-city:seed=1", "--out", str(out)])
+    rc = main(
+        [
+            "experiment",
+            "fig10",
+            "--trials",
+            "2",
+            "--population",
+            "10",
+            "--warm-generations",
+            "0",
+            "--scenario",
+            "paper-city:seed=1",
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     with open(out / "fig10.csv", newline="") as f:
         rows = list(csv.reader(f))

@@ -121,7 +121,7 @@ def test_misplaced_or_non_finite_tasks_are_rejected(trap, start, goal, message):
 def test_start_in_an_obstacle_is_rejected(tmp_path):
     path = tmp_path / "hostile.toml"
     path.write_text(
-        'bounds = { min = [0, 0], max = [100, 60] }\nstart = { x = 50, y = 30, theta = 0 }\n'
+        "bounds = { min = [0, 0], max = [100, 60] }\nstart = { x = 50, y = 30, theta = 0 }\n"
         'goal = { x = 95, y = 30, tolerance = 2 }\n[[obstacles]]\ntype = "circle"\ncenter = [50, 30]\nradius = 5\n'
     )
     with pytest.raises(ValueError) as e:
@@ -145,7 +145,7 @@ def test_a_million_vertex_polygon_file_is_rejected(tmp_path):
 
 
 def test_scenario_file_with_nan_and_overflow_is_rejected(tmp_path):
-    base = 'bounds = { min = [0, 0], max = [100, 60] }\nstart = { x = 5, y = 30, theta = 0 }\ngoal = { x = 95, y = 30, tolerance = 2 }\n'
+    base = "bounds = { min = [0, 0], max = [100, 60] }\nstart = { x = 5, y = 30, theta = 0 }\ngoal = { x = 95, y = 30, tolerance = 2 }\n"
     for text, message in [
         (base.replace("theta = 0", "theta = nan"), "start.theta: must be a finite number"),
         (base.replace("max = [100, 60]", "max = [1e400, 60]"), "floating-point number overflowed"),

@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import collisions, run_cli
 
 # A 40 x 12 cell street (rows 3-8 free) between two blocks, 2 m cells: 80 x 24 m.
@@ -38,8 +37,10 @@ def room(tmp_path):
     pgm = tmp_path / "room.pgm"
     pgm.write_bytes(b"P5\n60 40\n255\n" + img.tobytes())
     yaml = tmp_path / "room.yaml"
-    yaml.write_text("image: room.pgm\nresolution: 0.05\norigin: [-1.0, -1.0, 0.0]\n"
-                    "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n")
+    yaml.write_text(
+        "image: room.pgm\nresolution: 0.05\norigin: [-1.0, -1.0, 0.0]\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n"
+    )
     return yaml
 
 
@@ -125,8 +126,9 @@ def test_export_csv_and_nav_path(open_scenario, tmp_path):
     for pose, (x, y, theta, t) in zip(doc["poses"], result.poses):
         p, q = pose["pose"]["position"], pose["pose"]["orientation"]
         assert (p["x"], p["y"], p["z"]) == (x, y, 0.0)
-        assert math.isclose(2 * math.atan2(q["z"], q["w"]), math.atan2(math.sin(theta), math.cos(theta)) , abs_tol=1e-12) \
-            or math.isclose(abs(theta), math.pi)
+        assert math.isclose(
+            2 * math.atan2(q["z"], q["w"]), math.atan2(math.sin(theta), math.cos(theta)), abs_tol=1e-12
+        ) or math.isclose(abs(theta), math.pi)
         assert math.isclose(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2, 1.0)
         stamp = pose["header"]["stamp"]
         assert math.isclose(stamp["sec"] + stamp["nanosec"] * 1e-9, t, abs_tol=1e-9)
@@ -137,8 +139,23 @@ def test_export_csv_and_nav_path(open_scenario, tmp_path):
 def test_cli_plan_on_a_map_with_exports(street, tmp_path):
     m, scen = street
     out = tmp_path / "out"
-    r = run_cli("plan", str(m), "--scen", str(scen), "--task", "0", "--planner", "apa-apf", "--time", "0.5",
-                "--export", "csv,path", "--no-png", "--out", str(out))
+    r = run_cli(
+        "plan",
+        str(m),
+        "--scen",
+        str(scen),
+        "--task",
+        "0",
+        "--planner",
+        "apa-apf",
+        "--time",
+        "0.5",
+        "--export",
+        "csv,path",
+        "--no-png",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     assert "street bucket 0" in r.stdout
     plan = json.loads((out / "plan.json").read_text())
@@ -149,13 +166,16 @@ def test_cli_plan_on_a_map_with_exports(street, tmp_path):
     assert not [p for p in out.iterdir() if p.name.startswith(".")], "no temporary files left"
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--out", "o"], "give --scen FILE --task K"),
-    (["--scen", "S", "--out", "o"], "give --task K"),
-    (["--task", "1", "--out", "o"], "--task needs --scen"),
-    (["--unknown", "free", "--scen", "S", "--task", "0", "--out", "o"], "--unknown applies to ROS maps"),
-    (["--resolution", "0", "--out", "o"], "positive number of metres per cell"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--out", "o"], "give --scen FILE --task K"),
+        (["--scen", "S", "--out", "o"], "give --task K"),
+        (["--task", "1", "--out", "o"], "--task needs --scen"),
+        (["--unknown", "free", "--scen", "S", "--task", "0", "--out", "o"], "--unknown applies to ROS maps"),
+        (["--resolution", "0", "--out", "o"], "positive number of metres per cell"),
+    ],
+)
 def test_cli_map_usage_errors(street, tmp_path, args, message):
     m, scen = street
     args = [str(scen) if a == "S" else str(tmp_path / a) if a == "o" else a for a in args]
@@ -179,13 +199,24 @@ def test_cli_field_on_a_ros_map(room, tmp_path):
 def test_cli_batch_writes_results_and_summary(street, tmp_path):
     m, scen = street
     out = tmp_path / "batch"
-    r = run_cli("batch", str(m), "--scen", str(scen), "--buckets", "0-2", "--time", "0.3", "--jobs", "2",
-                "--out", str(out))
+    r = run_cli(
+        "batch", str(m), "--scen", str(scen), "--buckets", "0-2", "--time", "0.3", "--jobs", "2", "--out", str(out)
+    )
     assert r.returncode == 0, r.stderr
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0])[:10] == ["task", "bucket", "status", "solve_s", "first_solution_s", "length", "cost",
-                                  "min_clearance", "drivable", "valid"]
+    assert list(rows[0])[:10] == [
+        "task",
+        "bucket",
+        "status",
+        "solve_s",
+        "first_solution_s",
+        "length",
+        "cost",
+        "min_clearance",
+        "drivable",
+        "valid",
+    ]
     assert [row["task"] for row in rows] == ["0", "1", "2"]
     assert rows[2]["status"] == "no_scenario" and "blocked" in rows[2]["note"] and rows[2]["valid"] == "false"
     assert rows[0]["status"] == "reached" and rows[0]["valid"] == "true" and float(rows[0]["length"]) > 50
@@ -200,21 +231,55 @@ def test_batch_summary_counts():
     from apapf import batch
 
     rows = [
-        {"task": 0, "bucket": 0, "status": "reached", "valid": True, "solve_s": 1.0, "first_solution_s": 0.1,
-         "length": 10.0, "cost": 1.5},
-        {"task": 1, "bucket": 0, "status": "no_prior_path", "valid": False, "solve_s": 1.0, "first_solution_s": None,
-         "length": None, "cost": None},
-        {"task": 2, "bucket": 1, "status": "no_scenario", "valid": False, "solve_s": None, "first_solution_s": None,
-         "length": None, "cost": None},
-        {"task": 3, "bucket": 1, "status": "reached", "valid": True, "solve_s": 1.0, "first_solution_s": 0.3,
-         "length": 30.0, "cost": 2.5},
+        {
+            "task": 0,
+            "bucket": 0,
+            "status": "reached",
+            "valid": True,
+            "solve_s": 1.0,
+            "first_solution_s": 0.1,
+            "length": 10.0,
+            "cost": 1.5,
+        },
+        {
+            "task": 1,
+            "bucket": 0,
+            "status": "no_prior_path",
+            "valid": False,
+            "solve_s": 1.0,
+            "first_solution_s": None,
+            "length": None,
+            "cost": None,
+        },
+        {
+            "task": 2,
+            "bucket": 1,
+            "status": "no_scenario",
+            "valid": False,
+            "solve_s": None,
+            "first_solution_s": None,
+            "length": None,
+            "cost": None,
+        },
+        {
+            "task": 3,
+            "bucket": 1,
+            "status": "reached",
+            "valid": True,
+            "solve_s": 1.0,
+            "first_solution_s": 0.3,
+            "length": 30.0,
+            "cost": 2.5,
+        },
     ]
     s = batch.summarize(rows)
     assert (s["tasks"], s["built"], s["valid"]) == (4, 3, 2)
     assert s["success_rate"] == 0.5 and s["success_rate_built"] == pytest.approx(2 / 3)
     assert (s["median_first_solution_s"], s["median_length"], s["median_cost"]) == (0.2, 20.0, 2.0)
     assert batch.select_tasks([{"bucket": b, "index": b} for b in range(6)], (1, 4), limit=2) == [
-        {"bucket": 1, "index": 1}, {"bucket": 2, "index": 2}]
+        {"bucket": 1, "index": 1},
+        {"bucket": 2, "index": 2},
+    ]
 
 
 def test_export_doctest_runs():

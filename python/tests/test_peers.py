@@ -11,11 +11,11 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import collisions, is_png, run_cli
 
 import apapf
 from apapf import _core, batch, maps
 from apapf.peers import bench
-from conftest import collisions, is_png, run_cli
 
 DATA = bench.default_data_dir()
 needs_data = pytest.mark.skipif(
@@ -109,8 +109,21 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
     from ompl.tools import readBenchmarkLog
 
     out = tmp_path / "b"
-    r = run_cli("bench", "peers", "--suite", "paper-city", "--runs", "1", "--time", "0.5",
-                "--planners", "apa-apf,ompl-RRTConnect-reeds-shepp", "--out", str(out), timeout=300)
+    r = run_cli(
+        "bench",
+        "peers",
+        "--suite",
+        "paper-city",
+        "--runs",
+        "1",
+        "--time",
+        "0.5",
+        "--planners",
+        "apa-apf,ompl-RRTConnect-reeds-shepp",
+        "--out",
+        str(out),
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     with open(out / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
@@ -183,8 +196,18 @@ def test_bench_rejects_a_bad_suite_and_missing_data(tmp_path):
     assert r.returncode != 0 and "--suite" in r.stderr and "invalid choice" in r.stderr
     with pytest.raises(ValueError, match="--suite: unknown suite 'nope'"):
         bench.suite_tasks("nope", 2)
-    r = run_cli("bench", "peers", "--suite", "ros", "--planners", "naive-apf", "--data", str(tmp_path / "none"),
-                "--out", str(tmp_path / "o"))
+    r = run_cli(
+        "bench",
+        "peers",
+        "--suite",
+        "ros",
+        "--planners",
+        "naive-apf",
+        "--data",
+        str(tmp_path / "none"),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 1 and "--data:" in r.stderr and "turtlebot3_world.yaml not found" in r.stderr
     assert not (tmp_path / "o").exists()
 
@@ -224,7 +247,8 @@ def test_map_suite_rules_are_deterministic_and_counted(suite, maps_in_suite):
     if suite == "ros":  # task k of a map does not depend on --runs
         short = bench.suite_tasks(suite, 3)
         assert [(t.map, t.index, t.start, t.goal) for t in short] == [
-            (t.map, t.index, t.start, t.goal) for t in tasks if t.index == 0]
+            (t.map, t.index, t.start, t.goal) for t in tasks if t.index == 0
+        ]
 
 
 @needs_data
@@ -279,20 +303,40 @@ def test_map_suite_tasks_are_valid_scenarios(suite):
 
 
 def _row(task, planner, cost_at_1s, first_valid_s):
-    return {"task": task, "planner": planner, "cost_at_1s": cost_at_1s, "first_valid_s": first_valid_s,
-            "solved": first_valid_s is not None, "cost": cost_at_1s, "validity_checks": 1, "s_per_check": None,
-            "callback_s_per_check": None, "shapely_collision_free": None}
+    return {
+        "task": task,
+        "planner": planner,
+        "cost_at_1s": cost_at_1s,
+        "first_valid_s": first_valid_s,
+        "solved": first_valid_s is not None,
+        "cost": cost_at_1s,
+        "validity_checks": 1,
+        "s_per_check": None,
+        "callback_s_per_check": None,
+        "shapely_collision_free": None,
+    }
 
 
 def test_head_to_head_counts_wins_against_the_best_ompl_planner():
     a, rc, rs = "apa-apf", "ompl-RRTConnect-dubins", "ompl-RRTstar-dubins"
     rows = [
-        _row("t0", a, 1.0, 0.01), _row("t0", rc, 2.0, 0.5), _row("t0", rs, 1.0, 0.4),   # tie: a win
-        _row("t1", a, 1.5, 0.02), _row("t1", rc, None, None), _row("t1", rs, 1.2, 0.3),  # loss
-        _row("t2", a, 1.1, 0.03), _row("t2", rc, 1.0, 0.2), _row("t2", rs, None, None),  # only ours: a win
-        _row("t3", a, None, None), _row("t3", rc, 1.0, 0.2), _row("t3", rs, 2.0, 0.6),   # only theirs
-        _row("t4", a, None, None), _row("t4", rc, None, None), _row("t4", rs, None, None),
-        _row("t5", rc, 1.0, 0.1), _row("t5", rs, 1.0, 0.1),  # apa-apf did not run: left out
+        _row("t0", a, 1.0, 0.01),
+        _row("t0", rc, 2.0, 0.5),
+        _row("t0", rs, 1.0, 0.4),  # tie: a win
+        _row("t1", a, 1.5, 0.02),
+        _row("t1", rc, None, None),
+        _row("t1", rs, 1.2, 0.3),  # loss
+        _row("t2", a, 1.1, 0.03),
+        _row("t2", rc, 1.0, 0.2),
+        _row("t2", rs, None, None),  # only ours: a win
+        _row("t3", a, None, None),
+        _row("t3", rc, 1.0, 0.2),
+        _row("t3", rs, 2.0, 0.6),  # only theirs
+        _row("t4", a, None, None),
+        _row("t4", rc, None, None),
+        _row("t4", rs, None, None),
+        _row("t5", rc, 1.0, 0.1),
+        _row("t5", rs, 1.0, 0.1),  # apa-apf did not run: left out
     ]
     summary = bench.summary_rows(rows, [a, rc, rs])
     # Both OMPL planners solved 4 of 6; RRTConnect's median first valid plan is lower (0.35 s vs 0.5 s).
@@ -315,15 +359,29 @@ def test_bench_peers_map_suite_writes_results_summary_and_a_loadable_log(tmp_pat
 
     out = tmp_path / "m"
     planners = ["apa-apf", "ompl-RRTstar-dubins"]
-    r = run_cli("bench", "peers", "--suite", "movingai", "--runs", "2", "--time", "0.25",
-                "--planners", ",".join(planners), "--out", str(out), timeout=120)
+    r = run_cli(
+        "bench",
+        "peers",
+        "--suite",
+        "movingai",
+        "--runs",
+        "2",
+        "--time",
+        "0.25",
+        "--planners",
+        ",".join(planners),
+        "--out",
+        str(out),
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     tasks = bench.suite_tasks("movingai", 2)
     with open(out / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert tuple(rows[0].keys()) == bench.COLUMNS
     assert [(row["task"], row["map"], row["task_index"], row["planner"]) for row in rows] == [
-        (t.id, t.map, str(t.index), p) for t in tasks for p in planners]
+        (t.id, t.map, str(t.index), p) for t in tasks for p in planners
+    ]
     assert {row["map"] for row in rows} == set(bench.MOVINGAI_MAPS)
     for row in rows:
         assert row["suite"] == "movingai" and float(row["wall_s"]) <= 0.25 + 0.5 and int(row["validity_checks"]) > 0
@@ -340,17 +398,24 @@ def test_bench_peers_map_suite_writes_results_summary_and_a_loadable_log(tmp_pat
     assert name == "movingai"
     # OMPL's own script (ompl_benchmark_statistics.py, shipped in the wheel) makes the same database.
     script_db = tmp_path / "script.db"
-    proc = subprocess.run([sys.executable, "-m", "ompl.ompl_benchmark_statistics", str(out / "movingai.log"),
-                           "-d", str(script_db)], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ompl.ompl_benchmark_statistics", str(out / "movingai.log"), "-d", str(script_db)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     with sqlite3.connect(script_db) as c2:
         assert c2.execute("SELECT COUNT(*) FROM runs").fetchone() == con.execute("SELECT COUNT(*) FROM runs").fetchone()
     enum = dict(con.execute("SELECT value, description FROM enums WHERE name = 'task_map'").fetchall())
-    got = con.execute("SELECT p.name, r.task_map, r.task_index, r.validity_checks FROM runs r "
-                      "JOIN plannerConfigs p ON p.id = r.plannerid ORDER BY r.id").fetchall()
+    got = con.execute(
+        "SELECT p.name, r.task_map, r.task_index, r.validity_checks FROM runs r "
+        "JOIN plannerConfigs p ON p.id = r.plannerid ORDER BY r.id"
+    ).fetchall()
     by_planner = [row for p in planners for row in rows if row["planner"] == p]  # the log is planner by planner
     assert [(n, enum[m], str(k), int(c)) for n, m, k, c in got] == [
-        (row["planner"], row["map"], row["task_index"], int(row["validity_checks"])) for row in by_planner]
+        (row["planner"], row["map"], row["task_index"], int(row["validity_checks"])) for row in by_planner
+    ]
 
 
 @needs_data

@@ -16,7 +16,6 @@ import os
 from pathlib import Path
 
 import pytest
-
 from conftest import REPO, collisions, obstacle_geometry
 
 DATA = Path(os.environ.get("APAPF_DATA", REPO.parent / "shared" / "data"))
@@ -136,10 +135,22 @@ def street_runs():
     for name in STREET_MAPS:
         grid, buildable, clear, excluded = _street_samples(name)
         union = {t["index"]: t for t in buildable + clear}
-        rows = batch.run_batch(grid.path, list(union.values()), planner="apa-apf", time=PLAN_TIME,
-                               resolution=RESOLUTION, jobs=2, keep_poses=True)
-        runs[name] = {"grid": grid, "buildable": buildable, "clear": clear, "excluded": excluded,
-                      "rows": {r["task"]: r for r in rows}}
+        rows = batch.run_batch(
+            grid.path,
+            list(union.values()),
+            planner="apa-apf",
+            time=PLAN_TIME,
+            resolution=RESOLUTION,
+            jobs=2,
+            keep_poses=True,
+        )
+        runs[name] = {
+            "grid": grid,
+            "buildable": buildable,
+            "clear": clear,
+            "excluded": excluded,
+            "rows": {r["task"]: r for r in rows},
+        }
     return runs
 
 

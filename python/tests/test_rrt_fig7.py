@@ -9,16 +9,28 @@ import math
 
 import numpy as np
 import pytest
+from conftest import is_png, run_cli
 
 import apapf
 from apapf import _core
-from conftest import is_png, run_cli
 
 
 def test_fig7_writes_exact_csvs_and_pngs(tmp_path):
     runs, iterations = 3, 3
-    proc = run_cli("experiment", "fig7", "--runs", str(runs), "--iterations", str(iterations),
-                   "--out", str(tmp_path), "--scenario", "trap", "--seed", "4")
+    proc = run_cli(
+        "experiment",
+        "fig7",
+        "--runs",
+        str(runs),
+        "--iterations",
+        str(iterations),
+        "--out",
+        str(tmp_path),
+        "--scenario",
+        "trap",
+        "--seed",
+        "4",
+    )
     assert proc.returncode == 0, proc.stderr
     for name in ("fig7.csv", "fig7_restarts.csv"):
         text = (tmp_path / name).read_text()
@@ -40,8 +52,20 @@ def test_fig7_writes_exact_csvs_and_pngs(tmp_path):
 def test_fig7_is_reproducible_for_one_seed(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for out in (a, b):
-        proc = run_cli("experiment", "fig7", "--runs", "2", "--iterations", "2", "--out", str(out),
-                       "--scenario", "open", "--seed", "9")
+        proc = run_cli(
+            "experiment",
+            "fig7",
+            "--runs",
+            "2",
+            "--iterations",
+            "2",
+            "--out",
+            str(out),
+            "--scenario",
+            "open",
+            "--seed",
+            "9",
+        )
         assert proc.returncode == 0, proc.stderr
     assert (a / "fig7.csv").read_text() == (b / "fig7.csv").read_text()
 
@@ -64,8 +88,22 @@ def test_random_tasks_are_seeded_valid_and_far_enough_apart():
 
 
 def test_fig7_random_tasks_write_a_row_per_task(tmp_path):
-    proc = run_cli("experiment", "fig7", "--runs", "2", "--iterations", "2", "--random-tasks", "2",
-                   "--out", str(tmp_path), "--scenario", "paper-city", "--seed", "1")
+    proc = run_cli(
+        "experiment",
+        "fig7",
+        "--runs",
+        "2",
+        "--iterations",
+        "2",
+        "--random-tasks",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--scenario",
+        "paper-city",
+        "--seed",
+        "1",
+    )
     assert proc.returncode == 0, proc.stderr
     from apapf.experiments.fig7 import TASK_COLUMNS
 
@@ -73,16 +111,21 @@ def test_fig7_random_tasks_write_a_row_per_task(tmp_path):
     assert [int(r["task"]) for r in rows] == [0, 1] and list(rows[0]) == list(TASK_COLUMNS)
     for r in rows:
         if r["ratio_2_1"]:
-            assert math.isclose(float(r["ratio_2_1"]), float(r["mean_nodes_2"]) / float(r["mean_nodes_1"]), rel_tol=1e-4)
+            assert math.isclose(
+                float(r["ratio_2_1"]), float(r["mean_nodes_2"]) / float(r["mean_nodes_1"]), rel_tol=1e-4
+            )
             assert float(r["route_ratio"]) >= 1.0 - 1e-6, "no path is shorter than the straight line"
     assert "Random tasks (2" in (tmp_path / "fig7_summary.md").read_text()
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--runs", "0"], "--runs"),
-    (["--iterations", "x"], "--iterations"),
-    (["--scenario", "no-such-scenario"], "no-such-scenario"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--runs", "0"], "--runs"),
+        (["--iterations", "x"], "--iterations"),
+        (["--scenario", "no-such-scenario"], "no-such-scenario"),
+    ],
+)
 def test_fig7_bad_input_exits_1_with_one_line(tmp_path, args, needle):
     proc = run_cli("experiment", "fig7", "--out", str(tmp_path), *args)
     assert proc.returncode == 1, (proc.stdout, proc.stderr)

@@ -10,11 +10,11 @@ import math
 import pytest
 
 shapely = pytest.importorskip("shapely")
+from conftest import REPO, run_cli  # noqa: E402
 from shapely.geometry import Point, Polygon  # noqa: E402
 
 import apapf  # noqa: E402
 import apapf.sim  # noqa: E402
-from conftest import REPO, run_cli  # noqa: E402
 
 
 def _shape(o: dict):
@@ -24,8 +24,12 @@ def _shape(o: dict):
     if kind == "rectangle":
         (cx, cy), (w, h), a = o["center"], o["size"], o.get("angle", 0.0)
         c, s = math.cos(a), math.sin(a)
-        return Polygon([(cx + x * c - y * s, cy + x * s + y * c) for x, y in
-                        [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]])
+        return Polygon(
+            [
+                (cx + x * c - y * s, cy + x * s + y * c)
+                for x, y in [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]
+            ]
+        )
     if kind == "polygon":
         return Polygon(o["points"])
     return shapely.union_all([_shape(p) for p in o["parts"]])
@@ -34,8 +38,12 @@ def _shape(o: dict):
 def _footprint(v: dict, x: float, y: float, th: float):
     c, s = math.cos(th), math.sin(th)
     back, front, half = -v["rear_overhang"], v["length"] - v["rear_overhang"], 0.5 * v["width"]
-    return Polygon([(x + a * c - b * s, y + a * s + b * c) for a, b in
-                    [(back, -half), (front, -half), (front, half), (back, half)]])
+    return Polygon(
+        [
+            (x + a * c - b * s, y + a * s + b * c)
+            for a, b in [(back, -half), (front, -half), (front, half), (back, half)]
+        ]
+    )
 
 
 def _collisions(log: dict) -> list[str]:
@@ -51,8 +59,19 @@ def test_sim_command_writes_log_and_gif_deterministically(tmp_path):
     runs = []
     for name in ("a", "b"):
         out = tmp_path / name
-        proc = run_cli("sim", "street-drive", "--out", str(out), "--seed", "2", "--cycles-generations", "2",
-                       "--no-timing", "--frames", "8")
+        proc = run_cli(
+            "sim",
+            "street-drive",
+            "--out",
+            str(out),
+            "--seed",
+            "2",
+            "--cycles-generations",
+            "2",
+            "--no-timing",
+            "--frames",
+            "8",
+        )
         assert proc.returncode == 0, proc.stderr
         assert "reached" in proc.stdout
         assert (out / "sim.gif").read_bytes()[:4] == b"GIF8"
@@ -66,8 +85,11 @@ def test_sim_command_writes_log_and_gif_deterministically(tmp_path):
     assert all(r["latency_ms"] is None for r in log["replans"])
     assert _collisions(log) == []
     # The independent checker does see a collision when one is there.
-    bad = dict(log, final_obstacles=log["final_obstacles"] + [
-        {"id": 999, "type": "circle", "center": log["trajectory"][5][1:3], "radius": 0.5}])
+    bad = dict(
+        log,
+        final_obstacles=log["final_obstacles"]
+        + [{"id": 999, "type": "circle", "center": log["trajectory"][5][1:3], "radius": 0.5}],
+    )
     assert _collisions(bad)
 
 

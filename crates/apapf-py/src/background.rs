@@ -69,7 +69,8 @@ impl PyAnytimePlanner {
         let Some(handle) = self.handle() else { return Ok(true) };
         let deadline = timeout.map(|t| Instant::now() + t);
         loop {
-            let chunk = deadline.map_or(SIGNAL_CHECK, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_CHECK));
+            let chunk =
+                deadline.map_or(SIGNAL_CHECK, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_CHECK));
             let h = handle.clone();
             if without_gil(py, move || Ok(h.wait(chunk)))? {
                 return Ok(true);
@@ -124,7 +125,13 @@ fn progress_dict<'py>(py: Python<'py>, progress: &BTreeMap<String, f64>) -> PyRe
 impl PyAnytimePlanner {
     #[new]
     #[pyo3(signature = (scenario, planner="apa-apf", seed=0, threads=1))]
-    fn new(py: Python<'_>, scenario: PyRef<'_, PyScenario>, planner: &str, seed: u64, threads: usize) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        scenario: PyRef<'_, PyScenario>,
+        planner: &str,
+        seed: u64,
+        threads: usize,
+    ) -> PyResult<Self> {
         if threads == 0 {
             return Err(invalid("threads", "must be at least 1"));
         }
@@ -142,7 +149,14 @@ impl PyAnytimePlanner {
             planner: name,
             seed,
             sender,
-            state: Mutex::new(State { idle: Some(built), worker: None, handle: None, scored: None, world, world_version: 0 }),
+            state: Mutex::new(State {
+                idle: Some(built),
+                worker: None,
+                handle: None,
+                scored: None,
+                world,
+                world_version: 0,
+            }),
         })
     }
 
@@ -245,7 +259,10 @@ impl PyAnytimePlanner {
     /// (unknown id on move/remove, id taken on add); nothing changes then.
     fn update(&self, event: &str) -> PyResult<()> {
         let Some(sender) = &self.sender else {
-            return Err(invalid("update", format!("the {} planner does not react to world updates (apa-apf does)", self.planner)));
+            return Err(invalid(
+                "update",
+                format!("the {} planner does not react to world updates (apa-apf does)", self.planner),
+            ));
         };
         let update = parse_world_update_str(event, ScenarioFormat::Json, "update").map_err(crate::to_py_err)?;
         let mut state = self.lock();
@@ -279,7 +296,9 @@ impl PyAnytimePlanner {
     fn wait(&self, py: Python<'_>, timeout: Option<f64>) -> PyResult<bool> {
         let timeout = match timeout {
             Some(t) if t.is_finite() && t >= 0.0 => Some(Duration::from_secs_f64(t)),
-            Some(t) => return Err(invalid("timeout", format!("must be a non-negative number of seconds or None, got {t}"))),
+            Some(t) => {
+                return Err(invalid("timeout", format!("must be a non-negative number of seconds or None, got {t}")))
+            }
             None => None,
         };
         self.wait_for_end(py, timeout)
@@ -291,7 +310,9 @@ impl PyAnytimePlanner {
         self.wait_for_end(py, None)?;
         self.reclaim(py)?;
         if let Some(message) = self.error() {
-            return Err(PyRuntimeError::new_err(format!("internal error (a bug in apapf): the planner panicked: {message}")));
+            return Err(PyRuntimeError::new_err(format!(
+                "internal error (a bug in apapf): the planner panicked: {message}"
+            )));
         }
         self.best(py)
     }

@@ -35,7 +35,11 @@ fn replanning_trials<'py>(
         warm_generations,
         planner: ApaApfConfig {
             threads,
-            ga: GaConfig { population, elites: GaConfig::default().elites.min(population.saturating_sub(1)), ..GaConfig::default() },
+            ga: GaConfig {
+                population,
+                elites: GaConfig::default().elites.min(population.saturating_sub(1)),
+                ..GaConfig::default()
+            },
             ..ApaApfConfig::for_vehicle(&s.vehicle)
         },
         ..ReplanTrialConfig::default()

@@ -154,16 +154,20 @@ fn time_to_first_solution<'py>(
 /// "raw_length", "length" (m or None), "nodes", "samples"}`.
 #[pyfunction]
 #[pyo3(signature = (scenario, seed=0, margin=1.0))]
-fn rrt_prior_path<'py>(py: Python<'py>, scenario: PyRef<'py, PyScenario>, seed: u64, margin: f64) -> PyResult<Bound<'py, PyDict>> {
+fn rrt_prior_path<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    seed: u64,
+    margin: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let margin = finite("margin", margin)?;
     let scn = Arc::clone(&scenario.inner);
     let it = without_gil(py, move || {
         let mut source = EllipticRrtSource::for_scenario(&scn, RrtConfig { margin, ..RrtConfig::default() }, seed)?;
         source.next_path(&scn.world, scn.task.start.position(), scn.task.goal.position());
-        source
-            .last_iteration()
-            .cloned()
-            .ok_or_else(|| apapf::Error::argument("scenario", "the RRT could not start (invalid start, goal or bounds)"))
+        source.last_iteration().cloned().ok_or_else(|| {
+            apapf::Error::argument("scenario", "the RRT could not start (invalid start, goal or bounds)")
+        })
     })?;
     let d = PyDict::new(py);
     let opt_points = |p: &Option<Vec<Vec2>>| -> PyResult<Bound<'py, PyAny>> {

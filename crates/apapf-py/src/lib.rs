@@ -15,11 +15,11 @@ use std::time::Instant;
 
 use apapf::field::{sample_field as core_sample_field, Weights};
 use apapf::geometry::{Pose, Vec2};
-use apapf::optimize::evaluate as core_evaluate;
-use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
-use apapf::planner::apa_apf::{ApaApf, ApaApfConfig, ProgressRecord};
-use apapf::planner::{Planner, Termination};
 use apapf::io::{self, ScenarioFormat};
+use apapf::optimize::evaluate as core_evaluate;
+use apapf::planner::apa_apf::{ApaApf, ApaApfConfig, ProgressRecord};
+use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
+use apapf::planner::{Planner, Termination};
 use apapf::scenario::{builtin, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
 use numpy::ndarray::{Array2, Array3};
@@ -76,7 +76,8 @@ pub(crate) fn invalid(field: &str, reason: impl std::fmt::Display) -> PyErr {
 /// Converts any serde-serialisable core value to plain Python objects (dict, list,
 /// float, int, str, bool, None).
 pub(crate) fn to_python<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
-    let v = serde_json::to_value(value).map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
+    let v = serde_json::to_value(value)
+        .map_err(|e| PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}")))?;
     json_to_python(py, &v)
 }
 
@@ -274,17 +275,16 @@ fn vehicle_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny
 /// Reads `poses` as a finite float64 array of shape (N, 3) `[x, y, theta]` or
 /// (N, 4) `[x, y, theta, t]`; errors name the argument.
 pub(crate) fn extract_poses(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Pose>, Option<Vec<f64>>)> {
-    let untyped = obj
-        .cast::<PyUntypedArray>()
-        .map_err(|_| invalid(arg, format!("must be a numpy array of shape (N, 3) or (N, 4), got {}", type_name(obj))))?;
+    let untyped = obj.cast::<PyUntypedArray>().map_err(|_| {
+        invalid(arg, format!("must be a numpy array of shape (N, 3) or (N, 4), got {}", type_name(obj)))
+    })?;
     let dtype = untyped.dtype();
     let shape = untyped.shape().to_vec();
     if shape.len() != 2 || !(shape[1] == 3 || shape[1] == 4) {
         return Err(invalid(arg, format!("must have shape (N, 3) or (N, 4), got {shape:?}")));
     }
-    let arr: PyReadonlyArray2<f64> = obj
-        .extract()
-        .map_err(|_| invalid(arg, format!("must have dtype float64, got {dtype}")))?;
+    let arr: PyReadonlyArray2<f64> =
+        obj.extract().map_err(|_| invalid(arg, format!("must have dtype float64, got {dtype}")))?;
     let a = arr.as_array();
     let mut poses = Vec::with_capacity(shape[0]);
     let mut times = if shape[1] == 4 { Some(Vec::with_capacity(shape[0])) } else { None };
@@ -352,7 +352,7 @@ fn plan<'py>(
         let p: &mut dyn Planner = if name == "apa-apf" {
             apa.insert(ApaApf::new(&scn, seed, ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) })?)
         } else {
-            let options = PlannerOptions { seed, threads, ..Default::default() };
+            let options = PlannerOptions { seed, threads };
             boxed.insert(registry::create(&name, &scn, &options)?).as_mut()
         };
         let started = Instant::now();
@@ -370,7 +370,10 @@ fn plan<'py>(
     d.set_item("poses", rows_to_array(py, &rows)?)?;
     d.set_item("progress", progress.into_iter().collect::<Vec<_>>().into_pyobject(py)?.into_any())?;
     d.set_item("solve_s", solve_s)?;
-    d.set_item("tree", if tree.is_empty() { py.None().into_bound(py) } else { rrt::edges_to_array(py, &tree)?.into_any() })?;
+    d.set_item(
+        "tree",
+        if tree.is_empty() { py.None().into_bound(py) } else { rrt::edges_to_array(py, &tree)?.into_any() },
+    )?;
     match history {
         Some(h) => {
             let flat: Vec<f64> = h.iter().flatten().copied().collect();
@@ -409,7 +412,11 @@ fn history_rows(records: &[ProgressRecord]) -> Vec<[f64; 8]> {
 /// Scores `poses` ((N, 3) or (N, 4) float64, finite) with the shared evaluator.
 /// Returns `{"metrics": dict, "evaluate_s": float}`.
 #[pyfunction]
-fn evaluate<'py>(py: Python<'py>, scenario: PyRef<'py, PyScenario>, poses: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+fn evaluate<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    poses: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
     let (poses, _times) = extract_poses("poses", poses)?;
     let scn = Arc::clone(&scenario.inner);
     let (metrics, evaluate_s) = without_gil(py, move || {
@@ -480,7 +487,8 @@ pub(crate) fn extract_points(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<
         return Err(invalid(arg, format!("must have shape (M, 2) with M >= 2, got {shape:?}")));
     }
     let dtype = untyped.dtype();
-    let arr: PyReadonlyArray2<f64> = obj.extract().map_err(|_| invalid(arg, format!("must have dtype float64, got {dtype}")))?;
+    let arr: PyReadonlyArray2<f64> =
+        obj.extract().map_err(|_| invalid(arg, format!("must have dtype float64, got {dtype}")))?;
     let mut out = Vec::with_capacity(shape[0]);
     for (i, row) in arr.as_array().outer_iter().enumerate() {
         if !(row[0].is_finite() && row[1].is_finite()) {

@@ -237,19 +237,26 @@ impl PyGridMap {
         tolerance: Option<f64>,
         name: Option<String>,
     ) -> PyResult<PyScenario> {
-        for (field, v) in [("start", start.0), ("start", start.1), ("start", start.2), ("goal", goal.0), ("goal", goal.1)] {
+        for (field, v) in
+            [("start", start.0), ("start", start.1), ("start", start.2), ("goal", goal.0), ("goal", goal.1)]
+        {
             finite(field, v)?;
         }
         let vehicle = Vehicle::preset(vehicle).map_err(to_py_err)?;
         let tolerance = match tolerance {
-            Some(t) if !(t.is_finite() && t > 0.0) => return Err(invalid("tolerance", format!("must be a positive number, got {t}"))),
+            Some(t) if !(t.is_finite() && t > 0.0) => {
+                return Err(invalid("tolerance", format!("must be a positive number, got {t}")))
+            }
             Some(t) => t,
             None => io::movingai_goal_tolerance(self.grid.resolution(), &vehicle),
         };
         let name = name.unwrap_or_else(|| map_name(&self.path));
         let (world, source) = (Arc::clone(&self.world), self.path.clone());
         without_gil(py, move || {
-            let task = Task { start: Pose::new(start.0, start.1, start.2), goal: GoalRegion::point(goal.0, goal.1, tolerance) };
+            let task = Task {
+                start: Pose::new(start.0, start.1, start.2),
+                goal: GoalRegion::point(goal.0, goal.1, tolerance),
+            };
             Scenario::new(name, (*world).clone(), vehicle, task).map_err(|e| e.in_source(source))
         })
         .map(PyScenario::wrap)

@@ -89,7 +89,10 @@ fn elliptic_rrt_iterations<'py>(
         for _ in 0..iterations {
             source.next_path(&scn.world, start, goal);
             let (Some(it), Some(rrt)) = (source.last_iteration(), source.elliptic_rrt()) else {
-                return Err(apapf::Error::argument("scenario", "the RRT could not be set up for these bounds, start and goal"));
+                return Err(apapf::Error::argument(
+                    "scenario",
+                    "the RRT could not be set up for these bounds, start and goal",
+                ));
             };
             records.push(IterationRecord {
                 index: it.index,

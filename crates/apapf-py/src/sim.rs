@@ -5,9 +5,11 @@ use std::sync::Arc;
 
 use apapf::io::{load_scenario_file_with_events, Event};
 use apapf::optimize::ga::GaConfig;
-use apapf::scenario::{builtin, Scenario};
 use apapf::planner::apa_apf::ApaApfConfig;
-use apapf::sim::{default_planner, default_planner_for, simulate as core_simulate, PlanningBudget, RangeSensor, SimConfig};
+use apapf::scenario::{builtin, Scenario};
+use apapf::sim::{
+    default_planner, default_planner_for, simulate as core_simulate, PlanningBudget, RangeSensor, SimConfig,
+};
 use apapf::world::Obstacle;
 use pyo3::prelude::*;
 
@@ -63,7 +65,10 @@ fn simulate(
     } else if let Ok(s) = scenario.cast::<PyScenario>() {
         Source::Given(Arc::clone(&s.get().inner))
     } else {
-        return Err(invalid("scenario", format!("expected a name, a path or a Scenario, got {}", crate::type_name(scenario))));
+        return Err(invalid(
+            "scenario",
+            format!("expected a name, a path or a Scenario, got {}", crate::type_name(scenario)),
+        ));
     };
     let budget = match wall_clock {
         Some(s) => PlanningBudget::WallClock(finite("wall_clock", s)?),
@@ -77,7 +82,11 @@ fn simulate(
     let config = SimConfig {
         cycle_s: finite("cycle_s", cycle_s)?,
         budget,
-        sensor: RangeSensor { range_m: finite("sensor_range", sensor_range)?, fov_rad: finite("sensor_fov", sensor_fov)?, occlusion: sensor_occlusion },
+        sensor: RangeSensor {
+            range_m: finite("sensor_range", sensor_range)?,
+            fov_rad: finite("sensor_fov", sensor_fov)?,
+            occlusion: sensor_occlusion,
+        },
         max_time_s: finite("max_time", max_time)?,
         stuck_cycles,
         planner,

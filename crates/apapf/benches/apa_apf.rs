@@ -14,12 +14,20 @@ fn generation(c: &mut Criterion) {
     let mut group = c.benchmark_group("apa_apf");
     group.sample_size(10);
     for threads in [1usize, 2] {
-        let config = ApaApfConfig { threads, ga: GaConfig { population: 200, ..GaConfig::default() }, ..ApaApfConfig::default() };
+        let config = ApaApfConfig {
+            threads,
+            ga: GaConfig { population: 200, ..GaConfig::default() },
+            ..ApaApfConfig::default()
+        };
         // A planner past its first generation; each sample runs one more.
         let mut warm = ApaApf::new(&s, 7, config.clone()).expect("planner");
         warm.solve(&Termination::Iterations(1));
         group.bench_function(format!("generation_200_threads_{threads}"), |b| {
-            b.iter_batched(|| warm_clone(&s, &config), |mut p| p.solve(&Termination::Iterations(1)), BatchSize::LargeInput)
+            b.iter_batched(
+                || warm_clone(&s, &config),
+                |mut p| p.solve(&Termination::Iterations(1)),
+                BatchSize::LargeInput,
+            )
         });
     }
     group.finish();

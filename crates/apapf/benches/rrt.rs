@@ -24,7 +24,8 @@ fn rrt_first_path(c: &mut Criterion) {
                 ChaCha8Rng::seed_from_u64(seed)
             },
             |mut rng| {
-                let mut search = RrtSearch::new(start, goal, radius, SamplingRegion::new(*city.world.bounds()), &config);
+                let mut search =
+                    RrtSearch::new(start, goal, radius, SamplingRegion::new(*city.world.bounds()), &config);
                 let state = search.run(&city.world, &config, &mut rng);
                 assert_eq!(state, SearchState::Reached);
                 black_box(search.tree().len())

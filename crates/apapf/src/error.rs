@@ -13,11 +13,7 @@ pub enum Error {
     /// The input is invalid. `origin` names the file or argument, `field` the value
     /// inside it (dotted path, may be empty) and `reason` says what is wrong.
     #[error("{}", InvalidDisplay { origin, field, reason })]
-    Invalid {
-        origin: String,
-        field: String,
-        reason: String,
-    },
+    Invalid { origin: String, field: String, reason: String },
     /// Reading or writing a file failed.
     #[error("{path}: {message}")]
     Io { path: String, message: String },
@@ -148,10 +144,14 @@ mod number_format_tests {
 
     #[test]
     fn everyday_numbers_stay_plain_and_hostile_ones_stay_short() {
-        for (v, shown) in [(30.0, "30"), (-5.0, "-5"), (0.25, "0.25"), (-1e6, "-1000000"), (1e9, "1000000000"), (0.0, "0")] {
+        for (v, shown) in
+            [(30.0, "30"), (-5.0, "-5"), (0.25, "0.25"), (-1e6, "-1000000"), (1e9, "1000000000"), (0.0, "0")]
+        {
             assert_eq!(Num(v).to_string(), shown);
         }
-        for (v, shown) in [(1e308, "1e308"), (-5e62, "-5e62"), (1e-9, "1e-9"), (f64::NAN, "NaN"), (f64::NEG_INFINITY, "-inf")] {
+        for (v, shown) in
+            [(1e308, "1e308"), (-5e62, "-5e62"), (1e-9, "1e-9"), (f64::NAN, "NaN"), (f64::NEG_INFINITY, "-inf")]
+        {
             assert_eq!(Num(v).to_string(), shown);
         }
         assert!(Num(-f64::MAX).to_string().len() < 30);

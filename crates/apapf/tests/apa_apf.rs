@@ -12,7 +12,11 @@ use apapf::scenario::builtin;
 use apapf::world::World;
 
 fn small_config(threads: usize) -> ApaApfConfig {
-    ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, threads, ..ApaApfConfig::default() }
+    ApaApfConfig {
+        ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() },
+        threads,
+        ..ApaApfConfig::default()
+    }
 }
 
 fn check_valid(spec: &str, plan: &apapf::planner::Plan) {
@@ -121,12 +125,15 @@ fn regression_small_robot_prior_paths_fit_doorways_the_car_margin_closes() {
     use apapf::world::{Bounds, Obstacle};
     // A wall across the room at x = 10 with a 1.5 m gap at y in [7.25, 8.75], off the
     // straight line from start to goal (the bank's seed path).
-    let wall = |id, y0: f64, y1: f64| Obstacle::new(id, Shape::Rectangle { center: [10.0, 0.5 * (y0 + y1)], size: [0.3, y1 - y0], angle: 0.0 });
+    let wall = |id, y0: f64, y1: f64| {
+        Obstacle::new(id, Shape::Rectangle { center: [10.0, 0.5 * (y0 + y1)], size: [0.3, y1 - y0], angle: 0.0 })
+    };
     let world = World::new(Bounds::new(0.0, 0.0, 20.0, 10.0), vec![wall(0, 0.0, 7.25), wall(1, 8.75, 10.0)]).unwrap();
     let task = Task { start: Pose::new(3.0, 5.0, 0.0), goal: GoalRegion::point(17.0, 5.0, 0.5) };
     let s = Scenario::new("doorway", world, Vehicle::small_robot(), task).unwrap();
     let planner = |config: ApaApfConfig| {
-        ApaApf::new(&s, 1, ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..config }).unwrap()
+        ApaApf::new(&s, 1, ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..config })
+            .unwrap()
     };
     let mut car_margin = planner(ApaApfConfig::default());
     car_margin.solve(&Termination::Iterations(2));

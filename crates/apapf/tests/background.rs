@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 /// A small population keeps debug-build generations short.
 fn apa_apf(spec: &str, seed: u64) -> ApaApf {
     let s = builtin::load(spec).unwrap();
-    let config = ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
+    let config =
+        ApaApfConfig { ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
     ApaApf::new(&s, seed, config).unwrap()
 }
 
@@ -31,7 +32,9 @@ fn wait_for(bg: &BackgroundPlanner, what: &str, limit: Duration, done: impl Fn(&
 
 #[test]
 fn readers_on_three_threads_never_see_the_best_cost_increase() {
-    let bg = Arc::new(BackgroundPlanner::spawn(Box::new(apa_apf("paper-city:seed=1", 3)), Termination::time_secs(2.0)).unwrap());
+    let bg = Arc::new(
+        BackgroundPlanner::spawn(Box::new(apa_apf("paper-city:seed=1", 3)), Termination::time_secs(2.0)).unwrap(),
+    );
     let readers: Vec<_> = (0..3)
         .map(|r| {
             let bg = Arc::clone(&bg);
@@ -74,7 +77,8 @@ fn readers_on_three_threads_never_see_the_best_cost_increase() {
 
 #[test]
 fn stop_ends_the_run_and_join_returns_the_planner_as_last_published() {
-    let bg = BackgroundPlanner::spawn(Box::new(apa_apf("paper-city:seed=2", 5)), Termination::time_secs(600.0)).unwrap();
+    let bg =
+        BackgroundPlanner::spawn(Box::new(apa_apf("paper-city:seed=2", 5)), Termination::time_secs(600.0)).unwrap();
     wait_for(&bg, "two generations", Duration::from_secs(120), |b| b.progress()["generations"] >= 2.0);
     assert!(bg.is_running());
     let asked = Instant::now();
@@ -117,8 +121,12 @@ fn slices_of_growing_size_keep_rrt_deterministic() {
     let make = || RrtPlanner::new(&s, 9, RrtConfig::default()).unwrap();
     let mut foreground = make();
     foreground.solve(&Termination::Iterations(3000));
-    let bg = BackgroundPlanner::spawn_with(Box::new(make()), Termination::Iterations(3000), BackgroundConfig { slice: Duration::from_millis(2) })
-        .unwrap();
+    let bg = BackgroundPlanner::spawn_with(
+        Box::new(make()),
+        Termination::Iterations(3000),
+        BackgroundConfig { slice: Duration::from_millis(2) },
+    )
+    .unwrap();
     assert!(bg.wait(Duration::from_secs(120)));
     let slices = bg.snapshot().slices;
     let planner = bg.join().unwrap();
@@ -145,13 +153,22 @@ fn an_invalid_start_ends_the_run_at_once() {
     let fp = s.vehicle.footprint();
     let b = s.world.bounds();
     let start = (0..100 * 100)
-        .map(|i| apapf::geometry::Pose::new(b.min[0] + (i % 100) as f64 * (b.max[0] - b.min[0]) / 100.0, b.min[1] + (i / 100) as f64 * (b.max[1] - b.min[1]) / 100.0, 0.0))
+        .map(|i| {
+            apapf::geometry::Pose::new(
+                b.min[0] + (i % 100) as f64 * (b.max[0] - b.min[0]) / 100.0,
+                b.min[1] + (i / 100) as f64 * (b.max[1] - b.min[1]) / 100.0,
+                0.0,
+            )
+        })
         .find(|p| s.world.collides(&fp, p))
         .expect("trap has obstacles");
     let mut blocked = s.clone();
     blocked.task.start = start;
-    let bg = BackgroundPlanner::spawn(Box::new(ApaApf::new(&blocked, 0, ApaApfConfig::default()).unwrap()), Termination::time_secs(600.0))
-        .unwrap();
+    let bg = BackgroundPlanner::spawn(
+        Box::new(ApaApf::new(&blocked, 0, ApaApfConfig::default()).unwrap()),
+        Termination::time_secs(600.0),
+    )
+    .unwrap();
     assert!(bg.wait(Duration::from_secs(10)));
     assert_eq!(bg.status(), Status::InvalidStart);
     assert!(bg.best().is_none());
@@ -253,7 +270,11 @@ fn wait_for_handle(handle: &apapf::planner::background::BackgroundHandle) {
 fn the_first_plan_is_published_before_the_first_generation_ends() {
     let s = builtin::load("paper-city:seed=1").unwrap();
     // Default population: a generation takes far longer than the first plan.
-    let bg = BackgroundPlanner::spawn(Box::new(ApaApf::new(&s, 3, ApaApfConfig::default()).unwrap()), Termination::time_secs(600.0)).unwrap();
+    let bg = BackgroundPlanner::spawn(
+        Box::new(ApaApf::new(&s, 3, ApaApfConfig::default()).unwrap()),
+        Termination::time_secs(600.0),
+    )
+    .unwrap();
     let started = Instant::now();
     let first = loop {
         let snap = bg.snapshot();
@@ -301,7 +322,8 @@ fn a_replan_after_a_world_update_is_published_before_the_slice_ends() {
     use apapf::optimize::evaluate_in;
     use apapf::world::{Obstacle, WorldUpdate};
     let s = builtin::load("paper-city:seed=1").unwrap();
-    let config = ApaApfConfig { ga: GaConfig { population: 2000, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
+    let config =
+        ApaApfConfig { ga: GaConfig { population: 2000, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
     let planner = ApaApf::new(&s, 4, config).unwrap();
     let sender = planner.update_sender();
     let bg = BackgroundPlanner::spawn(Box::new(planner), Termination::time_secs(120.0)).unwrap();

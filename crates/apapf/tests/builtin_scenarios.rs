@@ -44,11 +44,7 @@ fn rectangles(s: &Scenario) -> Vec<([f64; 2], [f64; 2])> {
         .obstacles()
         .iter()
         .map(|o| match &o.shape {
-            Shape::Rectangle {
-                center,
-                size,
-                angle,
-            } => {
+            Shape::Rectangle { center, size, angle } => {
                 assert_eq!(*angle, 0.0, "paper-city buildings are axis-aligned");
                 (
                     [center[0] - 0.5 * size[0], center[1] - 0.5 * size[1]],
@@ -76,10 +72,7 @@ fn list_names_every_builtin_and_each_loads() {
 fn is_builtin_looks_at_the_name_only() {
     assert!(builtin::is_builtin("trap"));
     assert!(builtin::is_builtin("paper-city:seed=7"));
-    assert!(
-        builtin::is_builtin("paper-city:bogus=1"),
-        "load reports bad parameters"
-    );
+    assert!(builtin::is_builtin("paper-city:bogus=1"), "load reports bad parameters");
     assert!(!builtin::is_builtin("maps/trap.toml"));
     assert!(!builtin::is_builtin("city"));
     assert!(!builtin::is_builtin(""));
@@ -88,18 +81,12 @@ fn is_builtin_looks_at_the_name_only() {
 #[test]
 fn bad_specs_give_errors_that_say_what_is_known() {
     let msg = |spec: &str| builtin::load(spec).unwrap_err().to_string();
-    assert_eq!(
-        msg("x"),
-        "scenario: unknown built-in scenario 'x' (known: trap, open, paper-city)"
-    );
+    assert_eq!(msg("x"), "scenario: unknown built-in scenario 'x' (known: trap, open, paper-city)");
     assert_eq!(
         msg("paper-city:size=3"),
         "scenario: unknown parameter 'size' for built-in scenario 'paper-city' (known: seed)"
     );
-    assert_eq!(
-        msg("trap:seed=1"),
-        "scenario: unknown parameter 'seed' for built-in scenario 'trap' (it takes none)"
-    );
+    assert_eq!(msg("trap:seed=1"), "scenario: unknown parameter 'seed' for built-in scenario 'trap' (it takes none)");
     assert!(msg("paper-city:seed=-1").contains("seed must be a non-negative integer, got '-1'"));
     assert!(msg("paper-city:seed=abc").contains("'abc'"));
     assert!(msg("paper-city:seed").contains("key=value"));
@@ -111,23 +98,14 @@ fn bad_specs_give_errors_that_say_what_is_known() {
 
 #[test]
 fn the_name_of_a_loaded_builtin_loads_it_again() {
-    for spec in [
-        "trap",
-        "open",
-        "paper-city",
-        "paper-city:seed=7",
-        " paper-city : seed = 7 ",
-    ] {
+    for spec in ["trap", "open", "paper-city", "paper-city:seed=7", " paper-city : seed = 7 "] {
         let s = builtin::load(spec).unwrap();
         let again = builtin::load(&s.name).unwrap();
         assert_eq!(again.name, s.name);
         assert_eq!(again.world.obstacles(), s.world.obstacles());
         assert_eq!(again.task, s.task);
     }
-    assert_eq!(
-        builtin::load("paper-city").unwrap().name,
-        "paper-city:seed=0"
-    );
+    assert_eq!(builtin::load("paper-city").unwrap().name, "paper-city:seed=0");
 }
 
 #[test]
@@ -137,21 +115,10 @@ fn naive_apf_is_caught_in_the_trap() {
     let u_max = builtin::TRAP_U_MAX;
     for beta in [10.0, 100.0, 1000.0] {
         let (reached, poses) = naive_apf_rollout(&s, 1.0, beta, 4000);
-        assert!(
-            !reached,
-            "beta {beta}: naive APF should not reach the goal behind the U"
-        );
-        let entered = poses
-            .iter()
-            .any(|p| p.x > u_min[0] + 5.0 && p.x < u_max[0] && p.y > u_min[1] && p.y < u_max[1]);
-        assert!(
-            entered,
-            "beta {beta}: the vehicle should drive into the cavity"
-        );
-        assert!(
-            poses.iter().all(|p| p.x < u_max[0]),
-            "beta {beta}: it never gets past the U"
-        );
+        assert!(!reached, "beta {beta}: naive APF should not reach the goal behind the U");
+        let entered = poses.iter().any(|p| p.x > u_min[0] + 5.0 && p.x < u_max[0] && p.y > u_min[1] && p.y < u_max[1]);
+        assert!(entered, "beta {beta}: the vehicle should drive into the cavity");
+        assert!(poses.iter().all(|p| p.x < u_max[0]), "beta {beta}: it never gets past the U");
     }
 }
 
@@ -164,17 +131,11 @@ fn the_car_enters_the_trap_cavity_without_touching_it() {
     let mut x = s.task.start.x;
     while x <= deepest_rear_axle {
         let p = Pose::new(x, s.task.start.y, 0.0);
-        assert!(
-            !s.world.collides(&fp, &p),
-            "straight drive collides at {p:?}"
-        );
+        assert!(!s.world.collides(&fp, &p), "straight drive collides at {p:?}");
         // Nothing nearer than the closed end ahead (the side walls are 6.75 m away).
         let to_closed_end = inner_face - (x + fp.offset + 0.5 * fp.length);
         let clearance = s.world.clearance(&fp, &p, 10.0);
-        assert!(
-            clearance > 6.0_f64.min(to_closed_end - 1e-9),
-            "walls too close at {p:?}: {clearance}"
-        );
+        assert!(clearance > 6.0_f64.min(to_closed_end - 1e-9), "walls too close at {p:?}: {clearance}");
         x += 0.5;
     }
 }
@@ -185,11 +146,7 @@ fn there_is_plenty_of_room_around_the_trap() {
     let (u_min, u_max) = (builtin::TRAP_U_MIN, builtin::TRAP_U_MAX);
     // 10 m wide corridors above and below the U, along its whole length.
     for y in [u_max[1] + 5.5, u_min[1] - 5.5] {
-        assert!(
-            !s.world
-                .segment_collides(vec2(u_min[0] - 5.0, y), vec2(u_max[0] + 5.0, y), 5.0),
-            "y = {y}"
-        );
+        assert!(!s.world.segment_collides(vec2(u_min[0] - 5.0, y), vec2(u_max[0] + 5.0, y), 5.0), "y = {y}");
     }
     let raster = FreeSpaceRaster::new(&s.world, CAR_CLEARANCE, CELL).unwrap();
     assert_eq!(raster.component_sizes().len(), 1);
@@ -220,39 +177,21 @@ fn paper_city_has_the_promised_coverage_connectivity_start_and_goal() {
             for b in &rects[i + 1..] {
                 let ox = (a.1[0].min(b.1[0]) - a.0[0].max(b.0[0])).max(0.0);
                 let oy = (a.1[1].min(b.1[1]) - a.0[1].max(b.0[1])).max(0.0);
-                assert!(
-                    ox * oy < 1e-9,
-                    "seed {seed}: buildings {a:?} and {b:?} overlap"
-                );
+                assert!(ox * oy < 1e-9, "seed {seed}: buildings {a:?} and {b:?} overlap");
             }
             assert!(a.0[0] >= 0.0 && a.0[1] >= 0.0 && a.1[0] <= 300.0 && a.1[1] <= 300.0);
         }
         let coverage = w.coverage();
-        assert!(
-            (coverage - 0.775).abs() <= 0.01,
-            "seed {seed}: coverage {coverage}"
-        );
-        assert!(
-            (20..=200).contains(&w.obstacles().len()),
-            "seed {seed}: {} obstacles",
-            w.obstacles().len()
-        );
+        assert!((coverage - 0.775).abs() <= 0.01, "seed {seed}: coverage {coverage}");
+        assert!((20..=200).contains(&w.obstacles().len()), "seed {seed}: {} obstacles", w.obstacles().len());
 
         let raster = FreeSpaceRaster::new(w, CAR_CLEARANCE, CELL).unwrap();
-        assert_eq!(
-            raster.component_sizes().len(),
-            1,
-            "seed {seed}: {:?}",
-            raster.component_sizes()
-        );
+        assert_eq!(raster.component_sizes().len(), 1, "seed {seed}: {:?}", raster.component_sizes());
 
         let fp = s.vehicle.footprint();
         let (start, goal) = (s.task.start, s.task.goal.position());
         assert!(!w.collides(&fp, &start));
-        assert!(
-            w.clearance(&fp, &start, 10.0) > 2.5,
-            "seed {seed}: start footprint too close to a building"
-        );
+        assert!(w.clearance(&fp, &start, 10.0) > 2.5, "seed {seed}: start footprint too close to a building");
         assert!(w.point_clearance(start.position(), 10.0) >= 3.0);
         assert!(w.point_clearance(goal, 10.0) >= 3.0);
         assert_eq!(s.task.goal.tolerance, 3.0);
@@ -263,11 +202,7 @@ fn paper_city_has_the_promised_coverage_connectivity_start_and_goal() {
         );
         assert!(raster.connects([start.x, start.y], [goal.x, goal.y]));
         // Heading along the street: a few metres straight ahead are free.
-        let ahead = Pose::new(
-            start.x + 5.0 * start.theta.cos(),
-            start.y + 5.0 * start.theta.sin(),
-            start.theta,
-        );
+        let ahead = Pose::new(start.x + 5.0 * start.theta.cos(), start.y + 5.0 * start.theta.sin(), start.theta);
         assert!(!w.collides(&fp, &ahead));
         assert!(start.theta == 0.0 || start.theta == std::f64::consts::FRAC_PI_2);
     }
@@ -275,9 +210,7 @@ fn paper_city_has_the_promised_coverage_connectivity_start_and_goal() {
 
 #[test]
 fn paper_city_is_deterministic_per_seed_and_differs_between_seeds() {
-    let maps: Vec<Scenario> = (0..6)
-        .map(|seed| builtin::paper_city(seed).unwrap())
-        .collect();
+    let maps: Vec<Scenario> = (0..6).map(|seed| builtin::paper_city(seed).unwrap()).collect();
     for (seed, s) in maps.iter().enumerate() {
         let again = builtin::paper_city(seed as u64).unwrap();
         assert_eq!(again.world.obstacles(), s.world.obstacles(), "seed {seed}");
@@ -293,11 +226,7 @@ fn paper_city_coverage_holds_for_many_seeds() {
     // Generation alone is cheap; check the coverage solve and the task on more seeds.
     for seed in [6u64, 7, 8, 9, 10, 42, 1000, 123_456_789, u64::MAX] {
         let s = builtin::paper_city(seed).unwrap();
-        assert!(
-            (s.world.coverage() - 0.775).abs() <= 0.01,
-            "seed {seed}: {}",
-            s.world.coverage()
-        );
+        assert!((s.world.coverage() - 0.775).abs() <= 0.01, "seed {seed}: {}", s.world.coverage());
         assert!((s.task.goal.position() - s.task.start.position()).length() >= 200.0);
     }
 }

@@ -22,7 +22,11 @@ mod common;
 #[test]
 fn updates_stops_and_reads_from_six_threads_lose_nothing_and_never_deadlock() {
     let s = builtin::load("paper-city:seed=3").unwrap();
-    let config = ApaApfConfig { threads: 2, ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
+    let config = ApaApfConfig {
+        threads: 2,
+        ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() },
+        ..ApaApfConfig::default()
+    };
     let planner = ApaApf::new(&s, 5, config).unwrap();
     let sender = Planner::update_sender(&planner).expect("APA-APF takes world updates");
     let centres = common::building_centres(&s, 16);
@@ -100,7 +104,11 @@ fn updates_stops_and_reads_from_six_threads_lose_nothing_and_never_deadlock() {
 #[test]
 fn concurrent_producers_leave_exactly_their_final_obstacles() {
     let s = builtin::load("paper-city:seed=3").unwrap();
-    let config = ApaApfConfig { threads: 2, ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() }, ..ApaApfConfig::default() };
+    let config = ApaApfConfig {
+        threads: 2,
+        ga: GaConfig { population: 24, elites: 2, ..GaConfig::default() },
+        ..ApaApfConfig::default()
+    };
     let mut p = ApaApf::new(&s, 9, config).unwrap();
     p.solve(&Termination::Iterations(1));
     let c = common::building_centres(&s, 1)[0];
@@ -133,10 +141,15 @@ fn concurrent_producers_leave_exactly_their_final_obstacles() {
 
 #[test]
 fn live_updates_parse_like_scenario_events_without_a_time() {
-    let add = parse_world_update_str(r#"{"action": "add", "id": 7, "type": "circle", "center": [5, 5], "radius": 1}"#, ScenarioFormat::Json, "update")
-        .unwrap();
+    let add = parse_world_update_str(
+        r#"{"action": "add", "id": 7, "type": "circle", "center": [5, 5], "radius": 1}"#,
+        ScenarioFormat::Json,
+        "update",
+    )
+    .unwrap();
     assert!(matches!(add, WorldUpdate::Add(ref o) if o.id == ObstacleId(7)));
-    let mv = parse_world_update_str("action = \"move\"\nid = 7\nto = [6, 5]\n", ScenarioFormat::Toml, "update").unwrap();
+    let mv =
+        parse_world_update_str("action = \"move\"\nid = 7\nto = [6, 5]\n", ScenarioFormat::Toml, "update").unwrap();
     assert!(matches!(mv, WorldUpdate::Move { id: ObstacleId(7), .. }));
     for (text, message) in [
         (r#"{"action": "add", "id": 7, "type": "circle", "center": [5, 5], "radius": -1}"#, "update: radius"),

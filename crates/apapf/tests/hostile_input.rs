@@ -25,8 +25,11 @@ use apapf::{geometry::vec2, Error};
 use std::time::{Duration, Instant};
 
 fn world() -> World {
-    World::new(Bounds::new(0.0, 0.0, 100.0, 60.0), vec![Obstacle::new(1, Shape::Circle { center: [50.0, 30.0], radius: 5.0 })])
-        .unwrap()
+    World::new(
+        Bounds::new(0.0, 0.0, 100.0, 60.0),
+        vec![Obstacle::new(1, Shape::Circle { center: [50.0, 30.0], radius: 5.0 })],
+    )
+    .unwrap()
 }
 
 fn task(start: Pose, goal: [f64; 2]) -> Task {
@@ -42,7 +45,11 @@ fn ok_scenario() -> Scenario {
 }
 
 fn small_apa() -> ApaApfConfig {
-    ApaApfConfig { ga: GaConfig { population: 4, elites: 1, ..GaConfig::default() }, max_rrt_iterations: 2, ..ApaApfConfig::default() }
+    ApaApfConfig {
+        ga: GaConfig { population: 4, elites: 1, ..GaConfig::default() },
+        max_rrt_iterations: 2,
+        ..ApaApfConfig::default()
+    }
 }
 
 fn assert_message(e: impl std::fmt::Display, expected: &str) {
@@ -58,17 +65,41 @@ fn toml_error(text: &str) -> String {
 
 #[test]
 fn non_finite_and_misplaced_tasks_are_rejected_naming_the_field() {
-    assert_message(scenario_error(Pose::new(f64::NAN, 30.0, 0.0), [90.0, 30.0]), "start.x: must be a finite number, got NaN");
-    assert_message(scenario_error(Pose::new(10.0, 30.0, f64::INFINITY), [90.0, 30.0]), "start.theta: must be a finite number, got inf");
-    assert_message(scenario_error(Pose::new(10.0, 30.0, 0.0), [f64::NEG_INFINITY, 30.0]), "goal.x: must be a finite number, got -inf");
-    assert_message(scenario_error(Pose::new(-1e6, 30.0, 0.0), [90.0, 30.0]), "start: start (-1000000, 30) is outside the world bounds");
-    assert_message(scenario_error(Pose::new(10.0, 30.0, 0.0), [90.0, 1e9]), "goal: goal (90, 1000000000) is outside the world bounds");
-    assert_message(scenario_error(Pose::new(50.0, 30.0, 0.0), [90.0, 30.0]), "start: the vehicle at the start (50, 30, 0) overlaps an obstacle or the bounds");
-    assert_message(scenario_error(Pose::new(10.0, 30.0, 0.0), [50.0, 31.0]), "goal: goal (50, 31) is inside an obstacle");
+    assert_message(
+        scenario_error(Pose::new(f64::NAN, 30.0, 0.0), [90.0, 30.0]),
+        "start.x: must be a finite number, got NaN",
+    );
+    assert_message(
+        scenario_error(Pose::new(10.0, 30.0, f64::INFINITY), [90.0, 30.0]),
+        "start.theta: must be a finite number, got inf",
+    );
+    assert_message(
+        scenario_error(Pose::new(10.0, 30.0, 0.0), [f64::NEG_INFINITY, 30.0]),
+        "goal.x: must be a finite number, got -inf",
+    );
+    assert_message(
+        scenario_error(Pose::new(-1e6, 30.0, 0.0), [90.0, 30.0]),
+        "start: start (-1000000, 30) is outside the world bounds",
+    );
+    assert_message(
+        scenario_error(Pose::new(10.0, 30.0, 0.0), [90.0, 1e9]),
+        "goal: goal (90, 1000000000) is outside the world bounds",
+    );
+    assert_message(
+        scenario_error(Pose::new(50.0, 30.0, 0.0), [90.0, 30.0]),
+        "start: the vehicle at the start (50, 30, 0) overlaps an obstacle or the bounds",
+    );
+    assert_message(
+        scenario_error(Pose::new(10.0, 30.0, 0.0), [50.0, 31.0]),
+        "goal: goal (50, 31) is inside an obstacle",
+    );
     // The start touching the bounds: the car sticks out of the world.
     assert_message(scenario_error(Pose::new(0.0, 30.0, 0.0), [90.0, 30.0]), "overlaps an obstacle or the bounds");
     let s = ok_scenario();
-    assert_message(s.with_task(Some(Pose::new(10.0, f64::NAN, 0.0)), None).unwrap_err(), "start.y: must be a finite number");
+    assert_message(
+        s.with_task(Some(Pose::new(10.0, f64::NAN, 0.0)), None).unwrap_err(),
+        "start.y: must be a finite number",
+    );
     assert_message(s.with_task(None, Some(vec2(50.0, 30.0))).unwrap_err(), "inside an obstacle");
     let mut g = GoalRegion::point(90.0, 30.0, -2.0);
     assert_message(g.validate().unwrap_err(), "tolerance");
@@ -92,26 +123,61 @@ fn non_finite_negative_or_huge_vehicle_and_planner_settings_are_rejected() {
     let s = ok_scenario();
     for (ga, expected) in [
         (GaConfig { population: 0, ..GaConfig::default() }, "population: must be at least 2"),
-        (GaConfig { crossover_probability: f64::NAN, ..GaConfig::default() }, "crossover_probability: must be in [0, 1]"),
+        (
+            GaConfig { crossover_probability: f64::NAN, ..GaConfig::default() },
+            "crossover_probability: must be in [0, 1]",
+        ),
         (GaConfig { mutation_sigma: f64::INFINITY, ..GaConfig::default() }, "mutation_sigma: must be finite and >= 0"),
-        (GaConfig { gene_min: f64::NEG_INFINITY, ..GaConfig::default() }, "gene_min: gene range must be finite with min < max"),
+        (
+            GaConfig { gene_min: f64::NEG_INFINITY, ..GaConfig::default() },
+            "gene_min: gene range must be finite with min < max",
+        ),
     ] {
-        assert_message(ApaApf::new(&s, 1, ApaApfConfig { ga, ..ApaApfConfig::default() }).err().expect("rejected"), expected);
+        assert_message(
+            ApaApf::new(&s, 1, ApaApfConfig { ga, ..ApaApfConfig::default() }).err().expect("rejected"),
+            expected,
+        );
     }
-    assert_message(ApaApf::new(&s, 1, ApaApfConfig { bank_capacity: 0, ..small_apa() }).err().expect("rejected"), "capacity: must be at least 1");
-    assert_message(Weights::uniform(f64::NAN, 1.0, 1.0, 1).validate().unwrap_err(), "weights.attractive: must be a finite non-negative number, got NaN");
-    assert_message(Weights::uniform(1.0, 1.0, -3.0, 1).validate().unwrap_err(), "weights.default_repulsive: must be a finite non-negative number, got -3");
+    assert_message(
+        ApaApf::new(&s, 1, ApaApfConfig { bank_capacity: 0, ..small_apa() }).err().expect("rejected"),
+        "capacity: must be at least 1",
+    );
+    assert_message(
+        Weights::uniform(f64::NAN, 1.0, 1.0, 1).validate().unwrap_err(),
+        "weights.attractive: must be a finite non-negative number, got NaN",
+    );
+    assert_message(
+        Weights::uniform(1.0, 1.0, -3.0, 1).validate().unwrap_err(),
+        "weights.default_repulsive: must be a finite non-negative number, got -3",
+    );
     assert!(PriorPathBank::new(vec2(f64::NAN, 0.0), vec2(1.0, 1.0)).is_err());
 }
 
 #[test]
 fn nan_and_infinite_numbers_in_scenario_files_are_rejected() {
-    assert_message(toml_error(&TOML_BASE.replace("max = [100, 60]", "max = [1e400, 60]")), "hostile.toml: TOML syntax error at line 1, column 33: floating-point number overflowed");
-    assert_message(toml_error(&TOML_BASE.replace("theta = 0", "theta = nan")), "hostile.toml: start.theta: must be a finite number");
-    assert_message(toml_error(&TOML_BASE.replace("min = [0, 0]", "min = [-inf, 0]")), "hostile.toml: bounds.min[0]: must be a finite number");
-    assert_message(toml_error(&format!("{TOML_BASE}vehicle = {{ preset = \"paper-car\", speed = -1e6 }}\n")), "hostile.toml: vehicle.speed: must be positive, got -1000000");
+    assert_message(
+        toml_error(&TOML_BASE.replace("max = [100, 60]", "max = [1e400, 60]")),
+        "hostile.toml: TOML syntax error at line 1, column 33: floating-point number overflowed",
+    );
+    assert_message(
+        toml_error(&TOML_BASE.replace("theta = 0", "theta = nan")),
+        "hostile.toml: start.theta: must be a finite number",
+    );
+    assert_message(
+        toml_error(&TOML_BASE.replace("min = [0, 0]", "min = [-inf, 0]")),
+        "hostile.toml: bounds.min[0]: must be a finite number",
+    );
+    assert_message(
+        toml_error(&format!("{TOML_BASE}vehicle = {{ preset = \"paper-car\", speed = -1e6 }}\n")),
+        "hostile.toml: vehicle.speed: must be positive, got -1000000",
+    );
     assert_message(toml_error(&format!("{TOML_BASE}[[obstacles]]\nid = 1\ntype = \"circle\"\ncenter = [20, 10]\nradius = 1\n[[events]]\ntime = inf\naction = \"remove\"\nid = 1\n")), "hostile.toml: events[0].time: must be a finite number");
-    assert_message(toml_error(&format!("{TOML_BASE}[[obstacles]]\ntype = \"rectangle\"\ncenter = [20, 10]\nsize = [2, 2]\nangle = nan\n")), "hostile.toml: obstacles[0].angle: must be a finite number");
+    assert_message(
+        toml_error(&format!(
+            "{TOML_BASE}[[obstacles]]\ntype = \"rectangle\"\ncenter = [20, 10]\nsize = [2, 2]\nangle = nan\n"
+        )),
+        "hostile.toml: obstacles[0].angle: must be a finite number",
+    );
 }
 
 /// One million vertices on a circle: rejected by the documented limit before any
@@ -138,7 +204,10 @@ fn a_million_vertex_polygon_is_rejected_fast_by_the_vertex_limit() {
     let t = Instant::now();
     let e = parse_scenario_str(&text, ScenarioFormat::Json, "big.json").unwrap_err();
     assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
-    assert_eq!(e.to_string(), "big.json: obstacles[0].points: polygon has 1000000 vertices, more than the limit of 100000");
+    assert_eq!(
+        e.to_string(),
+        "big.json: obstacles[0].points: polygon has 1000000 vertices, more than the limit of 100000"
+    );
     // At the limit it is accepted (a 100000-gon circle is simple).
     let at_limit: Vec<[f64; 2]> = points.iter().step_by(10).copied().collect();
     assert_eq!(at_limit.len(), MAX_POLYGON_VERTICES);
@@ -166,7 +235,11 @@ fn regression_time_budget_of_infinite_or_huge_seconds_does_not_panic() {
 fn regression_rollout_step_limit_is_capped_in_a_huge_world() {
     // Found by the hostile battery: a 1e12 m world made the default step limit
     // (3 x (distance + 50 m) / step) ~1e13 steps, i.e. a hang.
-    let w = World::new(Bounds::new(0.0, 0.0, 1e12, 1e12), vec![Obstacle::new(1, Shape::Circle { center: [5e11, 5e11], radius: 5.0 })]).unwrap();
+    let w = World::new(
+        Bounds::new(0.0, 0.0, 1e12, 1e12),
+        vec![Obstacle::new(1, Shape::Circle { center: [5e11, 5e11], radius: 5.0 })],
+    )
+    .unwrap();
     let s = Scenario::new("huge", w, Vehicle::paper_car(), task(Pose::new(10.0, 25.0, 0.0), [9e11, 9e11])).unwrap();
     let t = Instant::now();
     let r = rollout(&s, &Weights::naive_default(1), None, &RolloutConfig::default());
@@ -250,7 +323,10 @@ fn errors_from_hostile_input_are_user_errors() {
     let e: Error = Shape::Circle { center: [f64::NAN, 0.0], radius: 1.0 }.validate().unwrap_err();
     assert!(e.is_user_error());
     assert_message(e, "finite");
-    assert_message(Shape::Rectangle { center: [0.0, 0.0], size: [-1.0, 1.0], angle: 0.0 }.validate().unwrap_err(), "positive");
+    assert_message(
+        Shape::Rectangle { center: [0.0, 0.0], size: [-1.0, 1.0], angle: 0.0 }.validate().unwrap_err(),
+        "positive",
+    );
     assert_message(World::new(Bounds::new(0.0, 0.0, f64::NAN, 1.0), vec![]).unwrap_err(), "finite");
 }
 #[test]
@@ -261,7 +337,10 @@ fn regression_goal_at_the_exact_centre_of_a_circle_is_inside_it() {
     let w = world();
     assert!(w.point_clearance(vec2(50.0, 30.0), 1.0) <= 0.0);
     assert!(w.point_clearance(vec2(50.0, 30.0), 20.0) <= 0.0);
-    assert_message(scenario_error(Pose::new(10.0, 30.0, 0.0), [50.0, 30.0]), "goal: goal (50, 30) is inside an obstacle");
+    assert_message(
+        scenario_error(Pose::new(10.0, 30.0, 0.0), [50.0, 30.0]),
+        "goal: goal (50, 30) is inside an obstacle",
+    );
 }
 
 #[test]
@@ -271,7 +350,12 @@ fn regression_prior_path_with_a_far_vertex_does_not_exhaust_memory() {
     let s = ok_scenario();
     let prior = [vec2(10.0, 30.0), vec2(-5.019593403392826e62, -5.019593403422758e62), vec2(90.0, 30.0)];
     let t = Instant::now();
-    let r = rollout(&s, &Weights::apa_default(1), Some(&prior), &RolloutConfig { max_steps: Some(300), ..RolloutConfig::default() });
+    let r = rollout(
+        &s,
+        &Weights::apa_default(1),
+        Some(&prior),
+        &RolloutConfig { max_steps: Some(300), ..RolloutConfig::default() },
+    );
     assert!(r.poses.len() <= 301);
     assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
 }

@@ -247,10 +247,15 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 #[test]
 fn malformed_maps_are_explained() {
     let d = scratch("malformed");
-    let yaml = |image: &str, res: &str| format!("image: {image}\nresolution: {res}\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+    let yaml = |image: &str, res: &str| {
+        format!("image: {image}\nresolution: {res}\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    };
     let check = |e: apapf::Error, file: &str, field: &str, reason: &str| {
         let m = e.to_string();
-        assert!(m.contains(file) && m.contains(field) && m.contains(reason), "expected {file} / {field} / {reason} in: {m}");
+        assert!(
+            m.contains(file) && m.contains(field) && m.contains(reason),
+            "expected {file} / {field} / {reason} in: {m}"
+        );
     };
 
     let mut pgm = b"P5\n4 4\n255\n".to_vec();

@@ -76,7 +76,9 @@ impl Motion {
     fn shape(&self, s: &Shape) -> Shape {
         match s {
             Shape::Circle { center, radius } => Shape::Circle { center: self.arr(*center), radius: *radius },
-            Shape::Rectangle { center, size, angle } => Shape::Rectangle { center: self.arr(*center), size: *size, angle: angle + self.angle },
+            Shape::Rectangle { center, size, angle } => {
+                Shape::Rectangle { center: self.arr(*center), size: *size, angle: angle + self.angle }
+            }
             Shape::Polygon { points } => Shape::Polygon { points: points.iter().map(|p| self.arr(*p)).collect() },
             Shape::Compound { parts } => Shape::Compound { parts: parts.iter().map(|p| self.shape(p)).collect() },
         }
@@ -84,7 +86,8 @@ impl Motion {
     /// The scenario moved; `bounds` replaces its bounds (the caller keeps them
     /// axis-aligned: a quarter turn, or bounds far enough away not to matter).
     fn scenario(&self, s: &Scenario, bounds: Bounds) -> Scenario {
-        let obstacles = s.world.obstacles().iter().map(|o| Obstacle { id: o.id, shape: self.shape(&o.shape) }).collect();
+        let obstacles =
+            s.world.obstacles().iter().map(|o| Obstacle { id: o.id, shape: self.shape(&o.shape) }).collect();
         let g = &s.task.goal;
         let gp = self.point(g.position());
         let goal = GoalRegion { x: gp.x, y: gp.y, heading: g.heading.map(|h| h + self.angle), ..g.clone() };
@@ -150,7 +153,9 @@ fn rect_corners(center: Vec2, half: [f64; 2], angle: f64) -> [Vec2; 4] {
 }
 
 fn overlap_on_axis(a: &[Vec2; 4], b: &[Vec2; 4], axis: Vec2) -> bool {
-    let proj = |r: &[Vec2; 4]| r.iter().map(|p| p.dot(axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+    let proj = |r: &[Vec2; 4]| {
+        r.iter().map(|p| p.dot(axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+    };
     let (a0, a1) = proj(a);
     let (b0, b1) = proj(b);
     a0 <= b1 && b0 <= a1

@@ -3,8 +3,8 @@
 
 use apapf::geometry::{polyline_length, vec2, Pose, Shape, Vec2};
 use apapf::planner::rrt::{
-    simplify_path, Ellipse, EllipticRrt, LimitLength, InformedRrtStarPlanner, RrtConfig, RrtPlanner, RrtSearch, RrtStarConfig,
-    RrtStarPlanner, SamplingRegion, SearchState,
+    simplify_path, Ellipse, EllipticRrt, InformedRrtStarPlanner, LimitLength, RrtConfig, RrtPlanner, RrtSearch,
+    RrtStarConfig, RrtStarPlanner, SamplingRegion, SearchState,
 };
 use apapf::planner::{Planner, Status, Termination};
 use apapf::scenario::{GoalRegion, Scenario, Task};
@@ -19,7 +19,9 @@ const RADIUS: f64 = 1.25;
 
 /// 100 x 100 m with four rectangles that block the straight line from (5, 5) to (95, 95).
 fn test_world() -> World {
-    let rect = |id, min: [f64; 2], max: [f64; 2]| Obstacle::new(id, Shape::aabb_rect(vec2(min[0], min[1]), vec2(max[0], max[1])));
+    let rect = |id, min: [f64; 2], max: [f64; 2]| {
+        Obstacle::new(id, Shape::aabb_rect(vec2(min[0], min[1]), vec2(max[0], max[1])))
+    };
     World::new(
         Bounds::new(0.0, 0.0, 100.0, 100.0),
         vec![
@@ -77,7 +79,8 @@ fn tree_edges_are_collision_free() {
     let world = test_world();
     let config = RrtConfig::default();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut search = RrtSearch::new(vec2(5.0, 5.0), vec2(95.0, 95.0), RADIUS, SamplingRegion::new(*world.bounds()), &config);
+    let mut search =
+        RrtSearch::new(vec2(5.0, 5.0), vec2(95.0, 95.0), RADIUS, SamplingRegion::new(*world.bounds()), &config);
     search.run(&world, &config, &mut rng);
     let tree = search.tree();
     assert!(tree.len() > 10);
@@ -228,10 +231,14 @@ fn start_too_close_to_a_wall_for_the_disc_is_an_invalid_start() {
 fn an_enclosed_goal_gives_no_prior_path() {
     let mut world = test_world();
     // A closed box around (90, 90), thicker than any step.
-    for (i, (min, max)) in
-        [([82.0, 82.0], [98.0, 84.0]), ([82.0, 96.0], [98.0, 98.0]), ([82.0, 84.0], [84.0, 96.0]), ([96.0, 84.0], [98.0, 96.0])]
-            .into_iter()
-            .enumerate()
+    for (i, (min, max)) in [
+        ([82.0, 82.0], [98.0, 84.0]),
+        ([82.0, 96.0], [98.0, 98.0]),
+        ([82.0, 84.0], [84.0, 96.0]),
+        ([96.0, 84.0], [98.0, 96.0]),
+    ]
+    .into_iter()
+    .enumerate()
     {
         world.add(Obstacle::new(10 + i as u64, Shape::aabb_rect(vec2(min[0], min[1]), vec2(max[0], max[1])))).unwrap();
     }
@@ -271,7 +278,10 @@ fn rrt_star_path_length_never_increases() {
         for w in history.windows(2) {
             assert!(w[1] <= w[0], "informed={informed}: best cost rose: {history:?}");
         }
-        assert!(history.last().unwrap() < &history.iter().copied().find(|c| c.is_finite()).unwrap(), "it improved: {history:?}");
+        assert!(
+            history.last().unwrap() < &history.iter().copied().find(|c| c.is_finite()).unwrap(),
+            "it improved: {history:?}"
+        );
     }
 }
 
@@ -300,7 +310,11 @@ fn rrt_finds_a_collision_free_path_on_paper_city() {
     let city = paper_city();
     for seed in 0..3 {
         let mut p = RrtPlanner::new(&city, seed, RrtConfig::default()).unwrap();
-        assert_eq!(p.solve(&Termination::FirstSolution.or(Termination::time_secs(60.0))), Status::Reached, "seed {seed}");
+        assert_eq!(
+            p.solve(&Termination::FirstSolution.or(Termination::time_secs(60.0))),
+            Status::Reached,
+            "seed {seed}"
+        );
         let it = &p.iterations()[0];
         assert_path_free(&city.world, it.raw_path.as_ref().unwrap(), p.radius());
         assert_path_free(&city.world, it.path.as_ref().unwrap(), p.radius());
@@ -339,11 +353,13 @@ fn elliptic_limit_halves_the_nodes_at_the_second_iteration_on_paper_city() {
 
 /// 300 x 300 m, twelve discs staggered along the line y = 150.
 fn open_world() -> World {
-    let obstacles = (0..12).map(|i| {
-        let x = 40.0 + 20.0 * i as f64;
-        let y = if i % 2 == 0 { 135.0 } else { 165.0 };
-        Obstacle::new(i, Shape::Circle { center: [x, y], radius: 8.0 })
-    }).collect();
+    let obstacles = (0..12)
+        .map(|i| {
+            let x = 40.0 + 20.0 * i as f64;
+            let y = if i % 2 == 0 { 135.0 } else { 165.0 };
+            Obstacle::new(i, Shape::Circle { center: [x, y], radius: 8.0 })
+        })
+        .collect();
     World::new(Bounds::new(0.0, 0.0, 300.0, 300.0), obstacles).unwrap()
 }
 
@@ -387,6 +403,11 @@ fn star_planners_find_collision_free_paths_on_paper_city() {
         assert_eq!(p.solve(&Termination::Iterations(2000)), Status::Reached);
         assert!(p.progress()["best cost"] <= first);
         assert_path_free(&city.world, &p.best().unwrap().positions(), RADIUS);
-        eprintln!("{}: first {first:.1} m, after 2000 more samples {:.1} m, {} nodes", p.name(), p.progress()["best cost"], p.progress()["nodes"]);
+        eprintln!(
+            "{}: first {first:.1} m, after 2000 more samples {:.1} m, {} nodes",
+            p.name(),
+            p.progress()["best cost"],
+            p.progress()["nodes"]
+        );
     }
 }

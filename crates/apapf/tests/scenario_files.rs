@@ -2,6 +2,7 @@
 //! malformed files, each of which must be rejected whole with one message naming the
 //! file, the field and the reason.
 
+use apapf::geometry::Pose;
 use apapf::geometry::Shape;
 use apapf::io::{
     grid_world, load_movingai_map, load_scenario_file, load_scenario_file_with_events, save_scenario_file,
@@ -11,7 +12,6 @@ use apapf::io::{
 use apapf::scenario::{GoalRegion, Scenario, Task};
 use apapf::vehicle::Vehicle;
 use apapf::world::{Bounds, Obstacle, World};
-use apapf::geometry::Pose;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -77,8 +77,18 @@ fn save_then_load_gives_the_same_scenario_and_events() {
 fn a_custom_vehicle_and_a_grid_world_round_trip() {
     let grid = load_movingai_map(&fixture("tiny.map"), 1.5).unwrap();
     let world = grid_world(&grid, &GridConversion::default()).unwrap();
-    let vehicle = Vehicle { name: "tiny".into(), length: 0.6, width: 0.4, wheelbase: 0.4, rear_overhang: 0.1, ..Vehicle::small_robot() };
-    let task = Task { start: Pose::new(1.0, 0.75, 0.1), goal: GoalRegion { heading: Some(1.0), ..GoalRegion::point(8.25, 0.75, 0.5) } };
+    let vehicle = Vehicle {
+        name: "tiny".into(),
+        length: 0.6,
+        width: 0.4,
+        wheelbase: 0.4,
+        rear_overhang: 0.1,
+        ..Vehicle::small_robot()
+    };
+    let task = Task {
+        start: Pose::new(1.0, 0.75, 0.1),
+        goal: GoalRegion { heading: Some(1.0), ..GoalRegion::point(8.25, 0.75, 0.5) },
+    };
     let s = Scenario::new("grid scene", world, vehicle, task).unwrap();
     let d = scratch("grid");
     for ext in ["toml", "json"] {
@@ -180,7 +190,13 @@ struct Case {
     reason: &'static str,
 }
 
-const fn case(file: &'static str, from: &'static str, to: &'static str, field: &'static str, reason: &'static str) -> Case {
+const fn case(
+    file: &'static str,
+    from: &'static str,
+    to: &'static str,
+    field: &'static str,
+    reason: &'static str,
+) -> Case {
     Case { file, from, to, field, reason }
 }
 
@@ -194,33 +210,105 @@ const CASES: &[Case] = &[
     case("inf.toml", "radius = 3", "radius = inf", "obstacles[1].radius", "finite number"),
     case("zero-size.toml", "size = [4, 20]", "size = [0, 20]", "obstacles[0].size[0]", "must be positive"),
     case("negative-radius.toml", "radius = 3", "radius = -3", "obstacles[1].radius", "must be positive"),
-    case("bowtie.toml", "[[70, 40], [80, 40], [75, 50]]", "[[70, 40], [80, 50], [80, 40], [70, 46]]", "obstacles[2].points", "self-intersecting"),
-    case("collinear.toml", "[[70, 40], [80, 40], [75, 50]]", "[[70, 40], [75, 40], [80, 40]]", "obstacles[2].points", "zero area"),
-    case("two-points.toml", "[[70, 40], [80, 40], [75, 50]]", "[[70, 40], [80, 40]]", "obstacles[2].points", "at least 3 vertices"),
+    case(
+        "bowtie.toml",
+        "[[70, 40], [80, 40], [75, 50]]",
+        "[[70, 40], [80, 50], [80, 40], [70, 46]]",
+        "obstacles[2].points",
+        "self-intersecting",
+    ),
+    case(
+        "collinear.toml",
+        "[[70, 40], [80, 40], [75, 50]]",
+        "[[70, 40], [75, 40], [80, 40]]",
+        "obstacles[2].points",
+        "zero area",
+    ),
+    case(
+        "two-points.toml",
+        "[[70, 40], [80, 40], [75, 50]]",
+        "[[70, 40], [80, 40]]",
+        "obstacles[2].points",
+        "at least 3 vertices",
+    ),
     case("start-outside.toml", "x = 5\n", "x = -5\n", "start", "outside the world bounds"),
     case("start-in-obstacle.toml", "x = 5\ny = 30\n", "x = 20\ny = 10\n", "start", "overlaps an obstacle"),
     case("goal-in-obstacle.toml", "x = 95\ny = 30\n", "x = 75\ny = 43\n", "goal", "inside an obstacle"),
     case("goal-outside.toml", "x = 95\ny = 30\n", "x = 95\ny = 61\n", "goal", "outside the world bounds"),
-    case("unknown-preset.toml", "preset = \"paper-car\"", "preset = \"tank\"", "vehicle.preset", "unknown vehicle preset 'tank'"),
+    case(
+        "unknown-preset.toml",
+        "preset = \"paper-car\"",
+        "preset = \"tank\"",
+        "vehicle.preset",
+        "unknown vehicle preset 'tank'",
+    ),
     case("duplicate-id.toml", "id = 2\n", "id = 1\n", "obstacles[1].id", "duplicate obstacle id 1"),
     case("mixed-ids.toml", "id = 3\n", "", "obstacles[2].id", "either every obstacle has an id"),
-    case("field-for-other-shape.toml", "radius = 3", "radius = 3\nsize = [1, 1]", "obstacles[1].size", "does not apply to a circle"),
-    case("unknown-shape.toml", "type = \"circle\"", "type = \"triangle\"", "obstacles[1].type", "unknown value \"triangle\""),
+    case(
+        "field-for-other-shape.toml",
+        "radius = 3",
+        "radius = 3\nsize = [1, 1]",
+        "obstacles[1].size",
+        "does not apply to a circle",
+    ),
+    case(
+        "unknown-shape.toml",
+        "type = \"circle\"",
+        "type = \"triangle\"",
+        "obstacles[1].type",
+        "unknown value \"triangle\"",
+    ),
     case("missing-shape-field.toml", "radius = 3\n", "", "obstacles[1].radius", "missing required field for a circle"),
-    case("vehicle-incomplete.toml", "preset = \"paper-car\"", "length = 5.0\nwidth = 2.0", "vehicle.wheelbase", "missing required field"),
-    case("vehicle-bad-steer.toml", "preset = \"paper-car\"", "preset = \"paper-car\"\nmax_steer = 2.0", "vehicle.max_steer", "below pi/2"),
+    case(
+        "vehicle-incomplete.toml",
+        "preset = \"paper-car\"",
+        "length = 5.0\nwidth = 2.0",
+        "vehicle.wheelbase",
+        "missing required field",
+    ),
+    case(
+        "vehicle-bad-steer.toml",
+        "preset = \"paper-car\"",
+        "preset = \"paper-car\"\nmax_steer = 2.0",
+        "vehicle.max_steer",
+        "below pi/2",
+    ),
     case("inverted-bounds.toml", "max = [100, 60]", "max = [100, -60]", "bounds.max", "max > min"),
     case("wrong-length.toml", "center = [20, 10]", "center = [20, 10, 0]", "obstacles[1].center", "wrong length"),
     case("negative-tolerance.toml", "tolerance = 2", "tolerance = -2", "goal.tolerance", "must be positive"),
-    case("move-missing-obstacle.toml", "[[obstacles]]\nid = 1\n", "[[events]]\ntime = 1\naction = \"move\"\nid = 9\nto = [1, 1]\n\n[[obstacles]]\nid = 1\n", "events[0].id", "no obstacle 9 exists"),
-    case("event-negative-time.toml", "[[obstacles]]\nid = 1\n", "[[events]]\ntime = -1\naction = \"remove\"\nid = 1\n\n[[obstacles]]\nid = 1\n", "events[0].time", "must be >= 0"),
-    case("event-bad-action.toml", "[[obstacles]]\nid = 1\n", "[[events]]\ntime = 1\naction = \"explode\"\nid = 1\n\n[[obstacles]]\nid = 1\n", "events[0].action", "unknown value \"explode\""),
+    case(
+        "move-missing-obstacle.toml",
+        "[[obstacles]]\nid = 1\n",
+        "[[events]]\ntime = 1\naction = \"move\"\nid = 9\nto = [1, 1]\n\n[[obstacles]]\nid = 1\n",
+        "events[0].id",
+        "no obstacle 9 exists",
+    ),
+    case(
+        "event-negative-time.toml",
+        "[[obstacles]]\nid = 1\n",
+        "[[events]]\ntime = -1\naction = \"remove\"\nid = 1\n\n[[obstacles]]\nid = 1\n",
+        "events[0].time",
+        "must be >= 0",
+    ),
+    case(
+        "event-bad-action.toml",
+        "[[obstacles]]\nid = 1\n",
+        "[[events]]\ntime = 1\naction = \"explode\"\nid = 1\n\n[[obstacles]]\nid = 1\n",
+        "events[0].action",
+        "unknown value \"explode\"",
+    ),
     case("toml-syntax.toml", "[bounds]", "[bounds", "", "TOML syntax error at line 3"),
     case("json-wrong-type.json", "\"x\": 5,", "\"x\": \"five\",", "start.x", "wrong type"),
     case("json-nan.json", "\"radius\": 3", "\"radius\": NaN", "", "JSON syntax error"),
     case("json-trailing-comma.json", "\"radius\": 3 }", "\"radius\": 3, }", "", "line 5"),
     case("json-duplicate-key.json", "\"radius\": 3", "\"radius\": 3, \"radius\": 4", "", "duplicate key `radius`"),
-    case("json-unknown-field.json", "\"radius\": 3", "\"radius\": 3, \"height\": 4", "obstacles[0].height", "unknown field"),
+    case(
+        "json-unknown-field.json",
+        "\"radius\": 3",
+        "\"radius\": 3, \"height\": 4",
+        "obstacles[0].height",
+        "unknown field",
+    ),
 ];
 
 #[test]
@@ -277,7 +365,8 @@ fn file_level_errors_name_the_file() {
 
 #[test]
 fn defaults_fill_optional_fields() {
-    let f: ScenarioFile = apapf::io::parse_scenario_file_str(BASE_JSON, apapf::io::ScenarioFormat::Json, "dir/plain.json").unwrap();
+    let f: ScenarioFile =
+        apapf::io::parse_scenario_file_str(BASE_JSON, apapf::io::ScenarioFormat::Json, "dir/plain.json").unwrap();
     assert_eq!(f.scenario.name, "plain", "name defaults to the file stem");
     assert_eq!(f.scenario.vehicle, Vehicle::paper_car(), "vehicle defaults to the paper car");
     assert_eq!(f.scenario.world.obstacles()[0].id.0, 1, "ids default to 1, 2, ...");

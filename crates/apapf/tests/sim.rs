@@ -166,7 +166,9 @@ fn hidden_obstacles_from_a_scenario_file_are_sensed_and_avoided() {
     let f = parse_scenario_file_str(text, ScenarioFormat::Toml, "hidden.toml").unwrap();
     assert_eq!(f.hidden.len(), 1);
     assert_eq!(f.scenario.world.obstacles().len(), 1, "the planner's map has no hidden obstacle");
-    for (again, format) in [(scenario_file_to_toml(&f), ScenarioFormat::Toml), (scenario_file_to_json(&f), ScenarioFormat::Json)] {
+    for (again, format) in
+        [(scenario_file_to_toml(&f), ScenarioFormat::Toml), (scenario_file_to_json(&f), ScenarioFormat::Json)]
+    {
         let g = parse_scenario_file_str(&again, format, "again").unwrap();
         assert_eq!(g.hidden, f.hidden);
     }

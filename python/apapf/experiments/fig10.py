@@ -42,8 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trials", type=int, default=20, help="obstacle drops (default 20)")
     p.add_argument("--scenario", default="paper-city", help="scenario (default paper-city)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--warm-generations", type=int, default=1,
-                   help="GA generations before the drop (default 1)")
+    p.add_argument("--warm-generations", type=int, default=1, help="GA generations before the drop (default 1)")
     p.add_argument("--population", type=int, default=200, help="GA population (default 200)")
     p.add_argument("--threads", type=int, default=1, help="APA-APF worker threads (default 1)")
     p.add_argument("--out", required=True, metavar="DIR")
@@ -58,8 +57,12 @@ def stats(values: list[float]) -> dict[str, float]:
 
 
 def summary_md(rows: list[dict[str, Any]], scenario: str, trials: int) -> str:
-    lines = [f"# Fig. 10 on {scenario}: {trials} obstacle drops", "",
-             "| method | valid | mean (ms) | median (ms) | p95 (ms) |", "|---|---|---|---|---|"]
+    lines = [
+        f"# Fig. 10 on {scenario}: {trials} obstacle drops",
+        "",
+        "| method | valid | mean (ms) | median (ms) | p95 (ms) |",
+        "|---|---|---|---|---|",
+    ]
     per = {m: stats([r["latency_ms"] for r in rows if r["method"] == m and r["valid"]]) for m in METHODS}
     for m in METHODS:
         n_ok = sum(r["valid"] for r in rows if r["method"] == m)
@@ -67,8 +70,12 @@ def summary_md(rows: list[dict[str, Any]], scenario: str, trials: int) -> str:
         lines.append(f"| {m} | {n_ok}/{trials} | {s['mean']:.3f} | {s['median']:.3f} | {s['p95']:.3f} |")
     ratio = per["rrt"]["median"] / per["apa-apf"]["median"] if per["apa-apf"]["median"] > 0 else math.nan
     how = Counter(r["how"] for r in rows if r["method"] == "apa-apf")
-    lines += ["", f"Median RRT / APA-APF latency: {ratio:.2f}x (paper: 17.15 / 7.24 = 2.4x on means).",
-              "", "How APA-APF answered: " + ", ".join(f"{k}: {v}" for k, v in sorted(how.items())) + "."]
+    lines += [
+        "",
+        f"Median RRT / APA-APF latency: {ratio:.2f}x (paper: 17.15 / 7.24 = 2.4x on means).",
+        "",
+        "How APA-APF answered: " + ", ".join(f"{k}: {v}" for k, v in sorted(how.items())) + ".",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -80,9 +87,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--seed and --warm-generations: must be >= 0")
     out = out_dir(args.out)
     scn = apapf.load_scenario(args.scenario)
-    rows = _core.replanning_trials(scn._inner, trials=args.trials, seed=args.seed,
-                                   warm_generations=args.warm_generations, threads=args.threads,
-                                   population=args.population)
+    rows = _core.replanning_trials(
+        scn._inner,
+        trials=args.trials,
+        seed=args.seed,
+        warm_generations=args.warm_generations,
+        threads=args.threads,
+        population=args.population,
+    )
     write_text_atomic(out / "fig10.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
     px.save_fig10(rows, out / "fig10.png")
     md = summary_md(rows, scn.name, args.trials)

@@ -24,7 +24,6 @@ the method has no valid plan yet (or, for naive APF, at all).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from typing import Any
 
@@ -76,8 +75,12 @@ def run_apa(scn: apapf.Scenario, seed: int, total: float, times: list[float]) ->
         valid = past[np.isfinite(past[:, col["best_cost"]])] if len(past) else past
         if len(valid):
             last = valid[-1]
-            terms = {"cost": float(last[col["best_cost"]]), "length": float(last[col["length"]]),
-                     "safety": float(last[col["safety"]]), "smoothness": float(last[col["smoothness"]])}
+            terms = {
+                "cost": float(last[col["best_cost"]]),
+                "length": float(last[col["length"]]),
+                "safety": float(last[col["safety"]]),
+                "smoothness": float(last[col["smoothness"]]),
+            }
         else:
             terms = _terms(None)
         out.append({"method": "apa-apf", "seed": seed, "time_s": t, **terms})
@@ -137,18 +140,23 @@ def run(args: argparse.Namespace) -> int:
     out = out_dir(args.out)
     rows, naive_failed = compute(seeds, args.time, args.samples)
     write_text_atomic(out / "fig11.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
-    failed = {"naive-apf": ", ".join(f"seed {s}: {st.replace('_', ' ')}" for s, st in naive_failed.items())} \
-        if len(naive_failed) == len(seeds) else {}
+    failed = (
+        {"naive-apf": ", ".join(f"seed {s}: {st.replace('_', ' ')}" for s, st in naive_failed.items())}
+        if len(naive_failed) == len(seeds)
+        else {}
+    )
     px.save_fig11(rows, out / "fig11.png", failed)
     fc = final_costs(rows)
     wins = 0
     for seed in seeds:
-        line = ", ".join(f"{m} {fc[(m, seed)]:.3f}" if fc[(m, seed)] is not None else f"{m} n/a"
-                         for m in METHODS)
+        line = ", ".join(f"{m} {fc[(m, seed)]:.3f}" if fc[(m, seed)] is not None else f"{m} n/a" for m in METHODS)
         a, r = fc[("apa-apf", seed)], fc[("rrt", seed)]
         win = a is not None and (r is None or a < r)
         wins += win
-        print(f"  seed {seed}: final cost {line}" + (f"  (naive APF: {naive_failed[seed]})" if seed in naive_failed else ""))
+        print(
+            f"  seed {seed}: final cost {line}"
+            + (f"  (naive APF: {naive_failed[seed]})" if seed in naive_failed else "")
+        )
     print(f"APA-APF below repeated RRT at {args.time:g} s on {wins} of {len(seeds)} seeds")
     print(f"wrote {out / 'fig11.csv'}, {out / 'fig11.png'}")
     if any(fc[("apa-apf", s)] is None for s in seeds):

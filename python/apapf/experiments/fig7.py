@@ -57,17 +57,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs", type=_positive_int, default=50, help="independent runs (default 50)")
     parser.add_argument("--iterations", type=_positive_int, default=10, help="RRT iterations per run (default 10)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    parser.add_argument("--scenario", default="paper-city", metavar="SCENARIO",
-                        help="built-in name or scenario file (default paper-city)")
+    parser.add_argument(
+        "--scenario",
+        default="paper-city",
+        metavar="SCENARIO",
+        help="built-in name or scenario file (default paper-city)",
+    )
     parser.add_argument("--seed", type=_nonneg_int, default=0, help="seed the run seeds are derived from (default 0)")
-    parser.add_argument("--limit-length", choices=("raw", "simplified"), default="raw",
-                        help="which length of iteration k's path is the next ellipse's major axis: "
-                             "the tree path (raw, the rrt planner's default) or the shortcut path")
-    parser.add_argument("--margin", type=_nonneg_float, default=0.0,
-                        help="clearance added to the vehicle's half-width (m, default 0)")
-    parser.add_argument("--random-tasks", type=_nonneg_int, default=0, metavar="N",
-                        help="also run iterations 1-2 of every run on N seeded random tasks of the same map "
-                             "(start and goal where the vehicle fits, >= 100 m apart): fig7_tasks.csv (default 0)")
+    parser.add_argument(
+        "--limit-length",
+        choices=("raw", "simplified"),
+        default="raw",
+        help="which length of iteration k's path is the next ellipse's major axis: "
+        "the tree path (raw, the rrt planner's default) or the shortcut path",
+    )
+    parser.add_argument(
+        "--margin", type=_nonneg_float, default=0.0, help="clearance added to the vehicle's half-width (m, default 0)"
+    )
+    parser.add_argument(
+        "--random-tasks",
+        type=_nonneg_int,
+        default=0,
+        metavar="N",
+        help="also run iterations 1-2 of every run on N seeded random tasks of the same map "
+        "(start and goal where the vehicle fits, >= 100 m apart): fig7_tasks.csv (default 0)",
+    )
 
 
 def run_seed(seed: int, run: int) -> int:
@@ -76,8 +90,16 @@ def run_seed(seed: int, run: int) -> int:
     return int(np.random.SeedSequence([seed, run]).generate_state(1, dtype=np.uint64)[0])
 
 
-def simulate(scenario: apapf.Scenario, *, runs: int, iterations: int, seed: int, limit_length: str = "raw",
-             margin: float = 0.0, progress: bool = False) -> dict[str, Any]:
+def simulate(
+    scenario: apapf.Scenario,
+    *,
+    runs: int,
+    iterations: int,
+    seed: int,
+    limit_length: str = "raw",
+    margin: float = 0.0,
+    progress: bool = False,
+) -> dict[str, Any]:
     """Runs the experiment and returns ``{"elliptic": rows, "restarts": rows,
     "trees": run 1's elliptic iterations (with trees)}``; rows are
     ``(run, iteration, nodes, path_length, best_length, major_axis)`` tuples (1-based
@@ -89,11 +111,20 @@ def simulate(scenario: apapf.Scenario, *, runs: int, iterations: int, seed: int,
         for r in range(runs):
             s = run_seed(seed, r)
             for key, limited in (("elliptic", True), ("restarts", False)):
-                its = _core.elliptic_rrt_iterations(scenario._inner, iterations, s, limited, limit_length, margin,
-                                                    limited and r == 0)
+                its = _core.elliptic_rrt_iterations(
+                    scenario._inner, iterations, s, limited, limit_length, margin, limited and r == 0
+                )
                 for it in its:
-                    rows[key].append((r + 1, it["index"] + 1, int(it["nodes"]), it["path_length"], it["best_length"],
-                                      it["major_axis"]))
+                    rows[key].append(
+                        (
+                            r + 1,
+                            it["index"] + 1,
+                            int(it["nodes"]),
+                            it["path_length"],
+                            it["best_length"],
+                            it["major_axis"],
+                        )
+                    )
                 if limited and r == 0:
                     trees = its
             if bar is not None:
@@ -107,12 +138,26 @@ def simulate(scenario: apapf.Scenario, *, runs: int, iterations: int, seed: int,
 #: Smallest start-goal distance of a random task (m).
 RANDOM_TASK_MIN_DISTANCE = 100.0
 
-TASK_COLUMNS = ("task", "start_x", "start_y", "goal_x", "goal_y", "distance", "mean_first_length", "route_ratio",
-                "mean_nodes_1", "mean_nodes_2", "ratio_2_1", "restarts_ratio_2_1", "runs_with_a_first_path")
+TASK_COLUMNS = (
+    "task",
+    "start_x",
+    "start_y",
+    "goal_x",
+    "goal_y",
+    "distance",
+    "mean_first_length",
+    "route_ratio",
+    "mean_nodes_1",
+    "mean_nodes_2",
+    "ratio_2_1",
+    "restarts_ratio_2_1",
+    "runs_with_a_first_path",
+)
 
 
-def random_tasks(scenario: apapf.Scenario, n: int, seed: int,
-                 min_distance: float = RANDOM_TASK_MIN_DISTANCE) -> list[apapf.Scenario]:
+def random_tasks(
+    scenario: apapf.Scenario, n: int, seed: int, min_distance: float = RANDOM_TASK_MIN_DISTANCE
+) -> list[apapf.Scenario]:
     """``n`` tasks on ``scenario``'s map, from a generator seeded with ``(seed, 7)``
     alone (never from a planner's result): start and goal drawn uniformly in the
     bounds less 5 m until the vehicle fits at the start (heading 0) and at the goal
@@ -136,8 +181,9 @@ def random_tasks(scenario: apapf.Scenario, n: int, seed: int,
     raise ValueError(f"--random-tasks: found only {len(out)} of {n} tasks at least {min_distance} m apart")
 
 
-def task_rows(tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length: str, margin: float,
-              progress: bool = False) -> list[dict[str, Any]]:
+def task_rows(
+    tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length: str, margin: float, progress: bool = False
+) -> list[dict[str, Any]]:
     """Iterations 1 and 2 of ``runs`` runs (the run seeds of the main experiment) on
     each task, elliptic and plain restarts: one row of :data:`TASK_COLUMNS` per task.
     ``route_ratio`` = mean first path length / straight distance."""
@@ -149,8 +195,9 @@ def task_rows(tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length
             first_lengths = []
             for r in range(runs):
                 for key, limited in (("elliptic", True), ("restarts", False)):
-                    its = _core.elliptic_rrt_iterations(scn._inner, 2, run_seed(seed, r), limited, limit_length,
-                                                        margin, False)
+                    its = _core.elliptic_rrt_iterations(
+                        scn._inner, 2, run_seed(seed, r), limited, limit_length, margin, False
+                    )
                     if len(its) == 2 and its[0]["path_length"] is not None:
                         nodes[key].append((int(its[0]["nodes"]), int(its[1]["nodes"])))
                         if limited:
@@ -165,10 +212,23 @@ def task_rows(tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length
             gx, gy = scn.goal["x"], scn.goal["y"]
             d = math.hypot(gx - sx, gy - sy)
             mean_len = float(np.mean(first_lengths)) if first_lengths else math.nan
-            rows.append({"task": k, "start_x": sx, "start_y": sy, "goal_x": gx, "goal_y": gy, "distance": d,
-                         "mean_first_length": mean_len, "route_ratio": mean_len / d, "mean_nodes_1": n1,
-                         "mean_nodes_2": n2, "ratio_2_1": r21, "restarts_ratio_2_1": ratio(nodes["restarts"])[2],
-                         "runs_with_a_first_path": len(first_lengths)})
+            rows.append(
+                {
+                    "task": k,
+                    "start_x": sx,
+                    "start_y": sy,
+                    "goal_x": gx,
+                    "goal_y": gy,
+                    "distance": d,
+                    "mean_first_length": mean_len,
+                    "route_ratio": mean_len / d,
+                    "mean_nodes_1": n1,
+                    "mean_nodes_2": n2,
+                    "ratio_2_1": r21,
+                    "restarts_ratio_2_1": ratio(nodes["restarts"])[2],
+                    "runs_with_a_first_path": len(first_lengths),
+                }
+            )
             if bar is not None:
                 bar.update(1)
     finally:
@@ -189,11 +249,16 @@ def tasks_markdown(rows: list[dict[str, Any]], runs: int) -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['task']} | {r['distance']:.0f} | {r['route_ratio']:.2f} | {r['mean_nodes_1']:.0f} | "
-                     f"{r['mean_nodes_2']:.0f} | {r['ratio_2_1']:.2f} | {r['restarts_ratio_2_1']:.2f} |")
+        lines.append(
+            f"| {r['task']} | {r['distance']:.0f} | {r['route_ratio']:.2f} | {r['mean_nodes_1']:.0f} | "
+            f"{r['mean_nodes_2']:.0f} | {r['ratio_2_1']:.2f} | {r['restarts_ratio_2_1']:.2f} |"
+        )
     if len(ok):
-        lines += ["", f"Tasks where iteration 2 has <= 50 % of iteration 1's nodes: {int(np.sum(ok <= 0.5))}/{len(ok)}; "
-                      f"median ratio {np.median(ok):.2f} (tasks without a first path: {len(rows) - len(ok)})."]
+        lines += [
+            "",
+            f"Tasks where iteration 2 has <= 50 % of iteration 1's nodes: {int(np.sum(ok <= 0.5))}/{len(ok)}; "
+            f"median ratio {np.median(ok):.2f} (tasks without a first path: {len(rows) - len(ok)}).",
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -258,8 +323,9 @@ def covering_major_axis(scenario: apapf.Scenario) -> float:
     return max(math.hypot(cx - sx, cy - sy) + math.hypot(cx - gx, cy - gy) for cx in (x0, x1) for cy in (y0, y1))
 
 
-def summary(result: dict[str, Any], runs: int, iterations: int,
-            scenario: apapf.Scenario | None = None) -> dict[str, Any]:
+def summary(
+    result: dict[str, Any], runs: int, iterations: int, scenario: apapf.Scenario | None = None
+) -> dict[str, Any]:
     """Means per iteration and the paper's Fig. 7 claim checked: mean nodes at iteration
     2 <= 50 % of iteration 1, and path lengths non-increasing over the iterations."""
     out: dict[str, Any] = {}
@@ -273,8 +339,12 @@ def summary(result: dict[str, Any], runs: int, iterations: int,
         out[key] = {
             "mean_nodes": mean.tolist(),
             "std_nodes": nodes.std(axis=0).tolist(),
-            "mean_length": np.nanmean(lengths, axis=0).tolist() if np.any(np.isfinite(lengths)) else [math.nan] * iterations,
-            "mean_best_length": np.nanmean(best, axis=0).tolist() if np.any(np.isfinite(best)) else [math.nan] * iterations,
+            "mean_length": np.nanmean(lengths, axis=0).tolist()
+            if np.any(np.isfinite(lengths))
+            else [math.nan] * iterations,
+            "mean_best_length": np.nanmean(best, axis=0).tolist()
+            if np.any(np.isfinite(best))
+            else [math.nan] * iterations,
             "ratio_2_1": float(mean[1] / mean[0]) if iterations > 1 and mean[0] > 0 else math.nan,
             "runs_with_non_increasing_lengths": monotone_runs,
             "failed_iterations": int(np.sum(np.isnan(lengths))),
@@ -335,8 +405,9 @@ def _fig6_panels(scenario: apapf.Scenario, trees: list[dict[str, Any]]) -> list[
             "nodes": trees[k]["nodes"],
             "major_axis": trees[k]["major_axis"],
             "path_length": trees[k]["path_length"],
-            "coverage": float(ellipse_coverage(scenario, [np.nan if trees[k]["major_axis"] is None
-                                                          else trees[k]["major_axis"]])[0]),
+            "coverage": float(
+                ellipse_coverage(scenario, [np.nan if trees[k]["major_axis"] is None else trees[k]["major_axis"]])[0]
+            ),
         }
         for k in picks
     ]
@@ -349,16 +420,31 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise OSError(f"--out {args.out}: cannot create the folder: {e.strerror or e}") from None
-    result = simulate(scenario, runs=args.runs, iterations=args.iterations, seed=args.seed,
-                      limit_length=args.limit_length, margin=args.margin, progress=sys.stderr.isatty())
+    result = simulate(
+        scenario,
+        runs=args.runs,
+        iterations=args.iterations,
+        seed=args.seed,
+        limit_length=args.limit_length,
+        margin=args.margin,
+        progress=sys.stderr.isatty(),
+    )
     write_text_atomic(out / "fig7.csv", csv_text(result["elliptic"]))
     write_text_atomic(out / "fig7_restarts.csv", csv_text(result["restarts"]))
     s = summary(result, args.runs, args.iterations, scenario)
     text = summary_markdown(scenario, args, s)
     if args.random_tasks:
-        rows = task_rows(random_tasks(scenario, args.random_tasks, args.seed), runs=args.runs, seed=args.seed,
-                         limit_length=args.limit_length, margin=args.margin, progress=sys.stderr.isatty())
-        write_text_atomic(out / "fig7_tasks.csv", _runs.csv_text(TASK_COLUMNS, [[r[c] for c in TASK_COLUMNS] for r in rows]))
+        rows = task_rows(
+            random_tasks(scenario, args.random_tasks, args.seed),
+            runs=args.runs,
+            seed=args.seed,
+            limit_length=args.limit_length,
+            margin=args.margin,
+            progress=sys.stderr.isatty(),
+        )
+        write_text_atomic(
+            out / "fig7_tasks.csv", _runs.csv_text(TASK_COLUMNS, [[r[c] for c in TASK_COLUMNS] for r in rows])
+        )
         text += tasks_markdown(rows, args.runs)
     write_text_atomic(out / "fig7_summary.md", text)
 
@@ -370,7 +456,9 @@ def run(args: argparse.Namespace) -> int:
     ]
     title = f"{scenario.name}: RRT nodes per iteration, {args.runs} runs (Fig. 7)"
     plotting.save_figure(plotting.nodes_per_iteration_figure(curves, title=title), out / "fig7.png")
-    plotting.save_figure(plotting.elliptic_trees_figure(scenario, _fig6_panels(scenario, result["trees"])), out / "fig6.png")
+    plotting.save_figure(
+        plotting.elliptic_trees_figure(scenario, _fig6_panels(scenario, result["trees"])), out / "fig6.png"
+    )
     print(text, end="")
     extra = f", {out / 'fig7_tasks.csv'}" if args.random_tasks else ""
     print(f"wrote {out / 'fig7.csv'}, {out / 'fig7_restarts.csv'}, {out / 'fig7.png'}, {out / 'fig6.png'}{extra}")

@@ -92,9 +92,11 @@ def run(args: argparse.Namespace) -> int:
     write_text_atomic(out / "fig8.csv", csv_text(CSV_HEADER, table))
     px.save_fig8(res, out / "fig8.png", {p: out / f"fig8{p}.png" for p in PANELS})
     naive, apa = res["naive"], res["apa"]
-    print(f"fig8: naive APF {naive.status}; RRT raw {res['rrt']['raw_length']:.1f} m -> simplified "
-          f"{res['rrt']['length']:.1f} m; APA-APF {apa['status']}"
-          + (f", cost {apa['metrics']['cost']:.3f}" if apa["metrics"] else ""))
+    print(
+        f"fig8: naive APF {naive.status}; RRT raw {res['rrt']['raw_length']:.1f} m -> simplified "
+        f"{res['rrt']['length']:.1f} m; APA-APF {apa['status']}"
+        + (f", cost {apa['metrics']['cost']:.3f}" if apa["metrics"] else "")
+    )
     print(f"wrote {out / 'fig8.png'}, fig8a-f.png, {out / 'fig8.csv'}")
     ok = apa["status"] == "reached"
     if not ok:

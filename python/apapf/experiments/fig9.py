@@ -83,11 +83,15 @@ def compute(spec: str, seeds: int, distances: int, max_time: float, margin: floa
     for name, scn, d, seed in progress(runs, "fig9"):
         rrt = _core.time_to_first_solution(scn._inner, "rrt", seed, max_time, 1, margin)
         apa = _core.time_to_first_solution(scn._inner, "apa-apf", seed, max_time, 1)
-        rows.append({
-            "scenario": name, "distance_m": d, "seed": seed,
-            "rrt_ms": 1e3 * rrt["solve_s"] if rrt["solved"] else None,
-            "apa_apf_ms": 1e3 * apa["solve_s"] if apa["solved"] else None,
-        })
+        rows.append(
+            {
+                "scenario": name,
+                "distance_m": d,
+                "seed": seed,
+                "rrt_ms": 1e3 * rrt["solve_s"] if rrt["solved"] else None,
+                "apa_apf_ms": 1e3 * apa["solve_s"] if apa["solved"] else None,
+            }
+        )
     return rows
 
 
@@ -104,10 +108,17 @@ def run(args: argparse.Namespace) -> int:
     missing = sum(r["rrt_ms"] is None or r["apa_apf_ms"] is None for r in rows)
     for d in sorted({r["distance_m"] for r in rows}):
         sel = [r for r in rows if r["distance_m"] == d]
-        med = lambda k: np.median([r[k] for r in sel if r[k] is not None]) if any(r[k] is not None for r in sel) else math.nan  # noqa: E731
-        print(f"  {d:6.1f} m: RRT median {med('rrt_ms'):7.2f} ms, APA-APF median {med('apa_apf_ms'):7.2f} ms")
+        print(
+            f"  {d:6.1f} m: RRT median {_median(sel, 'rrt_ms'):7.2f} ms, APA-APF median {_median(sel, 'apa_apf_ms'):7.2f} ms"
+        )
     print(f"wrote {out / 'fig9.csv'}, {out / 'fig9.png'} ({len(rows)} runs)")
     if missing:
         print(f"fig9: {missing} run(s) found no plan within --max-time", file=sys.stderr)
         return 1
     return 0
+
+
+def _median(rows: list[dict], key: str) -> float:
+    """Median of ``key`` over the rows that have it (NaN when none has)."""
+    values = [r[key] for r in rows if r[key] is not None]
+    return float(np.median(values)) if values else math.nan

@@ -139,12 +139,43 @@ PROBE_TRIES = 100_000
 REPO = Path(__file__).resolve().parents[3]
 
 COLUMNS: tuple[str, ...] = (
-    "suite", "task", "map", "task_index", "seed", "planner", "library", "space", "budget_s", "solved",
-    "collision_free", "reaches_goal", "drivable", "shapely_collision_free", "first_valid_s", "first_solution_s",
-    "wall_s", "cost", "length", "min_clearance", "mean_clearance", "smoothness", "safety", "max_curvature",
+    "suite",
+    "task",
+    "map",
+    "task_index",
+    "seed",
+    "planner",
+    "library",
+    "space",
+    "budget_s",
+    "solved",
+    "collision_free",
+    "reaches_goal",
+    "drivable",
+    "shapely_collision_free",
+    "first_valid_s",
+    "first_solution_s",
+    "wall_s",
+    "cost",
+    "length",
+    "min_clearance",
+    "mean_clearance",
+    "smoothness",
+    "safety",
+    "max_curvature",
     *(f"{m}_at_{t:g}s" for t in SNAPSHOT_TIMES for m in SNAPSHOT_METRICS),
-    "validity_checks", "s_per_check", "callback_s_per_check", "cusps", "poses", "status",
-    "start_x", "start_y", "start_theta", "goal_x", "goal_y", "goal_tolerance",
+    "validity_checks",
+    "s_per_check",
+    "callback_s_per_check",
+    "cusps",
+    "poses",
+    "status",
+    "start_x",
+    "start_y",
+    "start_theta",
+    "goal_x",
+    "goal_y",
+    "goal_tolerance",
 )
 
 
@@ -160,24 +191,42 @@ def default_data_dir() -> Path:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--suite", default="paper-city", choices=SUITES,
-                   help="task suite: paper-city (seeds 0..runs-1, default), movingai (Boston/Paris street maps, "
-                        "2 m/cell, paper car), ros (ROS maps, small robot)")
+    p.add_argument(
+        "--suite",
+        default="paper-city",
+        choices=SUITES,
+        help="task suite: paper-city (seeds 0..runs-1, default), movingai (Boston/Paris street maps, "
+        "2 m/cell, paper car), ros (ROS maps, small robot)",
+    )
     p.add_argument("--time", type=float, default=2.0, help="budget per run in seconds, every planner (default 2)")
-    p.add_argument("--runs", type=int, default=3,
-                   help="tasks in the suite, spread over its maps (default 3)")
-    p.add_argument("--planners", default="all",
-                   help="comma-separated planners: ours (" + ", ".join(OUR_PLANNERS) + ") and "
-                        "ompl-<RRTConnect|RRTstar|InformedRRTstar|BITstar>-<reeds-shepp|dubins>; 'all' (default), "
-                        "'ours' or 'ompl'")
+    p.add_argument("--runs", type=int, default=3, help="tasks in the suite, spread over its maps (default 3)")
+    p.add_argument(
+        "--planners",
+        default="all",
+        help="comma-separated planners: ours (" + ", ".join(OUR_PLANNERS) + ") and "
+        "ompl-<RRTConnect|RRTstar|InformedRRTstar|BITstar>-<reeds-shepp|dubins>; 'all' (default), "
+        "'ours' or 'ompl'",
+    )
     p.add_argument("--threads", type=int, default=1, help="APA-APF worker threads (default 1: OMPL runs on one)")
-    p.add_argument("--jobs", type=int, default=1,
-                   help="runs at once with --executor local (default 1: in this process, one after another)")
-    p.add_argument("--executor", default="local", metavar="local|tcp://HOST:PORT",
-                   help="where runs execute: local (default) or a Dask scheduler address (needs the `dask` extra)")
-    p.add_argument("--data", default=None, metavar="DIR",
-                   help="map data folder with movingai/ and rosmaps/ (default $APAPF_DATA, else ../shared/data "
-                        "next to the repository)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="runs at once with --executor local (default 1: in this process, one after another)",
+    )
+    p.add_argument(
+        "--executor",
+        default="local",
+        metavar="local|tcp://HOST:PORT",
+        help="where runs execute: local (default) or a Dask scheduler address (needs the `dask` extra)",
+    )
+    p.add_argument(
+        "--data",
+        default=None,
+        metavar="DIR",
+        help="map data folder with movingai/ and rosmaps/ (default $APAPF_DATA, else ../shared/data "
+        "next to the repository)",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
 
 
@@ -203,6 +252,7 @@ def parse_planners(text: str) -> list[str]:
 
 
 # --- Suites: the task rules (none looks at a planner's result) ---
+
 
 @dataclass(frozen=True)
 class SuiteTask:
@@ -233,8 +283,9 @@ class SuiteTask:
         if self.suite == "paper-city":
             return apapf.load_scenario(self.id)
         if self.suite == "movingai":
-            return maps.map_scenario(self.path, resolution=MOVINGAI_RESOLUTION, scen=self.scen, task=self.index,
-                                     vehicle=MOVINGAI_VEHICLE)
+            return maps.map_scenario(
+                self.path, resolution=MOVINGAI_RESOLUTION, scen=self.scen, task=self.index, vehicle=MOVINGAI_VEHICLE
+            )
         return maps.map_scenario(self.path, start=self.start, goal=self.goal, vehicle=ROS_VEHICLE)
 
 
@@ -280,8 +331,9 @@ def movingai_tasks(data: Path, runs: int) -> list[dict[str, Any]]:
             raise ValueError(f"--runs: {name} would need {count} tasks but its .scen file has {top + 1} buckets")
         sample = batch.fixed_sample(tasks, count, functools.partial(_movingai_qualifies, grid))
         if len(sample) < count:
-            raise ValueError(f"--runs: only {len(sample)} of the {count} sampled buckets of {name} hold a task "
-                             "the paper car fits")
+            raise ValueError(
+                f"--runs: only {len(sample)} of the {count} sampled buckets of {name} hold a task the paper car fits"
+            )
         items += [{"map": name, "index": t["index"], "path": path, "scen": scen} for t in sample]
     return items
 
@@ -471,9 +523,18 @@ def run_ours(scn: apapf.Scenario, planner: str, seed: int, budget: float, thread
             first_any = first_valid
     checks = int(progress.get("collision checks", 0))
     return {
-        "library": "apapf", "space": "", "poses_array": poses, "metrics": metrics, "first_valid_s": first_valid,
-        "first_solution_s": first_any, "wall_s": wall, "snapshots": snapshots, "validity_checks": checks,
-        "callback_s_per_check": None, "status": final.status if final is not None else "no plan", "series": series,
+        "library": "apapf",
+        "space": "",
+        "poses_array": poses,
+        "metrics": metrics,
+        "first_valid_s": first_valid,
+        "first_solution_s": first_any,
+        "wall_s": wall,
+        "snapshots": snapshots,
+        "validity_checks": checks,
+        "callback_s_per_check": None,
+        "status": final.status if final is not None else "no plan",
+        "series": series,
     }
 
 
@@ -488,8 +549,9 @@ def run_ompl(scn: apapf.Scenario, name: str, seed: int, budget: float) -> dict[s
     from . import ompl_adapter
 
     _, planner, space = name.split("-", 2)
-    r = ompl_adapter.solve(scn, planner, space, time=budget, seed=seed, snapshot_times=SNAPSHOT_TIMES,
-                           resolution_m=motion_check_step(scn))
+    r = ompl_adapter.solve(
+        scn, planner, space, time=budget, seed=seed, snapshot_times=SNAPSHOT_TIMES, resolution_m=motion_check_step(scn)
+    )
     metrics = _score(scn, r.poses)
     first_metrics = _score(scn, r.first_poses)
     snap = {ts: _score(scn, p) for ts, p in r.snapshots.items()}
@@ -514,12 +576,19 @@ def run_ompl(scn: apapf.Scenario, name: str, seed: int, budget: float) -> dict[s
         series.append((float(wall), float(metrics["cost"])))
     series = [pt for k, pt in enumerate(series) if all(pt[0] > q[0] for q in series[:k])]
     return {
-        "library": "ompl", "space": space, "poses_array": r.poses, "metrics": metrics, "first_valid_s": first_valid,
-        "first_solution_s": r.first_solution_s, "wall_s": wall,
+        "library": "ompl",
+        "space": space,
+        "poses_array": r.poses,
+        "metrics": metrics,
+        "first_valid_s": first_valid,
+        "first_solution_s": r.first_solution_s,
+        "wall_s": wall,
         "snapshots": {ts: (m if _is_valid(m) else None) for ts, m in snap.items()},
         "validity_checks": r.validity_checks,
         "callback_s_per_check": r.validity_s / r.validity_checks if r.validity_checks else None,
-        "status": r.status, "series": series, "settings": r.settings,
+        "status": r.status,
+        "series": series,
+        "settings": r.settings,
     }
 
 
@@ -529,21 +598,43 @@ def _row(task: SuiteTask, planner: str, budget: float, r: dict[str, Any], scn: a
     checks = r["validity_checks"]
     goal = scn.goal
     row = {
-        "suite": task.suite, "task": task.id, "map": task.map, "task_index": task.index, "seed": task.seed,
-        "planner": planner, "library": r["library"], "space": r["space"],
-        "budget_s": budget, "solved": _is_valid(r["metrics"]), "collision_free": m.get("collision_free"),
-        "reaches_goal": m.get("reaches_goal"), "drivable": m.get("drivable"),
-        "shapely_collision_free": _shapely_free(scn, poses), "first_valid_s": r["first_valid_s"],
-        "first_solution_s": r["first_solution_s"], "wall_s": r["wall_s"],
-        **{k: m.get(k) for k in ("cost", "length", "min_clearance", "mean_clearance", "smoothness", "safety", "max_curvature")},
+        "suite": task.suite,
+        "task": task.id,
+        "map": task.map,
+        "task_index": task.index,
+        "seed": task.seed,
+        "planner": planner,
+        "library": r["library"],
+        "space": r["space"],
+        "budget_s": budget,
+        "solved": _is_valid(r["metrics"]),
+        "collision_free": m.get("collision_free"),
+        "reaches_goal": m.get("reaches_goal"),
+        "drivable": m.get("drivable"),
+        "shapely_collision_free": _shapely_free(scn, poses),
+        "first_valid_s": r["first_valid_s"],
+        "first_solution_s": r["first_solution_s"],
+        "wall_s": r["wall_s"],
+        **{
+            k: m.get(k)
+            for k in ("cost", "length", "min_clearance", "mean_clearance", "smoothness", "safety", "max_curvature")
+        },
         # The plan held at each fixed time; nothing for times past the budget.
-        **{f"{k}_at_{t:g}s": (r["snapshots"].get(t) or {}).get(k) if t <= budget + 1e-9 else None
-           for t in SNAPSHOT_TIMES for k in SNAPSHOT_METRICS},
-        "validity_checks": checks, "s_per_check": r["wall_s"] / checks if checks else None,
-        "callback_s_per_check": r["callback_s_per_check"], "cusps": cusps(poses), "poses": len(poses),
+        **{
+            f"{k}_at_{t:g}s": (r["snapshots"].get(t) or {}).get(k) if t <= budget + 1e-9 else None
+            for t in SNAPSHOT_TIMES
+            for k in SNAPSHOT_METRICS
+        },
+        "validity_checks": checks,
+        "s_per_check": r["wall_s"] / checks if checks else None,
+        "callback_s_per_check": r["callback_s_per_check"],
+        "cusps": cusps(poses),
+        "poses": len(poses),
         "status": r["status"],
         **dict(zip(("start_x", "start_y", "start_theta"), (float(v) for v in scn.start))),
-        "goal_x": float(goal["x"]), "goal_y": float(goal["y"]), "goal_tolerance": float(goal["tolerance"]),
+        "goal_x": float(goal["x"]),
+        "goal_y": float(goal["y"]),
+        "goal_tolerance": float(goal["tolerance"]),
     }
     row["_series"] = r["series"]
     return row
@@ -560,8 +651,15 @@ def run_one(budget: float, threads: int, run: tuple[SuiteTask, str]) -> dict[str
     return _row(task, planner, budget, r, scn)
 
 
-def run_bench(tasks: Sequence[SuiteTask], budget: float, planners: Sequence[str], threads: int = 1,
-              log=None, executor: str = "local", jobs: int = 1) -> tuple[list[dict[str, Any]], float]:
+def run_bench(
+    tasks: Sequence[SuiteTask],
+    budget: float,
+    planners: Sequence[str],
+    threads: int = 1,
+    log=None,
+    executor: str = "local",
+    jobs: int = 1,
+) -> tuple[list[dict[str, Any]], float]:
     """Runs every planner on every task (from :func:`suite_tasks`), through
     :func:`apapf.executor.make_executor` (local with one job: in this process);
     returns the rows in task-then-planner order and the total seconds."""
@@ -572,8 +670,10 @@ def run_bench(tasks: Sequence[SuiteTask], budget: float, planners: Sequence[str]
 
     def on_done(row: dict[str, Any]) -> None:
         if log is not None:
-            log(f"{row['task']} {row['planner']}: solved={row['solved']} first_valid_s={row['first_valid_s']} "
-                f"cost={row['cost']}")
+            log(
+                f"{row['task']} {row['planner']}: solved={row['solved']} first_valid_s={row['first_valid_s']} "
+                f"cost={row['cost']}"
+            )
 
     with make_executor(executor, jobs, inline_single=True) as map_runs:
         rows = map_runs(functools.partial(run_one, budget, threads), todo, on_done)
@@ -595,16 +695,22 @@ def summary_rows(rows: list[dict[str, Any]], planners: Sequence[str]) -> list[di
             continue
         firsts = sorted(r["first_valid_s"] if r["first_valid_s"] is not None else math.inf for r in rs)
         med_first = statistics.median(firsts)
-        out.append({
-            "planner": p, "runs": len(rs), "success": sum(r["solved"] for r in rs) / len(rs),
-            "median_first_valid_s": med_first if math.isfinite(med_first) else None,
-            "median_cost": _median([r["cost"] for r in rs if r["solved"]]),
-            "median_cost_at_1s": _median([r["cost_at_1s"] for r in rs if r["cost_at_1s"] is not None]),
-            "median_checks": _median([r["validity_checks"] for r in rs]),
-            "median_s_per_check": _median([r["s_per_check"] for r in rs if r["s_per_check"] is not None]),
-            "median_callback_s_per_check": _median([r["callback_s_per_check"] for r in rs if r["callback_s_per_check"] is not None]),
-            "shapely_failures": sum(1 for r in rs if r["shapely_collision_free"] is False),
-        })
+        out.append(
+            {
+                "planner": p,
+                "runs": len(rs),
+                "success": sum(r["solved"] for r in rs) / len(rs),
+                "median_first_valid_s": med_first if math.isfinite(med_first) else None,
+                "median_cost": _median([r["cost"] for r in rs if r["solved"]]),
+                "median_cost_at_1s": _median([r["cost_at_1s"] for r in rs if r["cost_at_1s"] is not None]),
+                "median_checks": _median([r["validity_checks"] for r in rs]),
+                "median_s_per_check": _median([r["s_per_check"] for r in rs if r["s_per_check"] is not None]),
+                "median_callback_s_per_check": _median(
+                    [r["callback_s_per_check"] for r in rs if r["callback_s_per_check"] is not None]
+                ),
+                "shapely_failures": sum(1 for r in rs if r["shapely_collision_free"] is False),
+            }
+        )
     return out
 
 
@@ -622,8 +728,14 @@ def best_ompl_planner(summary: list[dict[str, Any]]) -> dict[str, Any] | None:
     ompl = [s for s in summary if s["planner"].startswith("ompl-")]
     if not ompl:
         return None
-    return min(ompl, key=lambda s: (-s["success"], s["median_first_valid_s"] if s["median_first_valid_s"] is not None
-                                    else math.inf, s["planner"]))
+    return min(
+        ompl,
+        key=lambda s: (
+            -s["success"],
+            s["median_first_valid_s"] if s["median_first_valid_s"] is not None else math.inf,
+            s["planner"],
+        ),
+    )
 
 
 def head_to_head(rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> dict[str, Any] | None:
@@ -637,8 +749,9 @@ def head_to_head(rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> d
     if ours is None or best is None:
         return None
     at_1s = {(r["task"], r["planner"]): r["cost_at_1s"] for r in rows}
-    tasks = [t for t in dict.fromkeys(r["task"] for r in rows)
-             if (t, "apa-apf") in at_1s and (t, best["planner"]) in at_1s]
+    tasks = [
+        t for t in dict.fromkeys(r["task"] for r in rows) if (t, "apa-apf") in at_1s and (t, best["planner"]) in at_1s
+    ]
     wins = only_ours = only_theirs = neither = 0
     for t in tasks:
         a, o = at_1s[(t, "apa-apf")], at_1s[(t, best["planner"])]
@@ -653,9 +766,16 @@ def head_to_head(rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> d
             neither += 1
     ours_first, best_first = ours["median_first_valid_s"], best["median_first_valid_s"]
     return {
-        "planner": best["planner"], "success": best["success"], "median_first_valid_s": best_first,
-        "ours_success": ours["success"], "ours_median_first_valid_s": ours_first,
-        "tasks": len(tasks), "wins": wins, "only_ours": only_ours, "only_theirs": only_theirs, "neither": neither,
+        "planner": best["planner"],
+        "success": best["success"],
+        "median_first_valid_s": best_first,
+        "ours_success": ours["success"],
+        "ours_median_first_valid_s": ours_first,
+        "tasks": len(tasks),
+        "wins": wins,
+        "only_ours": only_ours,
+        "only_theirs": only_theirs,
+        "neither": neither,
         "first_valid_ratio": ours_first / best_first if ours_first is not None and best_first else None,
     }
 
@@ -696,8 +816,14 @@ def _tasks_line(tasks: Sequence[SuiteTask]) -> str:
     return f"Tasks ({what}): " + "; ".join(f"{m}: {', '.join(ks)}" for m, ks in per_map.items()) + "."
 
 
-def summary_markdown(summary: list[dict[str, Any]], suite: str, budget: float, tasks: Sequence[SuiteTask],
-                     core_check_s: float | None, h2h: dict[str, Any] | None = None) -> str:
+def summary_markdown(
+    summary: list[dict[str, Any]],
+    suite: str,
+    budget: float,
+    tasks: Sequence[SuiteTask],
+    core_check_s: float | None,
+    h2h: dict[str, Any] | None = None,
+) -> str:
     lines = [
         f"# apapf bench peers: {suite}, {len(tasks)} tasks, {budget:g} s per run",
         "",
@@ -715,7 +841,10 @@ def summary_markdown(summary: list[dict[str, Any]], suite: str, budget: float, t
         )
     lines += ["", *_head_to_head_lines(h2h, budget)]
     if core_check_s is not None:
-        lines += ["", f"Core footprint check alone (`footprints_valid`, batch of random poses): {core_check_s:.2e} s per check."]
+        lines += [
+            "",
+            f"Core footprint check alone (`footprints_valid`, batch of random poses): {core_check_s:.2e} s per check.",
+        ]
     lines += ["", "First valid plan: unsolved runs count as never (median `-` when half or more are unsolved).", ""]
     return "\n".join(lines)
 
@@ -731,8 +860,18 @@ def core_check_cost(scn: apapf.Scenario, n: int = 20000, seed: int = 0) -> float
 
 # --- OMPL benchmark log (the format ompl_benchmark_statistics.py reads) ---
 
-_STATUS = ["Unknown status", "Invalid start", "Invalid goal", "Unrecognized goal type", "Timeout",
-           "Approximate solution", "Exact solution", "Crash", "Abort", "Infeasible"]
+_STATUS = [
+    "Unknown status",
+    "Invalid start",
+    "Invalid goal",
+    "Unrecognized goal type",
+    "Timeout",
+    "Approximate solution",
+    "Exact solution",
+    "Crash",
+    "Abort",
+    "Infeasible",
+]
 _LOG_PROPERTIES: tuple[tuple[str, str, str], ...] = (
     # (log property name, type, results key)
     ("time", "REAL", "wall_s"),
@@ -748,9 +887,16 @@ _LOG_PROPERTIES: tuple[tuple[str, str, str], ...] = (
     ("reaches goal", "BOOLEAN", "reaches_goal"),
     ("drivable", "BOOLEAN", "drivable"),
     ("shapely collision free", "BOOLEAN", "shapely_collision_free"),
-    *((f"{name} at {int(t * 1000)}ms", "REAL", f"{key}_at_{t:g}s") for t in SNAPSHOT_TIMES
-      for name, key in (("cost", "cost"), ("solution length", "length"), ("solution clearance", "min_clearance"),
-                        ("solution smoothness", "smoothness"))),
+    *(
+        (f"{name} at {int(t * 1000)}ms", "REAL", f"{key}_at_{t:g}s")
+        for t in SNAPSHOT_TIMES
+        for name, key in (
+            ("cost", "cost"),
+            ("solution length", "length"),
+            ("solution clearance", "min_clearance"),
+            ("solution smoothness", "smoothness"),
+        )
+    ),
     ("validity checks", "INTEGER", "validity_checks"),
     ("seconds per validity check", "REAL", "s_per_check"),
     ("task seed", "INTEGER", "seed"),
@@ -776,8 +922,9 @@ def _log_value(v: Any, kind: str, key: str) -> str:
     return str(v)
 
 
-def ompl_log_text(rows: list[dict[str, Any]], planners: Sequence[str], suite: str, budget: float, total_s: float,
-                  seed: int = 0) -> str:
+def ompl_log_text(
+    rows: list[dict[str, Any]], planners: Sequence[str], suite: str, budget: float, total_s: float, seed: int = 0
+) -> str:
     """One experiment (the suite), each planner one run per task, with a progress block
     of ``time, best cost`` (valid plans as they improved)."""
     from .ompl_adapter import ompl_version
@@ -856,8 +1003,15 @@ def run(args: argparse.Namespace) -> int:
     out = out_dir(args.out)
     import sys
 
-    rows, total = run_bench(tasks, budget, planners, args.threads,
-                            log=lambda s: print(s, file=sys.stderr, flush=True), executor=executor, jobs=args.jobs)
+    rows, total = run_bench(
+        tasks,
+        budget,
+        planners,
+        args.threads,
+        log=lambda s: print(s, file=sys.stderr, flush=True),
+        executor=executor,
+        jobs=args.jobs,
+    )
     write_text_atomic(out / "results.csv", csv_text(COLUMNS, ([r[c] for c in COLUMNS] for r in rows)))
     summary = summary_rows(rows, planners)
     core = core_check_cost(tasks[0].scenario())

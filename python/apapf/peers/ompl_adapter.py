@@ -94,7 +94,9 @@ def _modules():
         from ompl import geometric as og
         from ompl import util as ou
     except ImportError as e:
-        raise InvalidInputError(f"OMPL is not installed ({e}); install the peers extra: pip install 'apapf[peers]'") from None
+        raise InvalidInputError(
+            f"OMPL is not installed ({e}); install the peers extra: pip install 'apapf[peers]'"
+        ) from None
     return ob, og, ou
 
 
@@ -293,8 +295,17 @@ def solve(
         "goal_samples": len(goals),
         "goal_threshold_m": 0.999 * tol,
     }
-    for getter in ("getRange", "getGoalBias", "getRewireFactor", "getDelayCC", "getTreePruning", "getSamplesPerBatch",
-                   "getUseKNearest", "getPruning", "getIntermediateStates"):
+    for getter in (
+        "getRange",
+        "getGoalBias",
+        "getRewireFactor",
+        "getDelayCC",
+        "getTreePruning",
+        "getSamplesPerBatch",
+        "getUseKNearest",
+        "getPruning",
+        "getIntermediateStates",
+    ):
         if hasattr(p, getter):
             settings[getter[3:4].lower() + getter[4:]] = getattr(p, getter)()
 
@@ -347,7 +358,9 @@ def solve(
             if ts not in snapshots and (t >= ts or done):
                 path = current_path()
                 # A planner that stopped early keeps its solution for every later time.
-                snapshots[ts] = _path_poses(path, interpolation_m, speed) if path is not None and (first[0] or 0) <= ts else None
+                snapshots[ts] = (
+                    _path_poses(path, interpolation_m, speed) if path is not None and (first[0] or 0) <= ts else None
+                )
         if done:
             break
     for ts in snapshot_times:

@@ -46,9 +46,14 @@ def load_log(path: str | os.PathLike[str]) -> dict[str, Any]:
             first = "time_to_first_valid_plan" if "time_to_first_valid_plan" in cols else "time"
             # The plan held at each fixed time ("cost at 100ms", ...) and the final plan,
             # all scored by the same evaluator: the same points for every planner.
-            fixed = sorted((int(c[len("cost_at_"):-2]) / 1000.0, c) for c in cols
-                           if c.startswith("cost_at_") and c.endswith("ms"))
-            select = ", ".join(["p.name", "r.solved", f"r.{first}", "r.time", "r.best_cost", *(f"r.{c}" for _, c in fixed)])
+            fixed = sorted(
+                (int(c[len("cost_at_") : -2]) / 1000.0, c)
+                for c in cols
+                if c.startswith("cost_at_") and c.endswith("ms")
+            )
+            select = ", ".join(
+                ["p.name", "r.solved", f"r.{first}", "r.time", "r.best_cost", *(f"r.{c}" for _, c in fixed)]
+            )
             planners: dict[str, Any] = {}
             for pname, solved, t_first, wall, final, *at in con.execute(
                 f"SELECT {select} FROM runs r JOIN plannerConfigs p ON p.id = r.plannerid ORDER BY p.id, r.id"

@@ -296,17 +296,25 @@ mod tests {
     /// Small-integer coordinates make exact ties (a point on a vertex, a path that
     /// doubles back over itself) common, so the tie rule is exercised too.
     fn lattice_path() -> impl Strategy<Value = Vec<Vec2>> {
-        prop::collection::vec((-20i32..20, -20i32..20), 2..14).prop_map(|v| v.into_iter().map(|(x, y)| vec2(x as f64, y as f64)).collect())
+        prop::collection::vec((-20i32..20, -20i32..20), 2..14)
+            .prop_map(|v| v.into_iter().map(|(x, y)| vec2(x as f64, y as f64)).collect())
     }
 
     fn real_path() -> impl Strategy<Value = Vec<Vec2>> {
-        prop::collection::vec((-300.0..300.0f64, -300.0..300.0f64), 2..14).prop_map(|v| v.into_iter().map(|(x, y)| vec2(x, y)).collect())
+        prop::collection::vec((-300.0..300.0f64, -300.0..300.0f64), 2..14)
+            .prop_map(|v| v.into_iter().map(|(x, y)| vec2(x, y)).collect())
     }
 
     fn agrees_with_linear_scan(path: &[Vec2], max_segment: f64, points: &[Vec2]) -> Result<(), TestCaseError> {
         let Some(f) = DirectiveForce::subdivided(path, max_segment) else { return Ok(()) };
         for &p in points.iter().chain(path).chain(&f.starts) {
-            prop_assert_eq!(f.nearest_segment(p), f.nearest_segment_linear(p), "point {:?}, {} segments", p, f.segment_count());
+            prop_assert_eq!(
+                f.nearest_segment(p),
+                f.nearest_segment_linear(p),
+                "point {:?}, {} segments",
+                p,
+                f.segment_count()
+            );
         }
         Ok(())
     }

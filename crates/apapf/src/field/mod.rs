@@ -133,7 +133,11 @@ impl<'a> ForceField<'a> {
     pub fn attractive_at(&self, s: Vec2) -> Vec2 {
         let d = self.goal - s;
         let len = d.length();
-        let a = if len > self.config.attractive_saturation && len > 0.0 { d * (self.config.attractive_saturation / len) } else { d };
+        let a = if len > self.config.attractive_saturation && len > 0.0 {
+            d * (self.config.attractive_saturation / len)
+        } else {
+            d
+        };
         // Dividing by a length scale of 1 is exact, so the paper car's forces are unchanged.
         a / self.config.length_scale
     }
@@ -156,7 +160,8 @@ impl<'a> ForceField<'a> {
             clearance = clearance.min(self.world.bounds().inner_distance(c));
         }
         let ahead = s + pose.heading() * self.config.directive_lookahead;
-        let directive = self.directive.map(|d| d.converging_at(ahead, self.config.directive_lateral_length)).unwrap_or(Vec2::ZERO);
+        let directive =
+            self.directive.map(|d| d.converging_at(ahead, self.config.directive_lateral_length)).unwrap_or(Vec2::ZERO);
         ForceComponents { attractive: self.attractive_at(s), directive, repulsive: rep, clearance }
     }
 
@@ -184,7 +189,13 @@ pub struct FieldSamples {
 /// Samples the field of `scenario` with `weights` (and the directive force of
 /// `prior`, if given) on an `nx` x `ny` grid over the bounds, with the vehicle
 /// heading along +x at every sample.
-pub fn sample_field(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2]>, nx: usize, ny: usize) -> FieldSamples {
+pub fn sample_field(
+    scenario: &Scenario,
+    weights: &Weights,
+    prior: Option<&[Vec2]>,
+    nx: usize,
+    ny: usize,
+) -> FieldSamples {
     let b = scenario.world.bounds();
     let nx = nx.max(2);
     let ny = ny.max(2);
@@ -242,7 +253,14 @@ mod tests {
     fn attraction_saturates() {
         let w = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![]).unwrap();
         let weights = Weights::uniform(1.0, 0.0, 0.0, 0);
-        let f = ForceField::new(&w, Footprint::new(1.0, 1.0, 0.0), Vec2::new(90.0, 50.0), &weights, None, FieldConfig::default());
+        let f = ForceField::new(
+            &w,
+            Footprint::new(1.0, 1.0, 0.0),
+            Vec2::new(90.0, 50.0),
+            &weights,
+            None,
+            FieldConfig::default(),
+        );
         assert!((f.attractive_at(Vec2::new(10.0, 50.0)).length() - 10.0).abs() < 1e-12);
         assert!((f.attractive_at(Vec2::new(85.0, 50.0)) - Vec2::new(5.0, 0.0)).length() < 1e-12);
     }
@@ -252,12 +270,21 @@ mod tests {
         use crate::vehicle::Vehicle;
         let car = Vehicle::paper_car();
         let k = 0.1;
-        let robot = Vehicle { length: car.length * k, width: car.width * k, wheelbase: car.wheelbase * k, rear_overhang: car.rear_overhang * k, ..car.clone() };
+        let robot = Vehicle {
+            length: car.length * k,
+            width: car.width * k,
+            wheelbase: car.wheelbase * k,
+            rear_overhang: car.rear_overhang * k,
+            ..car.clone()
+        };
         let world = |k: f64| {
             World::new(
                 Bounds::new(0.0, 0.0, 100.0 * k, 60.0 * k),
                 vec![
-                    Obstacle::new(0, Shape::Rectangle { center: [50.0 * k, 38.0 * k], size: [12.0 * k, 8.0 * k], angle: 0.3 }),
+                    Obstacle::new(
+                        0,
+                        Shape::Rectangle { center: [50.0 * k, 38.0 * k], size: [12.0 * k, 8.0 * k], angle: 0.3 },
+                    ),
                     Obstacle::new(1, Shape::Circle { center: [70.0 * k, 22.0 * k], radius: 4.0 * k }),
                 ],
             )
@@ -273,10 +300,15 @@ mod tests {
         let weights = Weights::uniform(1.0, 2.0, 30.0, 2);
         let fb = ForceField::new(&big, car.footprint(), Vec2::new(95.0, 30.0), &weights, Some(&db), cb);
         let fs = ForceField::new(&small, robot.footprint(), Vec2::new(95.0, 30.0) * k, &weights, Some(&ds), cs);
-        for (x, y, th) in [(10.0, 30.0, 0.0), (40.0, 27.0, 0.2), (55.0, 30.0, -0.1), (66.0, 24.0, 0.5), (85.0, 31.0, 0.0)] {
+        for (x, y, th) in
+            [(10.0, 30.0, 0.0), (40.0, 27.0, 0.2), (55.0, 30.0, -0.1), (66.0, 24.0, 0.5), (85.0, 31.0, 0.0)]
+        {
             let (a, _) = fb.force(&Pose::new(x, y, th));
             let (b, _) = fs.force(&Pose::new(x * k, y * k, th));
-            assert!(a.length() > 0.0 && (a.normalize() - b.normalize()).length() < 1e-9, "at ({x}, {y}): {a:?} vs {b:?}");
+            assert!(
+                a.length() > 0.0 && (a.normalize() - b.normalize()).length() < 1e-9,
+                "at ({x}, {y}): {a:?} vs {b:?}"
+            );
             assert!((a.length() - b.length()).abs() < 1e-9 * a.length(), "same magnitude in field units");
         }
     }

@@ -46,7 +46,10 @@ impl Weights {
     pub fn validate(&self) -> crate::Result<()> {
         let check = |name: &str, v: f64| -> crate::Result<()> {
             if !v.is_finite() || v < 0.0 {
-                return Err(crate::Error::argument(name, format!("must be a finite non-negative number, got {}", crate::error::Num(v))));
+                return Err(crate::Error::argument(
+                    name,
+                    format!("must be a finite non-negative number, got {}", crate::error::Num(v)),
+                ));
             }
             Ok(())
         };

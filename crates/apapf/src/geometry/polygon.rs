@@ -138,9 +138,9 @@ fn triangulate(points: &[Vec2]) -> Vec<[u32; 3]> {
         if !clipped {
             // Only collinear runs remain: drop the middle vertex of one.
             let m = idx.len();
-            if let Some(k) = (0..m).find(|&k| {
-                orient(points[idx[(k + m - 1) % m]], points[idx[k]], points[idx[(k + 1) % m]]).abs() < 1e-12
-            }) {
+            if let Some(k) = (0..m)
+                .find(|&k| orient(points[idx[(k + m - 1) % m]], points[idx[k]], points[idx[(k + 1) % m]]).abs() < 1e-12)
+            {
                 idx.remove(k);
             } else {
                 break;

@@ -62,7 +62,10 @@ mod tests {
             let a = k as f64 * 0.7;
             let w = wrap_angle(a);
             assert!(w > -PI && w <= PI, "{a} -> {w}");
-            assert!(((a - w) / std::f64::consts::TAU).fract().abs() < 1e-9 || ((a - w) / std::f64::consts::TAU).fract().abs() > 1.0 - 1e-9);
+            assert!(
+                ((a - w) / std::f64::consts::TAU).fract().abs() < 1e-9
+                    || ((a - w) / std::f64::consts::TAU).fract().abs() > 1.0 - 1e-9
+            );
         }
         assert!((angle_diff(PI - 0.1, -PI + 0.1) + 0.2).abs() < 1e-12);
     }

@@ -91,11 +91,15 @@ impl Shape {
     /// The same shape moved by `d`.
     pub fn translated(&self, d: Vec2) -> Shape {
         match self {
-            Shape::Circle { center, radius } => Shape::Circle { center: [center[0] + d.x, center[1] + d.y], radius: *radius },
+            Shape::Circle { center, radius } => {
+                Shape::Circle { center: [center[0] + d.x, center[1] + d.y], radius: *radius }
+            }
             Shape::Rectangle { center, size, angle } => {
                 Shape::Rectangle { center: [center[0] + d.x, center[1] + d.y], size: *size, angle: *angle }
             }
-            Shape::Polygon { points } => Shape::Polygon { points: points.iter().map(|p| [p[0] + d.x, p[1] + d.y]).collect() },
+            Shape::Polygon { points } => {
+                Shape::Polygon { points: points.iter().map(|p| [p[0] + d.x, p[1] + d.y]).collect() }
+            }
             Shape::Compound { parts } => Shape::Compound { parts: parts.iter().map(|p| p.translated(d)).collect() },
         }
     }
@@ -120,19 +124,21 @@ impl Shape {
     /// compound of convex pieces. The shape must have been validated.
     pub fn to_parry(&self) -> Result<(PPose, SharedShape)> {
         match self {
-            Shape::Circle { center, radius } => Ok((PPose::new(vec2(center[0], center[1]), 0.0), SharedShape::ball(*radius))),
-            Shape::Rectangle { center, size, angle } => Ok((
-                PPose::new(vec2(center[0], center[1]), *angle),
-                SharedShape::cuboid(size[0] * 0.5, size[1] * 0.5),
-            )),
+            Shape::Circle { center, radius } => {
+                Ok((PPose::new(vec2(center[0], center[1]), 0.0), SharedShape::ball(*radius)))
+            }
+            Shape::Rectangle { center, size, angle } => {
+                Ok((PPose::new(vec2(center[0], center[1]), *angle), SharedShape::cuboid(size[0] * 0.5, size[1] * 0.5)))
+            }
             Shape::Polygon { points } => {
                 let pts: Vec<Vec2> = points.iter().map(|p| vec2(p[0], p[1])).collect();
                 let ccw = validate_polygon(&pts)?;
                 let parts = convex_parts(&ccw);
                 let mut pieces = Vec::with_capacity(parts.len());
                 for part in parts {
-                    let s = SharedShape::convex_polyline(part)
-                        .ok_or_else(|| Error::argument("points", "polygon could not be decomposed into convex parts"))?;
+                    let s = SharedShape::convex_polyline(part).ok_or_else(|| {
+                        Error::argument("points", "polygon could not be decomposed into convex parts")
+                    })?;
                     pieces.push((PPose::IDENTITY, s));
                 }
                 if pieces.len() == 1 {

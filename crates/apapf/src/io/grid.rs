@@ -128,10 +128,16 @@ impl OccupancyGrid {
     /// positive finite number or the origin is not finite.
     pub fn new(width: usize, height: usize, resolution: f64, origin: Pose, cells: Vec<Cell>) -> Result<Self> {
         if width == 0 || height == 0 {
-            return Err(Error::argument("width x height", format!("grid must be at least 1 x 1, got {width} x {height}")));
+            return Err(Error::argument(
+                "width x height",
+                format!("grid must be at least 1 x 1, got {width} x {height}"),
+            ));
         }
         if width.checked_mul(height) != Some(cells.len()) {
-            return Err(Error::argument("cells", format!("a {width} x {height} grid needs {} cells, got {}", width * height, cells.len())));
+            return Err(Error::argument(
+                "cells",
+                format!("a {width} x {height} grid needs {} cells, got {}", width * height, cells.len()),
+            ));
         }
         require_positive("resolution", resolution)?;
         require_finite("origin.x", origin.x)?;
@@ -210,7 +216,12 @@ impl OccupancyGrid {
     pub fn corners(&self) -> [Vec2; 4] {
         let w = self.width as f64 * self.resolution;
         let h = self.height as f64 * self.resolution;
-        [self.to_world(vec2(0.0, 0.0)), self.to_world(vec2(w, 0.0)), self.to_world(vec2(w, h)), self.to_world(vec2(0.0, h))]
+        [
+            self.to_world(vec2(0.0, 0.0)),
+            self.to_world(vec2(w, 0.0)),
+            self.to_world(vec2(w, h)),
+            self.to_world(vec2(0.0, h)),
+        ]
     }
 
     /// World bounds: the axis-aligned box around the grid (equal to it when yaw is a

@@ -20,16 +20,17 @@ pub use grid::{
     GridConversion, GridLimits, OccupancyGrid, UnknownCells, DEFAULT_MAX_GRID_CELLS,
 };
 pub use movingai::{
-    choose_start_heading, load_movingai_map, load_movingai_map_with_limits, load_movingai_scen, movingai_goal_tolerance,
-    movingai_scenario, movingai_task_scenario, parse_movingai_map, parse_movingai_scen, scen_cell_center, ScenTask,
-    DEFAULT_MOVINGAI_RESOLUTION, START_HEADINGS,
+    choose_start_heading, load_movingai_map, load_movingai_map_with_limits, load_movingai_scen,
+    movingai_goal_tolerance, movingai_scenario, movingai_task_scenario, parse_movingai_map, parse_movingai_scen,
+    scen_cell_center, ScenTask, DEFAULT_MOVINGAI_RESOLUTION, START_HEADINGS,
 };
 pub use pgm::{parse_pgm, GrayImage};
 pub use rosmap::{
     classify_pixel, load_ros_map, load_ros_map_with_limits, parse_ros_map_yaml, ros_map_grid, MapMode, RosMapMetadata,
 };
 pub use scenario_file::{
-    load_scenario_file, load_scenario_file_with_events, parse_scenario_file_str, parse_scenario_str, parse_world_update_str, save_scenario_file,
-    save_scenario_file_with_events, scenario_file_to_json, scenario_file_to_toml, scenario_to_json, scenario_to_toml, Event,
-    EventAction, MoveTarget, ScenarioFile, ScenarioFormat,
+    load_scenario_file, load_scenario_file_with_events, parse_scenario_file_str, parse_scenario_str,
+    parse_world_update_str, save_scenario_file, save_scenario_file_with_events, scenario_file_to_json,
+    scenario_file_to_toml, scenario_to_json, scenario_to_toml, Event, EventAction, MoveTarget, ScenarioFile,
+    ScenarioFormat,
 };

@@ -50,11 +50,7 @@ pub fn load_movingai_map_with_limits(path: &Path, resolution: f64, limits: &Grid
 fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
     // Line breaks at the end of the file do not start more (empty) rows.
     let end = bytes.iter().rposition(|&b| b != b'\n' && b != b'\r').map_or(0, |i| i + 1);
-    bytes[..end]
-        .split(|&b| b == b'\n')
-        .map(|l| l.strip_suffix(b"\r").unwrap_or(l))
-        .enumerate()
-        .map(|(i, l)| (i + 1, l))
+    bytes[..end].split(|&b| b == b'\n').map(|l| l.strip_suffix(b"\r").unwrap_or(l)).enumerate().map(|(i, l)| (i + 1, l))
 }
 
 fn header_value(line: &[u8], line_no: usize, key: &str) -> Result<u64> {
@@ -78,7 +74,10 @@ pub fn parse_movingai_map(bytes: &[u8], resolution: f64, limits: &GridLimits) ->
     let mut saw_type = false;
     loop {
         let Some((n, line)) = it.next() else {
-            return Err(Error::argument("header", "file ends before the `map` line (expected type, height, width, map)"));
+            return Err(Error::argument(
+                "header",
+                "file ends before the `map` line (expected type, height, width, map)",
+            ));
         };
         let text = String::from_utf8_lossy(line);
         let key = text.split_whitespace().next().unwrap_or("");
@@ -87,7 +86,10 @@ pub fn parse_movingai_map(bytes: &[u8], resolution: f64, limits: &GridLimits) ->
             "type" => {
                 let kind = text.split_whitespace().nth(1).unwrap_or("");
                 if kind != "octile" {
-                    return Err(Error::argument("type", format!("line {n}: only `type octile` maps are supported, got `{kind}`")));
+                    return Err(Error::argument(
+                        "type",
+                        format!("line {n}: only `type octile` maps are supported, got `{kind}`"),
+                    ));
                 }
                 saw_type = true;
             }
@@ -97,7 +99,10 @@ pub fn parse_movingai_map(bytes: &[u8], resolution: f64, limits: &GridLimits) ->
             _ => {
                 return Err(Error::argument(
                     "header",
-                    format!("line {n}: unexpected `{}` (not a MovingAI map header: expected type, height, width, map)", text.trim()),
+                    format!(
+                        "line {n}: unexpected `{}` (not a MovingAI map header: expected type, height, width, map)",
+                        text.trim()
+                    ),
                 ))
             }
         }
@@ -132,7 +137,11 @@ pub fn parse_movingai_map(bytes: &[u8], resolution: f64, limits: &GridLimits) ->
                 other => {
                     return Err(Error::argument(
                         format!("line {n}"),
-                        format!("column {}: unknown cell character {:?} (expected one of . G S @ O T W)", c + 1, other as char),
+                        format!(
+                            "column {}: unknown cell character {:?} (expected one of . G S @ O T W)",
+                            c + 1,
+                            other as char
+                        ),
                     ))
                 }
             };
@@ -189,12 +198,16 @@ pub fn parse_movingai_scen(text: &str) -> Result<Vec<ScenTask>> {
                     continue;
                 }
                 (Some("version"), v) => {
-                    return Err(Error::argument("version", format!("line {n}: unsupported version {}", v.unwrap_or("(none)"))))
+                    return Err(Error::argument(
+                        "version",
+                        format!("line {n}: unsupported version {}", v.unwrap_or("(none)")),
+                    ))
                 }
                 _ => return Err(Error::argument("version", format!("line {n}: missing `version 1` header"))),
             }
         }
-        let cols: Vec<&str> = if line.contains('\t') { line.split('\t').collect() } else { line.split_whitespace().collect() };
+        let cols: Vec<&str> =
+            if line.contains('\t') { line.split('\t').collect() } else { line.split_whitespace().collect() };
         if cols.len() != 9 {
             return Err(Error::argument(
                 format!("line {n}"),
@@ -216,17 +229,14 @@ pub fn parse_movingai_scen(text: &str) -> Result<Vec<ScenTask>> {
             map_height: int(3, "height")?,
             start: [int(4, "startx")?, int(5, "starty")?],
             goal: [int(6, "goalx")?, int(7, "goaly")?],
-            optimal_length: cols[8]
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && *v >= 0.0)
-                .ok_or_else(|| {
+            optimal_length: cols[8].trim().parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(
+                || {
                     Error::argument(
                         format!("line {n}"),
                         format!("optimal_length must be a non-negative number, got `{}`", cols[8].trim()),
                     )
-                })?,
+                },
+            )?,
         };
         for (name, p) in [("start", task.start), ("goal", task.goal)] {
             if p[0] >= task.map_width || p[1] >= task.map_height {
@@ -311,10 +321,8 @@ pub fn choose_start_heading(world: &World, vehicle: &Vehicle, start: Vec2, goal:
     }
     let toward: Vec<_> = candidates.iter().copied().filter(|c| c.2 <= std::f64::consts::FRAC_PI_2 + 1e-9).collect();
     let pool = if toward.is_empty() { candidates } else { toward };
-    let best = pool
-        .into_iter()
-        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.2.total_cmp(&a.2)))
-        .expect("pool is not empty");
+    let best =
+        pool.into_iter().max_by(|a, b| a.1.total_cmp(&b.1).then(b.2.total_cmp(&a.2))).expect("pool is not empty");
     Ok(best.0)
 }
 
@@ -399,7 +407,8 @@ mod tests {
         let lim = GridLimits::default();
         let e = parse_movingai_map(b"type octile\nheight 3\nwidth x\nmap\n", 1.0, &lim).unwrap_err().to_string();
         assert!(e.contains("width") && e.contains("whole number"), "{e}");
-        let e = parse_movingai_map(b"type octile\nheight 2\nwidth 3\nmap\n...\n..\n", 1.0, &lim).unwrap_err().to_string();
+        let e =
+            parse_movingai_map(b"type octile\nheight 2\nwidth 3\nmap\n...\n..\n", 1.0, &lim).unwrap_err().to_string();
         assert!(e.contains("line 6") && e.contains("expected width 3"), "{e}");
         let e = parse_movingai_map(b"type octile\nheight 3\nwidth 3\nmap\n...\n", 1.0, &lim).unwrap_err().to_string();
         assert!(e.contains("after 1 of the 3 rows"), "{e}");
@@ -407,7 +416,8 @@ mod tests {
         assert!(e.contains("unknown cell character 'x'"), "{e}");
         let e = parse_movingai_map(b"P5\n3 3\n255\n", 1.0, &lim).unwrap_err().to_string();
         assert!(e.contains("not a MovingAI map header"), "{e}");
-        let e = parse_movingai_map(b"type octile\nheight 100000\nwidth 100000\nmap\n", 1.0, &lim).unwrap_err().to_string();
+        let e =
+            parse_movingai_map(b"type octile\nheight 100000\nwidth 100000\nmap\n", 1.0, &lim).unwrap_err().to_string();
         assert!(e.contains("limit"), "{e}");
         assert!(parse_movingai_map(MAP, -1.0, &lim).unwrap_err().to_string().contains("resolution"));
     }
@@ -436,7 +446,15 @@ mod tests {
         let g = parse_movingai_map(text.as_bytes(), 1.0, &GridLimits::default()).unwrap();
         let w = grid_world(&g, &GridConversion::default()).unwrap();
         let v = Vehicle::small_robot();
-        let task = ScenTask { bucket: 0, map: "c.map".into(), map_width: 40, map_height: 9, start: [5, 4], goal: [35, 4], optimal_length: 30.0 };
+        let task = ScenTask {
+            bucket: 0,
+            map: "c.map".into(),
+            map_width: 40,
+            map_height: 9,
+            start: [5, 4],
+            goal: [35, 4],
+            optimal_length: 30.0,
+        };
         let s = movingai_task_scenario("c", &g, &w, &task, &v).unwrap();
         assert_eq!(s.task.start.theta, 0.0, "along the corridor, toward the goal");
         let back = ScenTask { start: [35, 4], goal: [5, 4], ..task.clone() };
@@ -453,7 +471,15 @@ mod tests {
         }
         let g2 = parse_movingai_map(narrow.as_bytes(), 1.0, &GridLimits::default()).unwrap();
         let w2 = grid_world(&g2, &GridConversion::default()).unwrap();
-        let t2 = ScenTask { bucket: 0, map: "n.map".into(), map_width: 20, map_height: 5, start: [5, 2], goal: [15, 2], optimal_length: 10.0 };
+        let t2 = ScenTask {
+            bucket: 0,
+            map: "n.map".into(),
+            map_width: 20,
+            map_height: 5,
+            start: [5, 2],
+            goal: [15, 2],
+            optimal_length: 10.0,
+        };
         let e = movingai_task_scenario("n", &g2, &w2, &t2, &car).unwrap_err().to_string();
         assert!(e.contains("does not fit"), "{e}");
     }

@@ -43,7 +43,8 @@ impl Header<'_> {
             break;
         }
         let start = self.pos;
-        while self.pos < self.bytes.len() && !self.bytes[self.pos].is_ascii_whitespace() && self.bytes[self.pos] != b'#' {
+        while self.pos < self.bytes.len() && !self.bytes[self.pos].is_ascii_whitespace() && self.bytes[self.pos] != b'#'
+        {
             self.pos += 1;
         }
         if start == self.pos {
@@ -80,8 +81,15 @@ pub fn parse_pgm(bytes: &[u8], limits: &GridLimits) -> Result<GrayImage> {
     let plain = match magic.as_str() {
         "P5" => false,
         "P2" => true,
-        "P1" | "P4" => return Err(Error::argument("header", format!("{magic} is a bitmap (PBM), not a grayscale PGM (P2/P5)"))),
-        "P3" | "P6" => return Err(Error::argument("header", format!("{magic} is a colour image (PPM), not a grayscale PGM (P2/P5)"))),
+        "P1" | "P4" => {
+            return Err(Error::argument("header", format!("{magic} is a bitmap (PBM), not a grayscale PGM (P2/P5)")))
+        }
+        "P3" | "P6" => {
+            return Err(Error::argument(
+                "header",
+                format!("{magic} is a colour image (PPM), not a grayscale PGM (P2/P5)"),
+            ))
+        }
         _ => return Err(Error::argument("header", "not a PGM image (expected the magic number P5 or P2)")),
     };
     let width = h.number("width", u32::MAX as u64)?;
@@ -114,7 +122,9 @@ pub fn parse_pgm(bytes: &[u8], limits: &GridLimits) -> Result<GrayImage> {
         if have < need {
             return Err(Error::argument(
                 "pixels",
-                format!("truncated: the {width} x {height} header needs {need} bytes of pixel data, the file has {have}"),
+                format!(
+                    "truncated: the {width} x {height} header needs {need} bytes of pixel data, the file has {have}"
+                ),
             ));
         }
         let raster = &bytes[start..start + need];

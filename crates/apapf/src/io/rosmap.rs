@@ -124,12 +124,22 @@ fn resolve_image(image: &str, dir: &Path) -> Result<PathBuf> {
 /// `0 <= free_thresh < occupied_thresh <= 1`, unknown mode, image outside the folder.
 pub fn parse_ros_map_yaml(text: &str, yaml_dir: &Path) -> Result<RosMapMetadata> {
     let docs = YamlLoader::load_from_str(text).map_err(|e| {
-        Error::argument("", format!("YAML syntax error at line {}, column {}: {}", e.marker().line(), e.marker().col() + 1, e.info()))
+        Error::argument(
+            "",
+            format!("YAML syntax error at line {}, column {}: {}", e.marker().line(), e.marker().col() + 1, e.info()),
+        )
     })?;
     let doc = match docs.as_slice() {
         [d] if d.is_hash() => d,
-        [] => return Err(Error::argument("", "empty file: expected map_server fields (image, resolution, origin, ...)")),
-        _ => return Err(Error::argument("", "expected one YAML mapping of map_server fields (image, resolution, origin, ...)")),
+        [] => {
+            return Err(Error::argument("", "empty file: expected map_server fields (image, resolution, origin, ...)"))
+        }
+        _ => {
+            return Err(Error::argument(
+                "",
+                "expected one YAML mapping of map_server fields (image, resolution, origin, ...)",
+            ))
+        }
     };
     let image = match required(doc, "image")? {
         Yaml::String(s) => s.clone(),
@@ -142,16 +152,24 @@ pub fn parse_ros_map_yaml(text: &str, yaml_dir: &Path) -> Result<RosMapMetadata>
         Yaml::Array(a) if a.len() == 3 => {
             [number(&a[0], "origin[0]")?, number(&a[1], "origin[1]")?, number(&a[2], "origin[2]")?]
         }
-        Yaml::Array(a) => return Err(Error::argument("origin", format!("must be 3 numbers [x, y, yaw], got {} values", a.len()))),
+        Yaml::Array(a) => {
+            return Err(Error::argument("origin", format!("must be 3 numbers [x, y, yaw], got {} values", a.len())))
+        }
         other => return Err(Error::argument("origin", format!("must be [x, y, yaw], got {}", describe(other)))),
     };
     let occupied_thresh = number(required(doc, "occupied_thresh")?, "occupied_thresh")?;
     let free_thresh = number(required(doc, "free_thresh")?, "free_thresh")?;
     if !(0.0..=1.0).contains(&occupied_thresh) {
-        return Err(Error::argument("occupied_thresh", format!("must be in [0, 1], got {}", crate::error::Num(occupied_thresh))));
+        return Err(Error::argument(
+            "occupied_thresh",
+            format!("must be in [0, 1], got {}", crate::error::Num(occupied_thresh)),
+        ));
     }
     if !(0.0..=1.0).contains(&free_thresh) {
-        return Err(Error::argument("free_thresh", format!("must be in [0, 1], got {}", crate::error::Num(free_thresh))));
+        return Err(Error::argument(
+            "free_thresh",
+            format!("must be in [0, 1], got {}", crate::error::Num(free_thresh)),
+        ));
     }
     if free_thresh >= occupied_thresh {
         return Err(Error::argument(
@@ -163,7 +181,9 @@ pub fn parse_ros_map_yaml(text: &str, yaml_dir: &Path) -> Result<RosMapMetadata>
         None => false,
         Some(Yaml::Integer(0)) | Some(Yaml::Boolean(false)) => false,
         Some(Yaml::Integer(1)) | Some(Yaml::Boolean(true)) => true,
-        Some(other) => return Err(Error::argument("negate", format!("must be 0, 1, false or true, got {}", describe(other)))),
+        Some(other) => {
+            return Err(Error::argument("negate", format!("must be 0, 1, false or true, got {}", describe(other))))
+        }
     };
     let mode = match key(doc, "mode") {
         None => MapMode::Trinary,

@@ -37,7 +37,11 @@ impl ScenarioFormat {
         match ext.as_deref() {
             Some("toml") => Ok(ScenarioFormat::Toml),
             Some("json") => Ok(ScenarioFormat::Json),
-            _ => Err(Error::invalid(path.display().to_string(), "", "unknown scenario file type: the extension must be .toml or .json")),
+            _ => Err(Error::invalid(
+                path.display().to_string(),
+                "",
+                "unknown scenario file type: the extension must be .toml or .json",
+            )),
         }
     }
 }
@@ -226,7 +230,12 @@ struct EventDoc {
 
 impl EventDoc {
     fn has_shape_fields(&self) -> bool {
-        self.center.is_some() || self.radius.is_some() || self.size.is_some() || self.angle.is_some() || self.points.is_some() || self.parts.is_some()
+        self.center.is_some()
+            || self.radius.is_some()
+            || self.size.is_some()
+            || self.angle.is_some()
+            || self.points.is_some()
+            || self.parts.is_some()
     }
 
     fn shape_doc(&self) -> ShapeDoc {
@@ -283,15 +292,28 @@ impl ShapeDoc {
     /// The shape described by these fields, validated. Errors name fields relative
     /// to this table. `nested` is true for compound parts (no compound inside).
     fn to_shape(&self, nested: bool) -> Result<Shape> {
-        let kind = self.kind.ok_or_else(|| Error::argument("type", "missing required field (one of: circle, rectangle, polygon, compound)"))?;
+        let kind = self.kind.ok_or_else(|| {
+            Error::argument("type", "missing required field (one of: circle, rectangle, polygon, compound)")
+        })?;
         for f in self.present_fields() {
             if !kind.fields().contains(&f) {
-                return Err(Error::argument(f, format!("does not apply to a {} (a {} has: {})", kind.name(), kind.name(), kind.fields().join(", "))));
+                return Err(Error::argument(
+                    f,
+                    format!(
+                        "does not apply to a {} (a {} has: {})",
+                        kind.name(),
+                        kind.name(),
+                        kind.fields().join(", ")
+                    ),
+                ));
             }
         }
         let missing = |f: &str| Error::argument(f, format!("missing required field for a {}", kind.name()));
         let shape = match kind {
-            ShapeKind::Circle => Shape::Circle { center: self.center.ok_or_else(|| missing("center"))?, radius: self.radius.ok_or_else(|| missing("radius"))? },
+            ShapeKind::Circle => Shape::Circle {
+                center: self.center.ok_or_else(|| missing("center"))?,
+                radius: self.radius.ok_or_else(|| missing("radius"))?,
+            },
             ShapeKind::Rectangle => Shape::Rectangle {
                 center: self.center.ok_or_else(|| missing("center"))?,
                 size: self.size.ok_or_else(|| missing("size"))?,
@@ -358,8 +380,11 @@ fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
             other => other,
         })?,
         None => {
-            let need =
-                |value: Option<f64>, f: &str| value.ok_or_else(|| Error::argument(f, "missing required field (give a preset or every vehicle parameter)"));
+            let need = |value: Option<f64>, f: &str| {
+                value.ok_or_else(|| {
+                    Error::argument(f, "missing required field (give a preset or every vehicle parameter)")
+                })
+            };
             Vehicle {
                 name: "custom".into(),
                 length: need(doc.length, "length")?,
@@ -374,7 +399,9 @@ fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
         }
     };
     let overridden =
-        [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt].iter().any(Option::is_some);
+        [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt]
+            .iter()
+            .any(Option::is_some);
     if let Some(x) = doc.length {
         v.length = x;
     }
@@ -414,7 +441,10 @@ fn obstacles_from_docs(docs: &[ShapeDoc]) -> Result<Vec<Obstacle>> {
     if with_ids != 0 && with_ids != docs.len() {
         let first = docs[0].id.is_some();
         let i = docs.iter().position(|d| d.id.is_some() != first).unwrap_or(0);
-        return Err(Error::argument(format!("obstacles[{i}].id"), "either every obstacle has an id or none does (then they are numbered 1, 2, ...)"));
+        return Err(Error::argument(
+            format!("obstacles[{i}].id"),
+            "either every obstacle has an id or none does (then they are numbered 1, 2, ...)",
+        ));
     }
     let mut out = Vec::with_capacity(docs.len());
     for (i, d) in docs.iter().enumerate() {
@@ -422,7 +452,10 @@ fn obstacles_from_docs(docs: &[ShapeDoc]) -> Result<Vec<Obstacle>> {
         let shape = d.to_shape(false).map_err(|e| e.in_field(&field))?;
         let id = d.id.unwrap_or(i as u64 + 1);
         if let Some(j) = out.iter().position(|o: &Obstacle| o.id.0 == id) {
-            return Err(Error::argument(format!("{field}.id"), format!("duplicate obstacle id {id} (also used by obstacles[{j}])")));
+            return Err(Error::argument(
+                format!("{field}.id"),
+                format!("duplicate obstacle id {id} (also used by obstacles[{j}])"),
+            ));
         }
         out.push(Obstacle::new(id, shape));
     }
@@ -436,12 +469,20 @@ fn hidden_from_docs(docs: &[ShapeDoc], obstacles: &[Obstacle], events: &[Event])
     for (i, d) in docs.iter().enumerate() {
         let field = format!("hidden[{i}]");
         let Some(id) = d.id else {
-            return Err(Error::argument(format!("{field}.id"), "missing required field (every hidden obstacle needs an id)"));
+            return Err(Error::argument(
+                format!("{field}.id"),
+                "missing required field (every hidden obstacle needs an id)",
+            ));
         };
         let shape = d.to_shape(false).map_err(|e| e.in_field(&field))?;
-        let taken = obstacles.iter().any(|o| o.id.0 == id) || out.iter().any(|o| o.id.0 == id) || events.iter().any(|e| e.obstacle_id().0 == id);
+        let taken = obstacles.iter().any(|o| o.id.0 == id)
+            || out.iter().any(|o| o.id.0 == id)
+            || events.iter().any(|e| e.obstacle_id().0 == id);
         if taken {
-            return Err(Error::argument(format!("{field}.id"), format!("id {id} is already used by an obstacle, an event or another hidden obstacle")));
+            return Err(Error::argument(
+                format!("{field}.id"),
+                format!("id {id} is already used by an obstacle, an event or another hidden obstacle"),
+            ));
         }
         out.push(Obstacle::new(id, shape));
     }
@@ -460,8 +501,15 @@ fn update_from_doc(d: &EventDoc) -> Result<WorldUpdate> {
             EventAction::Add(Obstacle { id, shape: d.shape_doc().to_shape(false)? })
         }
         ActionKind::Move => match (d.to, has_shape) {
-            (Some(_), true) => return Err(Error::argument("to", "a move event takes either `to` or a new shape, not both")),
-            (None, false) => return Err(Error::argument("to", "missing required field for a move event (give `to = [x, y]` or a new shape)")),
+            (Some(_), true) => {
+                return Err(Error::argument("to", "a move event takes either `to` or a new shape, not both"))
+            }
+            (None, false) => {
+                return Err(Error::argument(
+                    "to",
+                    "missing required field for a move event (give `to = [x, y]` or a new shape)",
+                ))
+            }
             (Some(p), false) => {
                 require_finite("to[0]", p[0])?;
                 require_finite("to[1]", p[1])?;
@@ -486,7 +534,10 @@ fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Eve
         let at = |e: Error| e.in_field(&field);
         require_finite("time", d.time).map_err(at)?;
         if d.time < 0.0 {
-            return Err(at(Error::argument("time", format!("must be >= 0 seconds, got {}", crate::error::Num(d.time)))));
+            return Err(at(Error::argument(
+                "time",
+                format!("must be >= 0 seconds, got {}", crate::error::Num(d.time)),
+            )));
         }
         let action = update_from_doc(d).map_err(at)?;
         events.push((i, Event { time: d.time, action }));
@@ -505,12 +556,18 @@ fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Eve
             }
             EventAction::Move { .. } => {
                 if !live.contains(&id) {
-                    return Err(Error::argument(field, format!("no obstacle {id} exists at time {} s to move", e.time)));
+                    return Err(Error::argument(
+                        field,
+                        format!("no obstacle {id} exists at time {} s to move", e.time),
+                    ));
                 }
             }
             EventAction::Remove { .. } => {
                 if !live.remove(&id) {
-                    return Err(Error::argument(field, format!("no obstacle {id} exists at time {} s to remove", e.time)));
+                    return Err(Error::argument(
+                        field,
+                        format!("no obstacle {id} exists at time {} s to remove", e.time),
+                    ));
                 }
             }
         }
@@ -519,7 +576,11 @@ fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Result<Vec<Eve
 }
 
 fn default_name(origin: &str) -> String {
-    Path::new(origin).file_stem().map(|s| s.to_string_lossy().into_owned()).filter(|s| !s.is_empty()).unwrap_or_else(|| "scenario".to_string())
+    Path::new(origin)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "scenario".to_string())
 }
 
 fn doc_to_scenario_file(doc: ScenarioDoc, origin: &str) -> Result<ScenarioFile> {
@@ -559,10 +620,16 @@ fn parse_tree(text: &str, format: ScenarioFormat, origin: &str) -> Result<Node> 
                 .unwrap_or_default();
             Error::invalid(origin, "", format!("TOML syntax error{place}: {}", e.message().trim()))
         })?,
-        ScenarioFormat::Json => serde_json::from_str(text).map_err(|e| Error::invalid(origin, "", format!("JSON syntax error: {e}")))?,
+        ScenarioFormat::Json => {
+            serde_json::from_str(text).map_err(|e| Error::invalid(origin, "", format!("JSON syntax error: {e}")))?
+        }
     };
     if !matches!(node, Node::Map(_)) {
-        return Err(Error::invalid(origin, "", "the document must be a table (TOML) or an object (JSON) of scenario fields"));
+        return Err(Error::invalid(
+            origin,
+            "",
+            "the document must be a table (TOML) or an object (JSON) of scenario fields",
+        ));
     }
     Ok(node)
 }
@@ -719,12 +786,14 @@ fn to_doc(s: &Scenario, events: &[Event], hidden: &[Obstacle]) -> ScenarioDoc {
 /// The scenario (and events) as TOML text in the documented schema.
 pub fn scenario_file_to_toml(file: &ScenarioFile) -> String {
     // Serializing plain structs of strings, numbers and arrays cannot fail.
-    toml::to_string(&to_doc(&file.scenario, &file.events, &file.hidden)).expect("scenario documents always serialize to TOML")
+    toml::to_string(&to_doc(&file.scenario, &file.events, &file.hidden))
+        .expect("scenario documents always serialize to TOML")
 }
 
 /// The scenario (and events) as pretty-printed JSON text in the documented schema.
 pub fn scenario_file_to_json(file: &ScenarioFile) -> String {
-    serde_json::to_string_pretty(&to_doc(&file.scenario, &file.events, &file.hidden)).expect("scenario documents always serialize to JSON")
+    serde_json::to_string_pretty(&to_doc(&file.scenario, &file.events, &file.hidden))
+        .expect("scenario documents always serialize to JSON")
 }
 
 /// The scenario as TOML text (no events).
@@ -828,7 +897,8 @@ radius = 3
 
     #[test]
     fn line_and_column_of_syntax_errors() {
-        let e = parse_scenario_str("name = \"x\"\nbounds = {\n", ScenarioFormat::Toml, "syn.toml").unwrap_err().to_string();
+        let e =
+            parse_scenario_str("name = \"x\"\nbounds = {\n", ScenarioFormat::Toml, "syn.toml").unwrap_err().to_string();
         assert!(e.starts_with("syn.toml: TOML syntax error at line 2"), "{e}");
     }
 }

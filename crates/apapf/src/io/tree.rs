@@ -145,7 +145,10 @@ impl de::Error for PathError {
     }
 
     fn unknown_variant(variant: &str, expected: &'static [&'static str]) -> Self {
-        PathError { path: Vec::new(), reason: format!("unknown value \"{variant}\" (expected one of: {})", expected.join(", ")) }
+        PathError {
+            path: Vec::new(),
+            reason: format!("unknown value \"{variant}\" (expected one of: {})", expected.join(", ")),
+        }
     }
 
     fn unknown_field(field: &str, expected: &'static [&'static str]) -> Self {
@@ -194,7 +197,11 @@ impl<'de> de::Deserializer<'de> for NodeDeserializer<'de> {
                 let value = visitor.visit_seq(&mut seq)?;
                 // Fixed-size targets ([f64; 2]) stop reading early: extra items are an error.
                 if seq.next < items.len() {
-                    return Err(de::Error::custom(format!("wrong length: expected {} items, got {}", seq.next, items.len())));
+                    return Err(de::Error::custom(format!(
+                        "wrong length: expected {} items, got {}",
+                        seq.next,
+                        items.len()
+                    )));
                 }
                 Ok(value)
             }
@@ -205,7 +212,9 @@ impl<'de> de::Deserializer<'de> for NodeDeserializer<'de> {
     /// Numbers must be finite: TOML allows `nan` and `inf` literals, we do not.
     fn deserialize_f64<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, PathError> {
         match self.0 {
-            Node::Float(f) if !f.is_finite() => Err(de::Error::custom(format!("must be a finite number, got {}", crate::error::Num(*f)))),
+            Node::Float(f) if !f.is_finite() => {
+                Err(de::Error::custom(format!("must be a finite number, got {}", crate::error::Num(*f))))
+            }
             Node::Float(f) => visitor.visit_f64(*f),
             Node::Int(i) => visitor.visit_f64(*i as f64),
             other => Err(de::Error::invalid_type(unexpected(other), &"a number")),
@@ -223,7 +232,11 @@ impl<'de> de::Deserializer<'de> for NodeDeserializer<'de> {
         }
     }
 
-    fn deserialize_newtype_struct<V: Visitor<'de>>(self, _name: &'static str, visitor: V) -> Result<V::Value, PathError> {
+    fn deserialize_newtype_struct<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        visitor: V,
+    ) -> Result<V::Value, PathError> {
         visitor.visit_newtype_struct(self)
     }
 
@@ -319,7 +332,8 @@ mod tests {
 
     #[test]
     fn errors_carry_the_dotted_path() {
-        let e = parse("[[items]]\nradius = 1\ncenter = [0, 0]\n[[items]]\nradius = \"big\"\ncenter = [0, 0]\n").unwrap_err();
+        let e = parse("[[items]]\nradius = 1\ncenter = [0, 0]\n[[items]]\nradius = \"big\"\ncenter = [0, 0]\n")
+            .unwrap_err();
         assert_eq!(e.field(), "items[1].radius");
         assert!(e.reason.contains("wrong type"), "{e}");
         let e = parse("[[items]]\nradius = 1\ncenter = [0, nan]\n").unwrap_err();

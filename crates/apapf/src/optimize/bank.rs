@@ -109,7 +109,10 @@ fn check_point(field: &str, p: Vec2) -> Result<()> {
     if p.x.is_finite() && p.y.is_finite() {
         Ok(())
     } else {
-        Err(Error::argument(field, format!("must be finite, got ({}, {})", crate::error::Num(p.x), crate::error::Num(p.y))))
+        Err(Error::argument(
+            field,
+            format!("must be finite, got ({}, {})", crate::error::Num(p.x), crate::error::Num(p.y)),
+        ))
     }
 }
 
@@ -190,7 +193,8 @@ impl PriorPathBank {
     /// world change) and returns them in bank order. An emptied bank is re-seeded
     /// with the one-segment path (see the module docs).
     pub fn invalidate(&mut self, mut collides: impl FnMut(&[Vec2]) -> bool) -> Vec<BankedPath> {
-        let (removed, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.paths).into_iter().partition(|p| collides(&p.points));
+        let (removed, kept): (Vec<_>, Vec<_>) =
+            std::mem::take(&mut self.paths).into_iter().partition(|p| collides(&p.points));
         self.paths = kept;
         if self.paths.is_empty() {
             self.seed();

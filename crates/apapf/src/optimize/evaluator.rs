@@ -202,8 +202,11 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
         while near + 1 < rs.len() && squared_distance(&rs[near + 1], p) <= squared_distance(&rs[near], p) {
             near += 1;
         }
-        let bound = (near..(near + 2).min(rs.len())).map(|j| clearance_lower_bound(&rs[j], resampled_c[j], p, reach)).fold(f64::NEG_INFINITY, f64::max);
-        if !(bound > min_c) {
+        let bound = (near..(near + 2).min(rs.len()))
+            .map(|j| clearance_lower_bound(&rs[j], resampled_c[j], p, reach))
+            .fold(f64::NEG_INFINITY, f64::max);
+        // NaN bounds (non-finite poses) are queried too.
+        if bound.partial_cmp(&min_c) != Some(std::cmp::Ordering::Greater) {
             min_c = min_c.min(world.clearance(&fp, p, cap));
         }
     }
@@ -286,10 +289,18 @@ mod tests {
     use crate::world::{Bounds, Obstacle};
 
     fn scenario() -> Scenario {
-        let w =
-            World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![Obstacle::new(0, Shape::Rectangle { center: [50.0, 80.0], size: [20.0, 10.0], angle: 0.0 })])
-                .unwrap();
-        Scenario::new("t", w, Vehicle::paper_car(), Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(90.0, 50.0, 2.0) }).unwrap()
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 100.0),
+            vec![Obstacle::new(0, Shape::Rectangle { center: [50.0, 80.0], size: [20.0, 10.0], angle: 0.0 })],
+        )
+        .unwrap();
+        Scenario::new(
+            "t",
+            w,
+            Vehicle::paper_car(),
+            Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(90.0, 50.0, 2.0) },
+        )
+        .unwrap()
     }
 
     /// The minimum over every resampled and every input pose, each queried.
@@ -308,11 +319,13 @@ mod tests {
         for k in 0..60 {
             // Wandering plans near the obstacle (some touching it), with kinks and
             // random headings, evaluated at spacings that do and do not match the steps.
-            let mut p = Pose::new(rng.random_range(20.0..80.0), rng.random_range(55.0..75.0), rng.random_range(-3.0..3.0));
+            let mut p =
+                Pose::new(rng.random_range(20.0..80.0), rng.random_range(55.0..75.0), rng.random_range(-3.0..3.0));
             let mut poses = vec![p];
             let step = [0.5, 0.5, 2.0, 7.0][k % 4];
             for _ in 0..rng.random_range(2..80) {
-                let kappa = if rng.random_bool(0.1) { rng.random_range(-2.0..2.0) } else { rng.random_range(-0.2..0.2) };
+                let kappa =
+                    if rng.random_bool(0.1) { rng.random_range(-2.0..2.0) } else { rng.random_range(-0.2..0.2) };
                 p = drive_arc(&p, kappa, step);
                 if rng.random_bool(0.05) {
                     p.theta += rng.random_range(-1.5..1.5);
@@ -327,7 +340,9 @@ mod tests {
             let (rs, _) = resample(&poses, spacing);
             let fp = s.vehicle.footprint();
             let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
-            skipped_any |= poses.iter().any(|p| rs.iter().any(|q| clearance_lower_bound(q, s.world.clearance(&fp, q, 20.0), p, reach) > expected));
+            skipped_any |= poses.iter().any(|p| {
+                rs.iter().any(|q| clearance_lower_bound(q, s.world.clearance(&fp, q, 20.0), p, reach) > expected)
+            });
         }
         assert!(skipped_any, "the test should exercise the skip");
     }
@@ -341,7 +356,11 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for _ in 0..2000 {
             let q = Pose::new(rng.random_range(5.0..95.0), rng.random_range(5.0..95.0), rng.random_range(-7.0..7.0));
-            let p = Pose::new(q.x + rng.random_range(-1.0..1.0), q.y + rng.random_range(-1.0..1.0), q.theta + rng.random_range(-0.5..0.5));
+            let p = Pose::new(
+                q.x + rng.random_range(-1.0..1.0),
+                q.y + rng.random_range(-1.0..1.0),
+                q.theta + rng.random_range(-0.5..0.5),
+            );
             let (cq, cp) = (s.world.clearance(&fp, &q, 20.0), s.world.clearance(&fp, &p, 20.0));
             assert!(clearance_lower_bound(&q, cq, &p, reach) <= cp, "{q:?} -> {p:?}: {cq} vs {cp}");
         }
@@ -374,7 +393,11 @@ mod tests {
         let m = evaluate(&s, &poses);
         assert!((m.max_curvature - 0.1).abs() < 1e-6, "{}", m.max_curvature);
         assert!(m.drivable);
-        let kink = [Pose::new(20.0, 20.0, 0.0), Pose::new(40.0, 20.0, 0.0), Pose::new(40.0, 40.0, std::f64::consts::FRAC_PI_2)];
+        let kink = [
+            Pose::new(20.0, 20.0, 0.0),
+            Pose::new(40.0, 20.0, 0.0),
+            Pose::new(40.0, 40.0, std::f64::consts::FRAC_PI_2),
+        ];
         let m = evaluate(&s, &kink);
         assert!(!m.drivable, "a 90 degree corner: {}", m.max_curvature);
         assert!((m.length - 40.0).abs() < 1e-9);
@@ -430,7 +453,16 @@ mod tests {
         // reported collision-free (the property test's 0.108 m case, made blatant).
         let v = Vehicle::paper_car();
         let fp = v.footprint();
-        let post = |dy: f64| Obstacle::new(0, Shape::Rectangle { center: [13.0 + fp.offset, 50.0 + 0.5 * fp.width + dy], size: [0.1, 1.0], angle: 0.0 });
+        let post = |dy: f64| {
+            Obstacle::new(
+                0,
+                Shape::Rectangle {
+                    center: [13.0 + fp.offset, 50.0 + 0.5 * fp.width + dy],
+                    size: [0.1, 1.0],
+                    angle: 0.0,
+                },
+            )
+        };
         let task = Task { start: Pose::new(10.0, 50.0, 0.0), goal: GoalRegion::point(16.0, 50.0, 1.0) };
         let config = EvaluatorConfig { spacing: Some(6.0), ..Default::default() };
         let poses = [Pose::new(10.0, 50.0, 0.0), Pose::new(16.0, 50.0, 0.0)];

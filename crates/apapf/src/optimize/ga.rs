@@ -56,7 +56,9 @@ impl GaConfig {
         if self.population < 2 {
             return e("population", "must be at least 2");
         }
-        for (n, p) in [("crossover_probability", self.crossover_probability), ("mutation_probability", self.mutation_probability)] {
+        for (n, p) in
+            [("crossover_probability", self.crossover_probability), ("mutation_probability", self.mutation_probability)]
+        {
             if !(0.0..=1.0).contains(&p) {
                 return e(n, "must be in [0, 1]");
             }
@@ -195,7 +197,8 @@ pub fn gaussian_mutation<R: Rng + ?Sized>(genes: &mut [f64], p: f64, sigma: f64,
 /// Seed of the RNG for individual `index` of generation `generation`.
 pub fn individual_seed(seed: u64, generation: u64, index: usize) -> u64 {
     // SplitMix64 of the three, so neighbouring individuals get unrelated streams.
-    let mut z = seed ^ generation.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
+    let mut z =
+        seed ^ generation.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -215,7 +218,14 @@ pub struct GeneticAlgorithm<P> {
 impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
     pub fn new(config: GaConfig, seed: u64) -> crate::Result<Self> {
         config.validate()?;
-        Ok(GeneticAlgorithm { config, seed, rng: ChaCha8Rng::seed_from_u64(seed), generation: 0, evaluations: 0, population: Vec::new() })
+        Ok(GeneticAlgorithm {
+            config,
+            seed,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            generation: 0,
+            evaluations: 0,
+            population: Vec::new(),
+        })
     }
 
     pub fn generation(&self) -> u64 {
@@ -235,7 +245,12 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         self.population.iter().min_by(|a, b| rank_cmp(a, b))
     }
 
-    fn evaluate_all<F>(&mut self, genomes: Vec<Vec<f64>>, pool: Option<&rayon::ThreadPool>, eval: &F) -> Vec<Individual<P>>
+    fn evaluate_all<F>(
+        &mut self,
+        genomes: Vec<Vec<f64>>,
+        pool: Option<&rayon::ThreadPool>,
+        eval: &F,
+    ) -> Vec<Individual<P>>
     where
         F: Fn(&[f64], &mut ChaCha8Rng) -> Evaluation<P> + Sync,
     {
@@ -266,11 +281,15 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         F: Fn(&[f64], &mut ChaCha8Rng) -> Evaluation<P> + Sync,
     {
         let c = self.config.clone();
-        let mut genomes: Vec<Vec<f64>> = seeds.iter().take(c.population).map(|s| {
-            let mut g = s.clone();
-            g.resize(n_genes, 0.5 * (c.gene_min + c.gene_max));
-            g
-        }).collect();
+        let mut genomes: Vec<Vec<f64>> = seeds
+            .iter()
+            .take(c.population)
+            .map(|s| {
+                let mut g = s.clone();
+                g.resize(n_genes, 0.5 * (c.gene_min + c.gene_max));
+                g
+            })
+            .collect();
         while genomes.len() < c.population {
             genomes.push((0..n_genes).map(|_| self.rng.random_range(c.gene_min..c.gene_max)).collect());
         }
@@ -392,7 +411,11 @@ mod tests {
 
     #[test]
     fn crowding_marks_boundaries_infinite() {
-        let mk = |o: [f64; 3]| Individual { genes: vec![], eval: Evaluation { valid: true, objectives: o, shortfall: 0.0, payload: () }, crowding: 0.0 };
+        let mk = |o: [f64; 3]| Individual {
+            genes: vec![],
+            eval: Evaluation { valid: true, objectives: o, shortfall: 0.0, payload: () },
+            crowding: 0.0,
+        };
         let mut pop = vec![mk([0.0, 3.0, 1.0]), mk([1.0, 2.0, 1.0]), mk([2.0, 1.0, 1.0]), mk([3.0, 0.0, 1.0])];
         crowding_distances(&mut pop);
         assert!(pop[0].crowding.is_infinite() && pop[3].crowding.is_infinite());

@@ -126,7 +126,14 @@ pub type MotionPoint = (usize, f64);
 /// stretch between consecutive samples is certified clear. A returned value is
 /// <= 0: a measured collision, or (for an uncertifiable stretch) an upper bound on
 /// the true minimum there, which is within [`CONTACT_RESOLUTION`] of touching.
-pub fn sweep_contact(world: &World, fp: &Footprint, cap: f64, motions: &[Motion], points: &[MotionPoint], clearances: &[f64]) -> Option<f64> {
+pub fn sweep_contact(
+    world: &World,
+    fp: &Footprint,
+    cap: f64,
+    motions: &[Motion],
+    points: &[MotionPoint],
+    clearances: &[f64],
+) -> Option<f64> {
     let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
     let mut queries_left = SWEEP_QUERIES_PER_SAMPLE * points.len() + 4096;
     let clearance = |k: usize, u: f64| world.clearance(fp, &motions[k].pose_at(u), cap);
@@ -155,7 +162,9 @@ pub fn sweep_contact(world: &World, fp: &Footprint, cap: f64, motions: &[Motion]
                 queries_left -= 1;
                 clearance(k, b)
             };
-            if let Some(c) = bisect(&motions[k], (a, start_c), (b, end_c), reach, &mut queries_left, |u| clearance(k, u)) {
+            if let Some(c) =
+                bisect(&motions[k], (a, start_c), (b, end_c), reach, &mut queries_left, |u| clearance(k, u))
+            {
                 return Some(c);
             }
             start_c = end_c;
@@ -173,7 +182,14 @@ fn certified(ca: f64, cb: f64, d: f64) -> bool {
 
 /// Bisects one primitive between `(ua, ca)` and `(ub, cb)` until every part is
 /// certified; `Some(c <= 0)` at the first contact.
-fn bisect(motion: &Motion, a: (f64, f64), b: (f64, f64), reach: f64, queries_left: &mut usize, clearance: impl Fn(f64) -> f64) -> Option<f64> {
+fn bisect(
+    motion: &Motion,
+    a: (f64, f64),
+    b: (f64, f64),
+    reach: f64,
+    queries_left: &mut usize,
+    clearance: impl Fn(f64) -> f64,
+) -> Option<f64> {
     let mut stack = vec![(a, b)];
     while let Some(((ua, ca), (ub, cb))) = stack.pop() {
         if ca <= 0.0 || cb <= 0.0 {
@@ -268,7 +284,10 @@ mod tests {
         let v = Vehicle::paper_car();
         let fp = v.footprint();
         let side = 50.0 + 0.5 * fp.width; // the car's left side at y = 51.25
-        let post = Obstacle::new(0, Shape::Rectangle { center: [13.0 + fp.offset, side + 0.47], size: [0.1, 1.0], angle: 0.0 });
+        let post = Obstacle::new(
+            0,
+            Shape::Rectangle { center: [13.0 + fp.offset, side + 0.47], size: [0.1, 1.0], angle: 0.0 },
+        );
         let world = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![post]).unwrap();
         let poses = [Pose::new(10.0, 50.0, 0.0), Pose::new(16.0, 50.0, 0.0)];
         let ms = motions(&poses);
@@ -278,7 +297,8 @@ mod tests {
         let c = sweep_contact(&world, &fp, 20.0, &ms, &points, &cs).expect("the sweep finds the contact");
         assert!(c <= 0.0);
         // Moved 10 cm away from the side, the same motion is certified clear.
-        let post = Obstacle::new(0, Shape::Rectangle { center: [13.0 + fp.offset, side + 0.6], size: [0.1, 1.0], angle: 0.0 });
+        let post =
+            Obstacle::new(0, Shape::Rectangle { center: [13.0 + fp.offset, side + 0.6], size: [0.1, 1.0], angle: 0.0 });
         let world = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![post]).unwrap();
         let cs: Vec<f64> = points.iter().map(|&(k, u)| world.clearance(&fp, &ms[k].pose_at(u), 20.0)).collect();
         assert_eq!(sweep_contact(&world, &fp, 20.0, &ms, &points, &cs), None);

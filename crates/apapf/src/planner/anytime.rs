@@ -43,7 +43,10 @@ pub fn sample_anytime(planner: &mut dyn Planner, sample_times: &[f64]) -> Result
             return Err(Error::argument("sample_times", format!("entry {i} is {t}; must be a finite number >= 0")));
         }
         if i > 0 && *t < sample_times[i - 1] {
-            return Err(Error::argument("sample_times", format!("must not decrease (entry {i}: {t} < {})", sample_times[i - 1])));
+            return Err(Error::argument(
+                "sample_times",
+                format!("must not decrease (entry {i}: {t} < {})", sample_times[i - 1]),
+            ));
         }
     }
     let started = Instant::now();

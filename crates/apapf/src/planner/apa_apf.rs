@@ -91,6 +91,9 @@ impl ApaApfConfig {
     }
 }
 
+/// Called with each new progress record (see [`ApaApf::set_on_improvement`]).
+pub type ImprovementListener = Box<dyn FnMut(&ProgressRecord) + Send>;
+
 /// One point of the anytime curve (progress.csv, Fig. 11).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProgressRecord {
@@ -139,7 +142,8 @@ pub fn weights_for(genes: &[f64], gene_of_index: &[Option<usize>]) -> Weights {
     let gamma = 10f64.powf(genes.first().copied().unwrap_or(2.3));
     let known: Vec<f64> = genes.iter().skip(1).map(|g| 10f64.powf(*g)).collect();
     let default_repulsive = if known.is_empty() { 20.0 } else { known.iter().sum::<f64>() / known.len() as f64 };
-    let betas = gene_of_index.iter().map(|g| g.and_then(|g| known.get(g).copied()).unwrap_or(default_repulsive)).collect();
+    let betas =
+        gene_of_index.iter().map(|g| g.and_then(|g| known.get(g).copied()).unwrap_or(default_repulsive)).collect();
     Weights { attractive: 1.0, directive: gamma, repulsive: betas, default_repulsive }
 }
 
@@ -226,7 +230,7 @@ pub struct ApaApf {
     checks: u64,
     rrt_iterations: usize,
     first_solution_s: Option<f64>,
-    on_improvement: Option<Box<dyn FnMut(&ProgressRecord) + Send>>,
+    on_improvement: Option<ImprovementListener>,
     plan_listener: Option<super::PlanListener>,
     /// Obstacle id of each repulsive gene (the world's obstacles at construction).
     gene_ids: Vec<ObstacleId>,
@@ -269,7 +273,12 @@ fn evaluate_weights(
 /// The longest prefix of `poses` whose footprints all stay farther than `margin`
 /// metres from `shape`'s bounding box, and the steering angle at its last pose
 /// (recovered from the arc into it). At least the first pose.
-fn unchanged_prefix(poses: &[Pose], shape: &crate::geometry::Shape, scenario: &Scenario, margin: f64) -> (Vec<Pose>, f64) {
+fn unchanged_prefix(
+    poses: &[Pose],
+    shape: &crate::geometry::Shape,
+    scenario: &Scenario,
+    margin: f64,
+) -> (Vec<Pose>, f64) {
     let Ok((pose, parry)) = shape.to_parry() else { return (poses[..1.min(poses.len())].to_vec(), 0.0) };
     let aabb = parry.compute_aabb(&pose);
     let fp = scenario.vehicle.footprint();
@@ -286,7 +295,11 @@ fn unchanged_prefix(poses: &[Pose], shape: &crate::geometry::Shape, scenario: &S
         let chord = b.position() - a.position();
         let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
         let c = chord.length();
-        if c > 0.0 { (scenario.vehicle.wheelbase * 2.0 * alpha.sin() / c).atan() } else { 0.0 }
+        if c > 0.0 {
+            (scenario.vehicle.wheelbase * 2.0 * alpha.sin() / c).atan()
+        } else {
+            0.0
+        }
     } else {
         0.0
     };
@@ -308,7 +321,8 @@ fn evaluate_weights_after(
 ) -> Evaluation<Candidate> {
     let r = rollout_after(world, scenario, prefix, steer, weights, Some(prior), &config.rollout);
     let goal = scenario.task.goal.position();
-    let metrics = if r.status.is_success() { Some(evaluate_in(world, scenario, &r.poses, &config.evaluator)) } else { None };
+    let metrics =
+        if r.status.is_success() { Some(evaluate_in(world, scenario, &r.poses, &config.evaluator)) } else { None };
     let valid = metrics.as_ref().is_some_and(|m| m.is_valid() && m.drivable);
     let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
     Evaluation {
@@ -325,7 +339,7 @@ impl ApaApf {
         let start = scenario.task.start.position();
         let goal = scenario.task.goal.position();
         let bank = PriorPathBank::with_capacity(start, goal, config.bank_capacity)?;
-        let source = EllipticRrtSource::for_scenario(scenario, config.rrt.clone(), seed ^ 0x5EED_0F_7EE5)?;
+        let source = EllipticRrtSource::for_scenario(scenario, config.rrt.clone(), seed ^ 0x5E_ED0F_7EE5)?;
         let pool = if config.threads > 1 {
             Some(
                 rayon::ThreadPoolBuilder::new()
@@ -402,7 +416,11 @@ impl ApaApf {
             let mean = {
                 let g: Vec<f64> = self.best.as_ref().map(|b| b.genes.clone()).unwrap_or_else(|| self.default_genes());
                 let known = &g[1.min(g.len())..];
-                if known.is_empty() { 1.3 } else { known.iter().sum::<f64>() / known.len() as f64 }
+                if known.is_empty() {
+                    1.3
+                } else {
+                    known.iter().sum::<f64>() / known.len() as f64
+                }
             };
             self.gene_ids.push(o.id);
             self.ga.append_gene(mean);
@@ -410,12 +428,8 @@ impl ApaApf {
                 b.genes.push(mean);
             }
         }
-        self.gene_of_index = self
-            .world
-            .obstacles()
-            .iter()
-            .map(|o| self.gene_ids.iter().position(|g| *g == o.id))
-            .collect();
+        self.gene_of_index =
+            self.world.obstacles().iter().map(|o| self.gene_ids.iter().position(|g| *g == o.id)).collect();
         self.population_stale = true;
         self.rrt_limit = self.rrt_iterations + self.config.max_rrt_iterations;
         let old = self.best.take();
@@ -424,13 +438,21 @@ impl ApaApf {
         // The changed obstacle alone, to test the old plan against it cheaply: a plan
         // valid before an Add/Move is invalid now exactly when it hits that obstacle.
         let changed_shape = self.world.index_of(update.obstacle_id()).map(|i| self.world.obstacles()[i].shape.clone());
-        let alone = changed_shape
-            .as_ref()
-            .and_then(|shape| World::new(*self.world.bounds(), vec![crate::world::Obstacle { id: update.obstacle_id(), shape: shape.clone() }]).ok());
+        let alone = changed_shape.as_ref().and_then(|shape| {
+            World::new(
+                *self.world.bounds(),
+                vec![crate::world::Obstacle { id: update.obstacle_id(), shape: shape.clone() }],
+            )
+            .ok()
+        });
         let fp = self.scenario.vehicle.footprint();
         if let Some(b) = &old {
             let hit = alone.as_ref().is_some_and(|w| b.plan.poses.iter().any(|p| w.collides(&fp, p)));
-            let m = if hit { None } else { Some(evaluate_in(&self.world, &self.scenario, &b.plan.poses, &self.config.evaluator)) };
+            let m = if hit {
+                None
+            } else {
+                Some(evaluate_in(&self.world, &self.scenario, &b.plan.poses, &self.config.evaluator))
+            };
             if let Some(m) = m.filter(|m| m.is_valid() && m.drivable) {
                 let mut kept = b.clone();
                 kept.metrics = m;
@@ -469,7 +491,9 @@ impl ApaApf {
                 // the repulsion cut-off and the path repair starts later), so the
                 // roll-out continues from there instead of from the start.
                 let (prefix, steer) = match &changed_shape {
-                    Some(shape) => unchanged_prefix(&b.plan.poses, shape, &self.scenario, self.config.rollout.field.cutoff + 15.0),
+                    Some(shape) => {
+                        unchanged_prefix(&b.plan.poses, shape, &self.scenario, self.config.rollout.field.cutoff + 15.0)
+                    }
                     None => (vec![self.scenario.task.start], 0.0),
                 };
                 'attempts: for prior in &priors {
@@ -479,7 +503,16 @@ impl ApaApf {
                             g[k] = base + step;
                         }
                         let w = self.weights(&g);
-                        let e = evaluate_weights_after(&self.world, &self.scenario, &self.config, &w, prior, PathId(u64::MAX), &prefix, steer);
+                        let e = evaluate_weights_after(
+                            &self.world,
+                            &self.scenario,
+                            &self.config,
+                            &w,
+                            prior,
+                            PathId(u64::MAX),
+                            &prefix,
+                            steer,
+                        );
                         self.checks += e.payload.checks;
                         if self.offer(&e, &g, prior.clone(), t0) {
                             latency = Some(t0.elapsed());
@@ -500,7 +533,8 @@ impl ApaApf {
         let invalidated = self.bank.invalidate_in(&self.world, radius).len();
         if self.best.is_none() {
             let w = self.weights(&genes);
-            let candidates: Vec<(PathId, Vec<Vec2>)> = self.bank.paths().iter().take(8).map(|p| (p.id, p.points.clone())).collect();
+            let candidates: Vec<(PathId, Vec<Vec2>)> =
+                self.bank.paths().iter().take(8).map(|p| (p.id, p.points.clone())).collect();
             for (id, points) in candidates {
                 let e = evaluate_weights(&self.world, &self.scenario, &self.config, &w, &points, id);
                 self.checks += e.payload.checks;
@@ -555,7 +589,7 @@ impl ApaApf {
     }
 
     /// Called with the new progress record each time the best plan improves.
-    pub fn set_on_improvement(&mut self, f: Box<dyn FnMut(&ProgressRecord) + Send>) {
+    pub fn set_on_improvement(&mut self, f: ImprovementListener) {
         self.on_improvement = Some(f);
     }
 
@@ -676,7 +710,8 @@ impl ApaApf {
     fn evolve(&mut self, started: Instant, deadline: Option<Instant>, flags: &[super::StopFlag]) -> Evolved {
         let abort = AtomicBool::new(false);
         let backup = self.ga.clone();
-        let (world, scenario, config, bank, inbox) = (&self.world, &self.scenario, &self.config, &self.bank, &self.inbox);
+        let (world, scenario, config, bank, inbox) =
+            (&self.world, &self.scenario, &self.config, &self.bank, &self.inbox);
         let gene_of_index = &self.gene_of_index;
         let k = self.gene_ids.len();
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
@@ -716,11 +751,18 @@ impl ApaApf {
             // which matters when one generation takes longer than the budget, e.g. a
             // small robot's long rollouts). Not after world updates: they were scored
             // in the world before them, and the GA state goes back either way.
-            let cost = |i: &crate::optimize::ga::Individual<Candidate>| i.eval.payload.metrics.as_ref().map_or(f64::INFINITY, |m| m.cost);
+            let cost = |i: &crate::optimize::ga::Individual<Candidate>| {
+                i.eval.payload.metrics.as_ref().map_or(f64::INFINITY, |m| m.cost)
+            };
             let partial = if interrupted {
                 None
             } else {
-                self.ga.population().iter().filter(|i| i.eval.valid).min_by(|a, b| cost(a).total_cmp(&cost(b))).map(|i| (i.eval.clone(), i.genes.clone()))
+                self.ga
+                    .population()
+                    .iter()
+                    .filter(|i| i.eval.valid)
+                    .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+                    .map(|i| (i.eval.clone(), i.genes.clone()))
             };
             self.checks += self.population_checks();
             self.ga = backup;
@@ -865,7 +907,15 @@ impl ApaApf {
     /// When `pose` is not finite; nothing changes then.
     pub fn set_start(&mut self, pose: Pose) -> Result<ReplanRecord> {
         if !pose.is_finite() {
-            return Err(crate::Error::argument("start", format!("must be finite, got ({}, {}, {})", crate::error::Num(pose.x), crate::error::Num(pose.y), crate::error::Num(pose.theta))));
+            return Err(crate::Error::argument(
+                "start",
+                format!(
+                    "must be finite, got ({}, {}, {})",
+                    crate::error::Num(pose.x),
+                    crate::error::Num(pose.y),
+                    crate::error::Num(pose.theta)
+                ),
+            ));
         }
         let t0 = Instant::now();
         self.scenario.task.start = pose;
@@ -909,7 +959,8 @@ impl ApaApf {
                 if m.is_valid() && m.drivable {
                     let prior = reanchored(&b.prior, here, lookahead).unwrap_or_else(|| vec![here, goal]);
                     let plan = Plan::from_poses("apa-apf", Status::Reached, poses, self.scenario.vehicle.dt);
-                    self.best = Some(BestPlan { plan, metrics: m, weights: b.weights.clone(), genes: b.genes.clone(), prior });
+                    self.best =
+                        Some(BestPlan { plan, metrics: m, weights: b.weights.clone(), genes: b.genes.clone(), prior });
                     method = "still valid";
                 }
             }

@@ -252,7 +252,8 @@ impl BackgroundPlanner {
     }
 
     fn join_worker(&mut self) -> Result<Box<dyn Planner>> {
-        let worker = self.worker.take().ok_or_else(|| Error::Internal("the planner thread was already joined".into()))?;
+        let worker =
+            self.worker.take().ok_or_else(|| Error::Internal("the planner thread was already joined".into()))?;
         // The worker catches panics of the planner; a panic escaping it would be ours.
         worker.join().map_err(|p| Error::Internal(format!("the planner thread died: {}", panic_message(p.as_ref()))))
     }
@@ -272,7 +273,10 @@ impl Drop for BackgroundPlanner {
 fn validate_budget(budget: &Termination) -> Result<()> {
     match budget {
         Termination::CostConvergence { epsilon, .. } if !(epsilon.is_finite() && *epsilon >= 0.0) => {
-            Err(Error::argument("budget", format!("cost convergence epsilon must be finite and >= 0, got {}", crate::error::Num(*epsilon))))
+            Err(Error::argument(
+                "budget",
+                format!("cost convergence epsilon must be finite and >= 0, got {}", crate::error::Num(*epsilon)),
+            ))
         }
         Termination::AnyOf(v) => v.iter().try_for_each(validate_budget),
         _ => Ok(()),
@@ -342,7 +346,13 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// The worker thread: solve in slices, publish after each, return the planner.
-fn run(mut planner: Box<dyn Planner>, budget: Termination, config: BackgroundConfig, stop: StopFlag, shared: Arc<Shared>) -> Box<dyn Planner> {
+fn run(
+    mut planner: Box<dyn Planner>,
+    budget: Termination,
+    config: BackgroundConfig,
+    stop: StopFlag,
+    shared: Arc<Shared>,
+) -> Box<dyn Planner> {
     let started = Instant::now();
     // New best plans are readable the moment the planner has them, not only at the
     // end of the slice (a reactive replan after a world update takes milliseconds;
@@ -451,7 +461,8 @@ mod tests {
 
     #[test]
     fn bad_budgets_and_slices_are_rejected() {
-        let bad = Termination::Time(Duration::from_secs(1)).or(Termination::CostConvergence { window: 3, epsilon: f64::NAN });
+        let bad =
+            Termination::Time(Duration::from_secs(1)).or(Termination::CostConvergence { window: 3, epsilon: f64::NAN });
         assert!(validate_budget(&bad).is_err());
         assert!(validate_budget(&Termination::CostConvergence { window: 3, epsilon: 0.01 }).is_ok());
     }

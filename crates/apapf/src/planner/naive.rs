@@ -18,7 +18,13 @@ pub struct NaiveApf {
 impl NaiveApf {
     pub fn new(scenario: &Scenario) -> Self {
         let n = scenario.world.obstacles().len();
-        NaiveApf { scenario: scenario.clone(), weights: Weights::naive_default(n), config: RolloutConfig::for_vehicle(&scenario.vehicle), result: None, checks: 0 }
+        NaiveApf {
+            scenario: scenario.clone(),
+            weights: Weights::naive_default(n),
+            config: RolloutConfig::for_vehicle(&scenario.vehicle),
+            result: None,
+            checks: 0,
+        }
     }
 
     pub fn with_weights(mut self, weights: Weights) -> Self {

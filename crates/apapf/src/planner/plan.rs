@@ -20,7 +20,13 @@ impl Plan {
 
     /// Plan from a geometric polyline (RRT family): headings along the segments,
     /// times from arc length at `speed`.
-    pub fn from_polyline(planner: impl Into<String>, status: Status, points: &[crate::geometry::Vec2], start_theta: f64, speed: f64) -> Self {
+    pub fn from_polyline(
+        planner: impl Into<String>,
+        status: Status,
+        points: &[crate::geometry::Vec2],
+        start_theta: f64,
+        speed: f64,
+    ) -> Self {
         let mut poses = Vec::with_capacity(points.len());
         let mut times = Vec::with_capacity(points.len());
         let mut t = 0.0;

@@ -42,10 +42,15 @@ pub fn create(name: &str, scenario: &Scenario, options: &PlannerOptions) -> Resu
         )?)),
         "rrt" => Ok(Box::new(RrtPlanner::new(scenario, options.seed, RrtConfig::default())?)),
         "rrt-star" => Ok(Box::new(RrtStarPlanner::new(scenario, options.seed, RrtStarConfig::default())?)),
-        "informed-rrt-star" => Ok(Box::new(InformedRrtStarPlanner::new(scenario, options.seed, RrtStarConfig::default())?)),
+        "informed-rrt-star" => {
+            Ok(Box::new(InformedRrtStarPlanner::new(scenario, options.seed, RrtStarConfig::default())?))
+        }
         _ => Err(Error::argument(
             "planner",
-            format!("unknown planner '{name}' (known: {})", PLANNERS.iter().map(|p| p.0).collect::<Vec<_>>().join(", ")),
+            format!(
+                "unknown planner '{name}' (known: {})",
+                PLANNERS.iter().map(|p| p.0).collect::<Vec<_>>().join(", ")
+            ),
         )),
     }
 }

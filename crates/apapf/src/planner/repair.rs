@@ -28,7 +28,14 @@ fn point_at(path: &[Vec2], cum: &[f64], s: f64) -> Vec2 {
 /// The detour leaves the path `lead` metres before the obstacle, passes it at
 /// `radius + clearance` beyond its extent on either side, and rejoins `lead`
 /// metres after it.
-pub fn detours_around(world: &World, path: &[Vec2], obstacle: &Shape, radius: f64, clearance: f64, lead: f64) -> Vec<Vec<Vec2>> {
+pub fn detours_around(
+    world: &World,
+    path: &[Vec2],
+    obstacle: &Shape,
+    radius: f64,
+    clearance: f64,
+    lead: f64,
+) -> Vec<Vec<Vec2>> {
     if path.len() < 2 {
         return Vec::new();
     }
@@ -93,7 +100,9 @@ mod tests {
         let car = Shape::Rectangle { center: [50.0, 20.0], size: [4.5, 2.0], angle: 0.0 };
         // A wall just below the path: only the upper side is free.
         let wall = Shape::Rectangle { center: [50.0, 16.0], size: [40.0, 2.0], angle: 0.0 };
-        let world = World::new(Bounds::new(0.0, 0.0, 100.0, 40.0), vec![Obstacle::new(0, car.clone()), Obstacle::new(1, wall)]).unwrap();
+        let world =
+            World::new(Bounds::new(0.0, 0.0, 100.0, 40.0), vec![Obstacle::new(0, car.clone()), Obstacle::new(1, wall)])
+                .unwrap();
         let path = [vec2(5.0, 20.0), vec2(95.0, 20.0)];
         let d = detours_around(&world, &path, &car, 1.5, 0.5, 6.0);
         assert_eq!(d.len(), 1, "only the side away from the wall");

@@ -76,7 +76,8 @@ pub fn obstacle_on_plan_trials(scenario: &Scenario, config: &ReplanTrialConfig) 
         let mut apa = ApaApf::new(scenario, seed, config.planner.clone())?;
         apa.solve(&Termination::FirstSolution.or(Termination::time_secs(30.0)));
         apa.solve(&Termination::Iterations(config.warm_generations));
-        let plan = apa.best().ok_or_else(|| Error::argument("scenario", "APA-APF found no plan to drop an obstacle on"))?;
+        let plan =
+            apa.best().ok_or_else(|| Error::argument("scenario", "APA-APF found no plan to drop an obstacle on"))?;
         // A point of the plan away from the start and the goal.
         let n = plan.poses.len();
         let a = ((lo * n as f64) as usize).min(n - 1);
@@ -126,7 +127,10 @@ mod tests {
         let config = ReplanTrialConfig {
             trials: 2,
             warm_generations: 0,
-            planner: ApaApfConfig { ga: GaConfig { population: 10, elites: 1, ..GaConfig::default() }, ..ApaApfConfig::default() },
+            planner: ApaApfConfig {
+                ga: GaConfig { population: 10, elites: 1, ..GaConfig::default() },
+                ..ApaApfConfig::default()
+            },
             ..ReplanTrialConfig::default()
         };
         let t = obstacle_on_plan_trials(&s, &config).unwrap();

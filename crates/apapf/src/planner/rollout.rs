@@ -31,7 +31,13 @@ pub struct RolloutConfig {
 
 impl Default for RolloutConfig {
     fn default() -> Self {
-        RolloutConfig { field: FieldConfig::default(), max_steps: None, oscillation_window: 30.0, oscillation_ratio: 0.2, stall_window: 60.0 }
+        RolloutConfig {
+            field: FieldConfig::default(),
+            max_steps: None,
+            oscillation_window: 30.0,
+            oscillation_ratio: 0.2,
+            stall_window: 60.0,
+        }
     }
 }
 
@@ -103,13 +109,19 @@ pub fn rollout_after(
     config: &RolloutConfig,
 ) -> Rollout {
     let Some(&start) = prefix.last() else {
-        return Rollout { poses: Vec::new(), status: Status::InvalidStart, min_clearance: f64::NEG_INFINITY, checks: 0 };
+        return Rollout {
+            poses: Vec::new(),
+            status: Status::InvalidStart,
+            min_clearance: f64::NEG_INFINITY,
+            checks: 0,
+        };
     };
     let offset = prefix.len() - 1;
     let vehicle = &scenario.vehicle;
     let goal = &scenario.task.goal;
     let directive = prior.and_then(|p| DirectiveForce::subdivided(p, config.field.directive_max_segment));
-    let field = ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
+    let field =
+        ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
     let tf = TransferFunction::new(vehicle);
     let step = vehicle.step_length();
 
@@ -125,7 +137,9 @@ pub fn rollout_after(
     let ref_len = cum.last().copied().unwrap_or(0.0);
     // Lengths of the tests below follow the field's length unit (1 m for the paper car).
     let unit = config.field.length_scale;
-    let max_steps = config.max_steps.unwrap_or_else(|| ((3.0 * (ref_len + 50.0 * unit) / step).ceil() as usize).min(MAX_ROLLOUT_STEPS));
+    let max_steps = config
+        .max_steps
+        .unwrap_or_else(|| ((3.0 * (ref_len + 50.0 * unit) / step).ceil() as usize).min(MAX_ROLLOUT_STEPS));
     let osc_n = ((config.oscillation_window / step).ceil() as usize).max(2);
     let stall_n = ((config.stall_window / step).ceil() as usize).max(2);
 
@@ -178,8 +192,9 @@ pub fn rollout_after(
             last_progress_step = k;
         }
         let stalled = k - last_progress_step >= stall_n;
-        let oscillating =
-            k >= osc_n && (p - poses[offset + k - osc_n].position()).length() < config.oscillation_ratio * config.oscillation_window;
+        let oscillating = k >= osc_n
+            && (p - poses[offset + k - osc_n].position()).length()
+                < config.oscillation_ratio * config.oscillation_window;
         if stalled || oscillating {
             let from = offset + k.saturating_sub(osc_n);
             let m = poses[from..].iter().fold(Vec2::ZERO, |a, q| a + q.position()) / (poses.len() - from) as f64;

@@ -100,7 +100,10 @@ impl Scenario {
         self.task.goal.validate().map_err(|e| e.in_field("goal"))?;
         let b = self.world.bounds();
         if !b.contains(st.position()) {
-            return Err(Error::argument("start", format!("start ({}, {}) is outside the world bounds", Num(st.x), Num(st.y))));
+            return Err(Error::argument(
+                "start",
+                format!("start ({}, {}) is outside the world bounds", Num(st.x), Num(st.y)),
+            ));
         }
         if !b.contains(self.task.goal.position()) {
             return Err(Error::argument(
@@ -112,7 +115,12 @@ impl Scenario {
         if self.world.collides(&fp, st) {
             return Err(Error::argument(
                 "start",
-                format!("the vehicle at the start ({}, {}, {}) overlaps an obstacle or the bounds", Num(st.x), Num(st.y), Num(st.theta)),
+                format!(
+                    "the vehicle at the start ({}, {}, {}) overlaps an obstacle or the bounds",
+                    Num(st.x),
+                    Num(st.y),
+                    Num(st.theta)
+                ),
             ));
         }
         if self.world.point_clearance(self.task.goal.position(), 1.0) <= 0.0 {

@@ -40,8 +40,8 @@ pub use run::simulate;
 pub use sensor::RangeSensor;
 
 use crate::error::{require_positive, Error, Result};
-use crate::planner::apa_apf::ApaApfConfig;
 use crate::optimize::ga::GaConfig;
+use crate::planner::apa_apf::ApaApfConfig;
 use crate::planner::rrt::RrtConfig;
 use crate::vehicle::Vehicle;
 use crate::world::Obstacle;
@@ -122,7 +122,9 @@ impl SimConfig {
         require_positive("max_time_s", self.max_time_s)?;
         self.sensor.validate().map_err(|e| e.in_field("sensor"))?;
         match self.budget {
-            PlanningBudget::Generations(0) => return Err(Error::argument("budget", "needs at least 1 generation per cycle")),
+            PlanningBudget::Generations(0) => {
+                return Err(Error::argument("budget", "needs at least 1 generation per cycle"))
+            }
             PlanningBudget::WallClock(s) => {
                 require_positive("budget", s)?;
             }

@@ -38,10 +38,17 @@ const TIME_EPS: f64 = 1e-9;
 /// println!("{}: {} after {:.1} s", log.scenario, log.status.as_str(), log.time_s);
 /// # Ok::<(), apapf::Error>(())
 /// ```
-pub fn simulate(scenario: &Scenario, events: &[Event], hidden: &[Obstacle], config: &SimConfig, seed: u64) -> Result<SimLog> {
+pub fn simulate(
+    scenario: &Scenario,
+    events: &[Event],
+    hidden: &[Obstacle],
+    config: &SimConfig,
+    seed: u64,
+) -> Result<SimLog> {
     config.validate()?;
     scenario.validate()?;
-    if events.windows(2).any(|w| w[1].time < w[0].time) || events.iter().any(|e| !(e.time.is_finite() && e.time >= 0.0)) {
+    if events.windows(2).any(|w| w[1].time < w[0].time) || events.iter().any(|e| !(e.time.is_finite() && e.time >= 0.0))
+    {
         return Err(Error::argument("events", "event times must be finite, >= 0 and in increasing order"));
     }
     let vehicle = &scenario.vehicle;
@@ -150,20 +157,30 @@ pub fn simulate(scenario: &Scenario, events: &[Event], hidden: &[Obstacle], conf
         }
         // 3. Ends.
         if truth.collides(&fp, &pose) {
-            break 'run (SimStatus::Collision, format!("an obstacle appeared on the vehicle at ({:.2}, {:.2}) at t = {t:.2} s", pose.x, pose.y));
+            break 'run (
+                SimStatus::Collision,
+                format!("an obstacle appeared on the vehicle at ({:.2}, {:.2}) at t = {t:.2} s", pose.x, pose.y),
+            );
         }
         if scenario.task.goal.contains(&pose) {
             break 'run (SimStatus::Reached, format!("goal reached at t = {t:.2} s"));
         }
         if t >= config.max_time_s - TIME_EPS {
-            break 'run (SimStatus::Timeout, format!("time limit {} s reached {:.1} m from the goal", config.max_time_s, (pose.position() - scenario.task.goal.position()).length()));
+            break 'run (
+                SimStatus::Timeout,
+                format!(
+                    "time limit {} s reached {:.1} m from the goal",
+                    config.max_time_s,
+                    (pose.position() - scenario.task.goal.position()).length()
+                ),
+            );
         }
         // 4. Plan for the cycle budget.
         let planned = planner.solve(&budget);
         log.cycles += 1;
         let plan = planner.best();
         if let Some(p) = &plan {
-            if (log.cycles - 1) % config.plan_every_cycles == 0 {
+            if (log.cycles - 1).is_multiple_of(config.plan_every_cycles) {
                 log.plans.push(SimPlan { time: t, points: thin(&p.positions(), config.plan_point_spacing_m) });
             }
         }
@@ -175,14 +192,21 @@ pub fn simulate(scenario: &Scenario, events: &[Event], hidden: &[Obstacle], conf
             Some(p) => {
                 for next in p.poses.iter().skip(1).take(steps_per_cycle) {
                     if planner.world().collides(&fp, next) {
-                        blocked = Some(format!("the next pose ({:.2}, {:.2}) would touch a known obstacle", next.x, next.y));
+                        blocked =
+                            Some(format!("the next pose ({:.2}, {:.2}) would touch a known obstacle", next.x, next.y));
                         break;
                     }
                     if truth.collides(&fp, next) {
                         pose = *next;
                         t += vehicle.dt;
                         log.trajectory.push(row(t, &pose));
-                        break 'run (SimStatus::Collision, format!("hit an obstacle the planner did not know at ({:.2}, {:.2}), t = {t:.2} s", next.x, next.y));
+                        break 'run (
+                            SimStatus::Collision,
+                            format!(
+                                "hit an obstacle the planner did not know at ({:.2}, {:.2}), t = {t:.2} s",
+                                next.x, next.y
+                            ),
+                        );
                     }
                     log.distance_m += (next.position() - pose.position()).length();
                     pose = *next;
@@ -223,7 +247,8 @@ pub fn simulate(scenario: &Scenario, events: &[Event], hidden: &[Obstacle], conf
     log.reason = reason;
     log.time_s = t;
     log.final_obstacles = truth.obstacles().to_vec();
-    log.planner_progress = planner.progress().into_iter().filter(|(k, v)| !k.contains("time") && v.is_finite()).collect();
+    log.planner_progress =
+        planner.progress().into_iter().filter(|(k, v)| !k.contains("time") && v.is_finite()).collect();
     Ok(log)
 }
 
@@ -243,7 +268,9 @@ fn action_name(u: &WorldUpdate) -> &'static str {
 fn resolve(world: &World, update: &WorldUpdate) -> Result<WorldUpdate> {
     match update {
         WorldUpdate::Move { id, target: MoveTarget::To(p) } => {
-            let i = world.index_of(*id).ok_or_else(|| Error::argument("id", format!("no obstacle with id {id} to move")))?;
+            let i = world
+                .index_of(*id)
+                .ok_or_else(|| Error::argument("id", format!("no obstacle with id {id} to move")))?;
             let s = &world.obstacles()[i].shape;
             Ok(WorldUpdate::Move { id: *id, target: MoveTarget::Shape(s.translated(*p - s.center())) })
         }

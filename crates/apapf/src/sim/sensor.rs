@@ -48,7 +48,10 @@ impl RangeSensor {
         require_positive("range_m", self.range_m)?;
         require_positive("fov_rad", self.fov_rad)?;
         if self.fov_rad > std::f64::consts::TAU + 1e-12 {
-            return Err(Error::argument("fov_rad", format!("must be at most 2 pi, got {}", crate::error::Num(self.fov_rad))));
+            return Err(Error::argument(
+                "fov_rad",
+                format!("must be at most 2 pi, got {}", crate::error::Num(self.fov_rad)),
+            ));
         }
         Ok(())
     }
@@ -90,11 +93,15 @@ impl RangeSensor {
         let o = self.origin(vehicle, pose);
         if self.fov_rad >= std::f64::consts::TAU - 1e-9 {
             let ball = Ball::new(self.range_m);
-            return query::intersection_test(&PPose::new(o, 0.0), &ball, &place, obstacle.as_ref()).map(|r| r.intersecting).unwrap_or(false);
+            return query::intersection_test(&PPose::new(o, 0.0), &ball, &place, obstacle.as_ref())
+                .map(|r| r.intersecting)
+                .unwrap_or(false);
         }
         self.wedges(vehicle, pose).into_iter().any(|pts| {
             ConvexPolygon::from_convex_hull(&pts).is_some_and(|poly| {
-                query::intersection_test(&PPose::IDENTITY, &poly, &place, obstacle.as_ref()).map(|r| r.intersecting).unwrap_or(false)
+                query::intersection_test(&PPose::IDENTITY, &poly, &place, obstacle.as_ref())
+                    .map(|r| r.intersecting)
+                    .unwrap_or(false)
             })
         })
     }
@@ -174,7 +181,10 @@ mod tests {
         let pose = Pose::new(0.0, 0.0, 0.0);
         assert!(s.sees(&v, &pose, &target.shape), "inside the sector");
         assert!(!s.sees_in(&v, &pose, &target, &world), "hidden by the wall");
-        assert!(RangeSensor { occlusion: false, ..s }.sees_in(&v, &pose, &target, &world), "seen through walls without occlusion");
+        assert!(
+            RangeSensor { occlusion: false, ..s }.sees_in(&v, &pose, &target, &world),
+            "seen through walls without occlusion"
+        );
         // 9 m to the side the line of sight passes the wall's end (y = 3) at y = 4.2.
         let aside = Pose::new(0.0, 9.0, 0.0);
         assert!(s.sees_in(&v, &aside, &target, &world));

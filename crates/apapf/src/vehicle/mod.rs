@@ -39,7 +39,10 @@ fn default_name() -> String {
 
 /// Names of the vehicle presets, for listings and error messages.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("paper-car", "5.0 x 2.5 m car as in the paper (wheelbase 2.9 m, 40 deg steering at 1.5 rad/s, 5 m/s, 0.5 m steps)"),
+    (
+        "paper-car",
+        "5.0 x 2.5 m car as in the paper (wheelbase 2.9 m, 40 deg steering at 1.5 rad/s, 5 m/s, 0.5 m steps)",
+    ),
     ("small-robot", "0.5 x 0.4 m indoor robot (wheelbase 0.35 m, 40 deg steering, 0.5 m/s, 5 cm steps)"),
 ];
 
@@ -169,11 +172,8 @@ impl TransferFunction {
     /// Next state given the force `force` at the current state. A zero or non-finite
     /// force keeps the current heading.
     pub fn step(&self, s: &VehicleState, force: Vec2) -> VehicleState {
-        let desired = if force.is_finite() && force.length_squared() > 1e-300 {
-            force.y.atan2(force.x)
-        } else {
-            s.pose.theta
-        };
+        let desired =
+            if force.is_finite() && force.length_squared() > 1e-300 { force.y.atan2(force.x) } else { s.pose.theta };
         let err = angle_diff(desired, s.pose.theta);
         let kappa_des = if err.abs() >= std::f64::consts::FRAC_PI_2 {
             err.signum() * 1e9

@@ -3,10 +3,10 @@
 //! share. A parry BVH over obstacle AABBs keeps query cost independent of the number
 //! of far-away obstacles.
 
+mod model;
 mod obstacle;
 mod update;
-mod world;
 
+pub use model::{Bounds, Proximity, World};
 pub use obstacle::{Obstacle, ObstacleId};
 pub use update::{MoveTarget, WorldUpdate};
-pub use world::{Bounds, Proximity, World};

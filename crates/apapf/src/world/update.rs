@@ -56,7 +56,9 @@ impl WorldUpdate {
                 let shape = match target {
                     MoveTarget::Shape(s) => s.clone(),
                     MoveTarget::To(p) => {
-                        let i = world.index_of(*id).ok_or_else(|| Error::argument("id", format!("no obstacle with id {id}")))?;
+                        let i = world
+                            .index_of(*id)
+                            .ok_or_else(|| Error::argument("id", format!("no obstacle with id {id}")))?;
                         let s = &world.obstacles()[i].shape;
                         s.translated(*p - s.center())
                     }

@@ -74,7 +74,10 @@ impl RrtConfig {
         require_positive("step_size", self.step_size)?;
         require_finite("goal_bias", self.goal_bias)?;
         if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(Error::argument("goal_bias", format!("must be in [0, 1], got {}", crate::error::Num(self.goal_bias))));
+            return Err(Error::argument(
+                "goal_bias",
+                format!("must be in [0, 1], got {}", crate::error::Num(self.goal_bias)),
+            ));
         }
         require_positive("goal_tolerance", self.goal_tolerance)?;
         if self.max_samples == 0 {
@@ -85,7 +88,10 @@ impl RrtConfig {
         }
         require_finite("margin", self.margin)?;
         if self.margin < 0.0 {
-            return Err(Error::argument("margin", format!("must not be negative, got {}", crate::error::Num(self.margin))));
+            return Err(Error::argument(
+                "margin",
+                format!("must not be negative, got {}", crate::error::Num(self.margin)),
+            ));
         }
         Ok(())
     }
@@ -617,7 +623,9 @@ mod tests {
 
     /// 100 x 100 m with two walls between start (5, 5) and goal (95, 95).
     fn walled_scenario() -> Scenario {
-        let rect = |id, min: [f64; 2], max: [f64; 2]| Obstacle::new(id, Shape::aabb_rect(vec2(min[0], min[1]), vec2(max[0], max[1])));
+        let rect = |id, min: [f64; 2], max: [f64; 2]| {
+            Obstacle::new(id, Shape::aabb_rect(vec2(min[0], min[1]), vec2(max[0], max[1])))
+        };
         let world = World::new(
             Bounds::new(0.0, 0.0, 100.0, 100.0),
             vec![rect(1, [30.0, 0.0], [40.0, 70.0]), rect(2, [60.0, 30.0], [70.0, 100.0])],
@@ -647,7 +655,11 @@ mod tests {
                 let n = ((*b - *a).length() / 0.1).ceil().max(1.0) as usize;
                 for k in 0..=n {
                     let q = *a + (*b - *a) * (k as f64 / n as f64);
-                    assert!(!scenario.world.disc_collides(q, radius), "{}: edge {a:?}-{b:?} collides at {q:?}", p.name());
+                    assert!(
+                        !scenario.world.disc_collides(q, radius),
+                        "{}: edge {a:?}-{b:?} collides at {q:?}",
+                        p.name()
+                    );
                 }
             }
         }

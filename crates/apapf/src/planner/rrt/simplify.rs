@@ -158,8 +158,16 @@ mod tests {
     #[test]
     fn zigzag_around_a_wall_becomes_two_segments() {
         let w = wall_world();
-        let path: Vec<Vec2> =
-            vec![vec2(5.0, 5.0), vec2(8.0, 20.0), vec2(12.0, 33.0), vec2(18.0, 36.0), vec2(25.0, 35.0), vec2(33.0, 36.0), vec2(40.0, 20.0), vec2(45.0, 5.0)];
+        let path: Vec<Vec2> = vec![
+            vec2(5.0, 5.0),
+            vec2(8.0, 20.0),
+            vec2(12.0, 33.0),
+            vec2(18.0, 36.0),
+            vec2(25.0, 35.0),
+            vec2(33.0, 36.0),
+            vec2(40.0, 20.0),
+            vec2(45.0, 5.0),
+        ];
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let s = simplify_path(&w, &path, 1.0, 50, &mut rng);
         // The taut path around the wall's top corners (inflated by 1 m) is about 69.5 m

@@ -78,9 +78,8 @@ impl PriorPathSource for EllipticRrtSource {
             self.rrt = Some(EllipticRrt::new(*world.bounds(), start, goal, self.radius, self.config.clone()).ok()?);
         }
         let rrt = self.rrt.as_mut()?;
-        let best_collides = rrt
-            .best_path()
-            .is_some_and(|p| p.windows(2).any(|s| world.segment_collides(s[0], s[1], self.radius)));
+        let best_collides =
+            rrt.best_path().is_some_and(|p| p.windows(2).any(|s| world.segment_collides(s[0], s[1], self.radius)));
         if best_collides {
             rrt.reset();
         }

@@ -34,7 +34,14 @@ pub struct RrtStarConfig {
 
 impl Default for RrtStarConfig {
     fn default() -> Self {
-        RrtStarConfig { step_size: 10.0, goal_bias: 0.05, goal_tolerance: 3.0, max_nodes: 100_000, margin: 0.0, gamma_factor: 1.1 }
+        RrtStarConfig {
+            step_size: 10.0,
+            goal_bias: 0.05,
+            goal_tolerance: 3.0,
+            max_nodes: 100_000,
+            margin: 0.0,
+            gamma_factor: 1.1,
+        }
     }
 }
 
@@ -44,7 +51,10 @@ impl RrtStarConfig {
         require_positive("step_size", self.step_size)?;
         require_finite("goal_bias", self.goal_bias)?;
         if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(Error::argument("goal_bias", format!("must be in [0, 1], got {}", crate::error::Num(self.goal_bias))));
+            return Err(Error::argument(
+                "goal_bias",
+                format!("must be in [0, 1], got {}", crate::error::Num(self.goal_bias)),
+            ));
         }
         require_positive("goal_tolerance", self.goal_tolerance)?;
         if self.max_nodes < 2 {
@@ -52,7 +62,10 @@ impl RrtStarConfig {
         }
         require_finite("margin", self.margin)?;
         if self.margin < 0.0 {
-            return Err(Error::argument("margin", format!("must not be negative, got {}", crate::error::Num(self.margin))));
+            return Err(Error::argument(
+                "margin",
+                format!("must not be negative, got {}", crate::error::Num(self.margin)),
+            ));
         }
         require_positive("gamma_factor", self.gamma_factor)?;
         Ok(())

@@ -102,7 +102,8 @@ impl NodeGrid {
         let extent = Vec2::new(bounds.width(), bounds.height());
         let min_cell = min_cell.max(1e-6 * extent.max_element());
         let cell = (extent.max_element() / 8.0).max(min_cell);
-        let mut g = NodeGrid { origin, extent, cell, min_cell, nx: 0, ny: 0, cells: Vec::new(), count: 0, occupied: [0; 4] };
+        let mut g =
+            NodeGrid { origin, extent, cell, min_cell, nx: 0, ny: 0, cells: Vec::new(), count: 0, occupied: [0; 4] };
         g.reset_cells(cell);
         g
     }

@@ -41,10 +41,7 @@ impl FreeSpaceRaster {
     pub fn new(world: &World, clearance: f64, cell: f64) -> Result<Self> {
         crate::error::require_finite("clearance", clearance)?;
         if clearance < 0.0 {
-            return Err(Error::argument(
-                "clearance",
-                format!("must be >= 0, got {}", crate::error::Num(clearance)),
-            ));
+            return Err(Error::argument("clearance", format!("must be >= 0, got {}", crate::error::Num(clearance))));
         }
         require_positive("cell", cell)?;
         let b = world.bounds();
@@ -60,13 +57,9 @@ impl FreeSpaceRaster {
         let mut free = vec![false; columns * rows];
         for r in 0..rows {
             for c in 0..columns {
-                let p = vec2(
-                    origin[0] + (c as f64 + 0.5) * cell,
-                    origin[1] + (r as f64 + 0.5) * cell,
-                );
+                let p = vec2(origin[0] + (c as f64 + 0.5) * cell, origin[1] + (r as f64 + 0.5) * cell);
                 // Capped query: only obstacles within reach of the inflated margin matter.
-                free[r * columns + c] =
-                    b.contains(p) && world.point_clearance(p, clearance + cell) > clearance;
+                free[r * columns + c] = b.contains(p) && world.point_clearance(p, clearance + cell) > clearance;
             }
         }
         let mut labels = vec![NONE; columns * rows];
@@ -104,14 +97,7 @@ impl FreeSpaceRaster {
             }
             component_sizes.push(size);
         }
-        Ok(FreeSpaceRaster {
-            origin,
-            cell,
-            columns,
-            rows,
-            labels,
-            component_sizes,
-        })
+        Ok(FreeSpaceRaster { origin, cell, columns, rows, labels, component_sizes })
     }
 
     /// Number of cells in each connected component of free space.
@@ -152,10 +138,7 @@ impl FreeSpaceRaster {
 /// # Errors
 /// As [`FreeSpaceRaster::new`].
 pub fn free_space_connected(world: &World, clearance: f64, cell: f64) -> Result<bool> {
-    Ok(FreeSpaceRaster::new(world, clearance, cell)?
-        .component_sizes()
-        .len()
-        == 1)
+    Ok(FreeSpaceRaster::new(world, clearance, cell)?.component_sizes().len() == 1)
 }
 
 #[cfg(test)]
@@ -168,11 +151,7 @@ mod tests {
         // A wall across x = 50 with a gap of `gap` metres centred at y = 50.
         let lower = Shape::aabb_rect(vec2(49.0, 0.0), vec2(51.0, 50.0 - 0.5 * gap));
         let upper = Shape::aabb_rect(vec2(49.0, 50.0 + 0.5 * gap), vec2(51.0, 100.0));
-        World::new(
-            Bounds::new(0.0, 0.0, 100.0, 100.0),
-            vec![Obstacle::new(0, lower), Obstacle::new(1, upper)],
-        )
-        .unwrap()
+        World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![Obstacle::new(0, lower), Obstacle::new(1, upper)]).unwrap()
     }
 
     #[test]
@@ -199,9 +178,6 @@ mod tests {
         let w = wall_world(8.0);
         assert!(free_space_connected(&w, -1.0, 0.5).is_err());
         assert!(free_space_connected(&w, 1.0, 0.0).is_err());
-        assert!(free_space_connected(&w, 1.0, 1e-4)
-            .unwrap_err()
-            .to_string()
-            .contains("cells"));
+        assert!(free_space_connected(&w, 1.0, 1e-4).unwrap_err().to_string().contains("cells"));
     }
 }

@@ -62,8 +62,14 @@ pub fn street_drive() -> Result<DriveScript> {
     let car = Shape::Rectangle { center: [42.0, 19.0], size: PARKED_CAR, angle: 0.0 };
     let events = vec![
         Event { time: 2.0, action: WorldUpdate::Add(Obstacle::new(100, car)) },
-        Event { time: 6.0, action: WorldUpdate::Add(Obstacle::new(101, Shape::Circle { center: [100.0, 30.0], radius: 1.0 })) },
-        Event { time: 9.0, action: WorldUpdate::Move { id: crate::world::ObstacleId(101), target: MoveTarget::To(vec2(100.0, 21.0)) } },
+        Event {
+            time: 6.0,
+            action: WorldUpdate::Add(Obstacle::new(101, Shape::Circle { center: [100.0, 30.0], radius: 1.0 })),
+        },
+        Event {
+            time: 9.0,
+            action: WorldUpdate::Move { id: crate::world::ObstacleId(101), target: MoveTarget::To(vec2(100.0, 21.0)) },
+        },
     ];
     let hidden = vec![Obstacle::new(200, Shape::Circle { center: [80.0, 21.5], radius: 0.6 })];
     Ok(DriveScript { scenario, events, hidden })
@@ -100,7 +106,10 @@ pub fn city_drive(seed: u64) -> Result<DriveScript> {
     let events = vec![
         Event { time: 5.0, action: WorldUpdate::Add(Obstacle::new(base, car)) },
         Event { time: 10.0, action: WorldUpdate::Add(Obstacle::new(base + 1, van)) },
-        Event { time: 16.0, action: WorldUpdate::Move { id: crate::world::ObstacleId(base + 1), target: MoveTarget::Shape(van_ahead) } },
+        Event {
+            time: 16.0,
+            action: WorldUpdate::Move { id: crate::world::ObstacleId(base + 1), target: MoveTarget::Shape(van_ahead) },
+        },
     ];
     let (p, d) = point_at(&route, 0.45 * length);
     let side = vec2(-d.y, d.x);
@@ -109,11 +118,17 @@ pub fn city_drive(seed: u64) -> Result<DriveScript> {
     // The script must leave the start and the goal free.
     let fp = scenario.vehicle.footprint();
     let mut check = world.clone();
-    for o in events.iter().filter_map(|e| if let WorldUpdate::Add(o) = &e.action { Some(o.clone()) } else { None }).chain(hidden.clone()) {
+    for o in events
+        .iter()
+        .filter_map(|e| if let WorldUpdate::Add(o) = &e.action { Some(o.clone()) } else { None })
+        .chain(hidden.clone())
+    {
         check.add(o)?;
     }
     if check.collides(&fp, &scenario.task.start) || check.point_clearance(scenario.task.goal.position(), 1.0) <= 0.0 {
-        return Err(Error::Internal(format!("city-drive: a scripted obstacle covers the start or the goal (seed {seed})")));
+        return Err(Error::Internal(format!(
+            "city-drive: a scripted obstacle covers the start or the goal (seed {seed})"
+        )));
     }
     Ok(DriveScript { scenario, events, hidden })
 }
@@ -143,7 +158,12 @@ fn double_parked(world: &World, route: &[Vec2], s: f64) -> Result<Shape> {
     let heading = d.y.atan2(d.x);
     let fp = Footprint::new(PARKED_CAR[0], PARKED_CAR[1], 0.0);
     // The nearer kerb: the side whose wall is closer to the route point.
-    let wall = |sign: f64| (1..=120).map(|k| 0.25 * k as f64).find(|&o| world.point_clearance(p + normal * sign * o, 1.0) <= 0.0).unwrap_or(f64::INFINITY);
+    let wall = |sign: f64| {
+        (1..=120)
+            .map(|k| 0.25 * k as f64)
+            .find(|&o| world.point_clearance(p + normal * sign * o, 1.0) <= 0.0)
+            .unwrap_or(f64::INFINITY)
+    };
     let sign = if wall(1.0) <= wall(-1.0) { 1.0 } else { -1.0 };
     let offset = 1.25 + 0.5 * PARKED_CAR[1] - 0.5;
     for k in 0..=8 {
@@ -180,7 +200,8 @@ fn kerb_car(world: &World, route: &[Vec2], s: f64) -> Result<Shape> {
             }
         }
     }
-    let (_, c) = best.ok_or_else(|| Error::Internal(format!("city-drive: no kerb place near ({:.1}, {:.1})", p.x, p.y)))?;
+    let (_, c) =
+        best.ok_or_else(|| Error::Internal(format!("city-drive: no kerb place near ({:.1}, {:.1})", p.x, p.y)))?;
     Ok(Shape::Rectangle { center: [c.x, c.y], size: PARKED_CAR, angle: heading })
 }
 

@@ -21,9 +21,7 @@ mod trap;
 pub use connectivity::{free_space_connected, FreeSpaceRaster, MAX_RASTER_CELLS};
 pub use drive::{city_drive, list_scripted, street_drive, DriveScript};
 pub use open::{open, OPEN_SIZE};
-pub use paper_city::{
-    paper_city, CITY_COVERAGE, CITY_GOAL_TOLERANCE, CITY_SIZE, MAX_STREET_WIDTH, MIN_STREET_WIDTH,
-};
+pub use paper_city::{paper_city, CITY_COVERAGE, CITY_GOAL_TOLERANCE, CITY_SIZE, MAX_STREET_WIDTH, MIN_STREET_WIDTH};
 pub use trap::{trap, TRAP_SIZE, TRAP_U_MAX, TRAP_U_MIN, TRAP_WALL};
 
 use super::Scenario;
@@ -45,7 +43,8 @@ const BUILTINS: &[Builtin] = &[
     },
     Builtin {
         name: "open",
-        description: "100 x 100 m, six small obstacles away from the straight line: naive APF reaches the goal (baseline)",
+        description:
+            "100 x 100 m, six small obstacles away from the straight line: naive APF reaches the goal (baseline)",
         parameters: &[],
     },
     Builtin {
@@ -62,11 +61,7 @@ pub fn list() -> Vec<(&'static str, &'static str)> {
 }
 
 fn known_names() -> String {
-    BUILTINS
-        .iter()
-        .map(|b| b.name)
-        .collect::<Vec<_>>()
-        .join(", ")
+    BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
 }
 
 /// True if `spec` names a built-in (its parameters are not checked: [`load`] reports
@@ -86,10 +81,7 @@ fn parse_spec(spec: &str) -> Result<(&str, Vec<(&str, &str)>)> {
     if let Some(rest) = rest {
         for item in rest.split(',') {
             let (k, v) = item.split_once('=').ok_or_else(|| {
-                Error::argument(
-                    "scenario",
-                    format!("parameter '{}' in '{spec}' is not key=value", item.trim()),
-                )
+                Error::argument("scenario", format!("parameter '{}' in '{spec}' is not key=value", item.trim()))
             })?;
             let (k, v) = (k.trim(), v.trim());
             if k.is_empty() || v.is_empty() {
@@ -99,10 +91,7 @@ fn parse_spec(spec: &str) -> Result<(&str, Vec<(&str, &str)>)> {
                 ));
             }
             if params.iter().any(|(seen, _)| *seen == k) {
-                return Err(Error::argument(
-                    "scenario",
-                    format!("parameter '{k}' is given twice in '{spec}'"),
-                ));
+                return Err(Error::argument("scenario", format!("parameter '{k}' is given twice in '{spec}'")));
             }
             params.push((k, v));
         }
@@ -123,13 +112,7 @@ pub fn load(spec: &str) -> Result<Scenario> {
     }
     let (name, params) = parse_spec(spec)?;
     let builtin = BUILTINS.iter().find(|b| b.name == name).ok_or_else(|| {
-        Error::argument(
-            "scenario",
-            format!(
-                "unknown built-in scenario '{name}' (known: {})",
-                known_names()
-            ),
-        )
+        Error::argument("scenario", format!("unknown built-in scenario '{name}' (known: {})", known_names()))
     })?;
     for (k, _) in &params {
         if !builtin.parameters.contains(k) {
@@ -150,18 +133,13 @@ pub fn load(spec: &str) -> Result<Scenario> {
         "paper-city" => {
             let seed = match params.iter().find(|(k, _)| *k == "seed") {
                 Some((_, v)) => v.parse::<u64>().map_err(|_| {
-                    Error::argument(
-                        "scenario",
-                        format!("seed must be a non-negative integer, got '{v}'"),
-                    )
+                    Error::argument("scenario", format!("seed must be a non-negative integer, got '{v}'"))
                 })?,
                 None => 0,
             };
             paper_city(seed)
         }
-        _ => Err(Error::Internal(format!(
-            "built-in '{name}' is listed but has no constructor"
-        ))),
+        _ => Err(Error::Internal(format!("built-in '{name}' is listed but has no constructor"))),
     }
 }
 
@@ -187,10 +165,16 @@ pub fn load_script(spec: &str) -> Result<Option<DriveScript>> {
 fn load_drive(spec: &str) -> Result<DriveScript> {
     let (name, params) = parse_spec(spec)?;
     let seed = match params.iter().find(|(k, _)| *k == "seed") {
-        Some((_, v)) => v.parse::<u64>().map_err(|_| Error::argument("scenario", format!("seed must be a non-negative integer, got '{v}'")))?,
+        Some((_, v)) => v
+            .parse::<u64>()
+            .map_err(|_| Error::argument("scenario", format!("seed must be a non-negative integer, got '{v}'")))?,
         None => 1,
     };
-    if name == "street-drive" { street_drive() } else { city_drive(seed) }
+    if name == "street-drive" {
+        street_drive()
+    } else {
+        city_drive(seed)
+    }
 }
 
 #[cfg(test)]
@@ -200,20 +184,11 @@ mod tests {
     #[test]
     fn spec_parsing() {
         assert_eq!(parse_spec("paper-city").unwrap(), ("paper-city", vec![]));
-        assert_eq!(
-            parse_spec("paper-city:seed=7").unwrap(),
-            ("paper-city", vec![("seed", "7")])
-        );
-        assert_eq!(
-            parse_spec(" x : a = 1 , b=2").unwrap(),
-            ("x", vec![("a", "1"), ("b", "2")])
-        );
+        assert_eq!(parse_spec("paper-city:seed=7").unwrap(), ("paper-city", vec![("seed", "7")]));
+        assert_eq!(parse_spec(" x : a = 1 , b=2").unwrap(), ("x", vec![("a", "1"), ("b", "2")]));
         assert!(parse_spec("paper-city:").is_err());
         assert!(parse_spec("paper-city:seed").is_err());
-        assert!(parse_spec("paper-city:seed=1,seed=2")
-            .unwrap_err()
-            .to_string()
-            .contains("twice"));
+        assert!(parse_spec("paper-city:seed=1,seed=2").unwrap_err().to_string().contains("twice"));
     }
 
     #[test]

@@ -17,49 +17,16 @@ pub const OPEN_SIZE: f64 = 100.0;
 /// quick smoke test for every planner. Seedless.
 pub fn open() -> Result<Scenario> {
     let obstacles = vec![
-        Obstacle::new(
-            0,
-            Shape::Circle {
-                center: [30.0, 70.0],
-                radius: 3.0,
-            },
-        ),
-        Obstacle::new(
-            1,
-            Shape::Circle {
-                center: [70.0, 30.0],
-                radius: 3.0,
-            },
-        ),
-        Obstacle::new(
-            2,
-            Shape::Circle {
-                center: [40.0, 62.0],
-                radius: 2.0,
-            },
-        ),
-        Obstacle::new(
-            3,
-            Shape::Circle {
-                center: [60.0, 38.0],
-                radius: 2.0,
-            },
-        ),
+        Obstacle::new(0, Shape::Circle { center: [30.0, 70.0], radius: 3.0 }),
+        Obstacle::new(1, Shape::Circle { center: [70.0, 30.0], radius: 3.0 }),
+        Obstacle::new(2, Shape::Circle { center: [40.0, 62.0], radius: 2.0 }),
+        Obstacle::new(3, Shape::Circle { center: [60.0, 38.0], radius: 2.0 }),
         Obstacle::new(4, Shape::aabb_rect(vec2(18.0, 40.0), vec2(24.0, 46.0))),
-        Obstacle::new(
-            5,
-            Shape::Rectangle {
-                center: [78.0, 55.0],
-                size: [8.0, 3.0],
-                angle: 0.6,
-            },
-        ),
+        Obstacle::new(5, Shape::Rectangle { center: [78.0, 55.0], size: [8.0, 3.0], angle: 0.6 }),
     ];
     let world = World::new(Bounds::new(0.0, 0.0, OPEN_SIZE, OPEN_SIZE), obstacles)?;
-    let task = Task {
-        start: Pose::new(10.0, 10.0, std::f64::consts::FRAC_PI_4),
-        goal: GoalRegion::point(90.0, 90.0, 3.0),
-    };
+    let task =
+        Task { start: Pose::new(10.0, 10.0, std::f64::consts::FRAC_PI_4), goal: GoalRegion::point(90.0, 90.0, 3.0) };
     Scenario::new("open", world, Vehicle::paper_car(), task)
 }
 

@@ -79,20 +79,9 @@ pub(crate) enum SegmentState {
 #[derive(Clone, Copy, Debug)]
 enum BlockSplit {
     Whole,
-    Halves {
-        along_x: bool,
-        at: f64,
-    },
-    Thirds {
-        along_x: bool,
-        at: f64,
-        second_at: f64,
-        split_high_part: bool,
-    },
-    Quarters {
-        at_x: f64,
-        at_y: f64,
-    },
+    Halves { along_x: bool, at: f64 },
+    Thirds { along_x: bool, at: f64, second_at: f64, split_high_part: bool },
+    Quarters { at_x: f64, at_y: f64 },
 }
 
 #[derive(Clone, Debug)]
@@ -127,15 +116,9 @@ impl Rect {
     /// Rectangle spanning `along` on `axis` and `across` on the other axis.
     fn on_axes(axis: usize, along: (f64, f64), across: (f64, f64)) -> Rect {
         if axis == 0 {
-            Rect {
-                min: [along.0, across.0],
-                max: [along.1, across.1],
-            }
+            Rect { min: [along.0, across.0], max: [along.1, across.1] }
         } else {
-            Rect {
-                min: [across.0, along.0],
-                max: [across.1, along.1],
-            }
+            Rect { min: [across.0, along.0], max: [across.1, along.1] }
         }
     }
 }
@@ -161,16 +144,8 @@ impl CityLayout {
     /// Extent on `axis` of the `k`-th gap between streets of that axis (0: from the border).
     pub fn block_interval(&self, axis: usize, k: usize, offset: f64) -> (f64, f64) {
         let n = self.streets[axis].len();
-        let lo = if k == 0 {
-            0.0
-        } else {
-            self.street_interval(axis, k - 1, offset).1
-        };
-        let hi = if k == n {
-            CITY_SIZE
-        } else {
-            self.street_interval(axis, k, offset).0
-        };
+        let lo = if k == 0 { 0.0 } else { self.street_interval(axis, k - 1, offset).1 };
+        let hi = if k == n { CITY_SIZE } else { self.street_interval(axis, k, offset).0 };
         (lo, hi)
     }
 
@@ -187,14 +162,7 @@ impl CityLayout {
             for by in 0..=ny {
                 let (x0, x1) = self.block_interval(0, bx, offset);
                 let (y0, y1) = self.block_interval(1, by, offset);
-                split_block(
-                    Rect {
-                        min: [x0, y0],
-                        max: [x1, y1],
-                    },
-                    self.splits[bx * (ny + 1) + by],
-                    &mut out,
-                );
+                split_block(Rect { min: [x0, y0], max: [x1, y1] }, self.splits[bx * (ny + 1) + by], &mut out);
             }
         }
         for axis in 0..2 {
@@ -206,14 +174,12 @@ impl CityLayout {
                     let along = match *state {
                         SegmentState::Open => continue,
                         SegmentState::Blocked => (lo, hi),
-                        SegmentState::DeadEnd {
-                            open_at_low_end: true,
-                            open_fraction,
-                        } => (lo + open_fraction * (hi - lo), hi),
-                        SegmentState::DeadEnd {
-                            open_at_low_end: false,
-                            open_fraction,
-                        } => (lo, hi - open_fraction * (hi - lo)),
+                        SegmentState::DeadEnd { open_at_low_end: true, open_fraction } => {
+                            (lo + open_fraction * (hi - lo), hi)
+                        }
+                        SegmentState::DeadEnd { open_at_low_end: false, open_fraction } => {
+                            (lo, hi - open_fraction * (hi - lo))
+                        }
                     };
                     out.push(Rect::on_axes(other, along, across));
                 }
@@ -264,10 +230,7 @@ impl CityLayout {
     /// Draws the street plan for `seed` and solves the width offset for 77.5 % coverage.
     pub fn generate(seed: u64) -> Result<CityLayout> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let counts = [
-            rng.random_range(STREETS_PER_AXIS),
-            rng.random_range(STREETS_PER_AXIS),
-        ];
+        let counts = [rng.random_range(STREETS_PER_AXIS), rng.random_range(STREETS_PER_AXIS)];
         let mut streets: [Vec<Street>; 2] = [Vec::new(), Vec::new()];
         for axis in 0..2 {
             let pitch = CITY_SIZE / counts[axis] as f64;
@@ -280,14 +243,8 @@ impl CityLayout {
                 });
             }
         }
-        let splits = (0..(counts[0] + 1) * (counts[1] + 1))
-            .map(|_| draw_split(&mut rng))
-            .collect();
-        let mut city = CityLayout {
-            streets,
-            splits,
-            width_offset: 0.0,
-        };
+        let splits = (0..(counts[0] + 1) * (counts[1] + 1)).map(|_| draw_split(&mut rng)).collect();
+        let mut city = CityLayout { streets, splits, width_offset: 0.0 };
 
         let mut candidates: Vec<(usize, usize, usize)> = Vec::new();
         for axis in 0..2 {
@@ -347,10 +304,7 @@ impl CityLayout {
         }
 
         // Covered area falls as the streets widen: bisect the common width offset.
-        let (mut narrow, mut wide) = (
-            MIN_STREET_WIDTH - BASE_WIDTH.end,
-            MAX_STREET_WIDTH - BASE_WIDTH.start,
-        );
+        let (mut narrow, mut wide) = (MIN_STREET_WIDTH - BASE_WIDTH.end, MAX_STREET_WIDTH - BASE_WIDTH.start);
         if city.covered_area(narrow) < target || city.covered_area(wide) > target {
             return Err(Error::Internal(format!(
                 "paper-city seed {seed}: coverage {:.4}..{:.4} cannot reach {CITY_COVERAGE}",
@@ -376,9 +330,7 @@ impl CityLayout {
         let before = self.streets[axis][i].segments[k];
         self.streets[axis][i].segments[k] = state;
         let widest = MAX_STREET_WIDTH - BASE_WIDTH.start;
-        if self.junctions_connected()
-            && self.covered_area(widest) <= CITY_COVERAGE * CITY_SIZE * CITY_SIZE
-        {
+        if self.junctions_connected() && self.covered_area(widest) <= CITY_COVERAGE * CITY_SIZE * CITY_SIZE {
             true
         } else {
             self.streets[axis][i].segments[k] = before;
@@ -407,10 +359,7 @@ impl CityLayout {
             .into_iter()
             .enumerate()
             .map(|(id, r)| {
-                Obstacle::new(
-                    id as u64,
-                    Shape::aabb_rect(vec2(r.min[0], r.min[1]), vec2(r.max[0], r.max[1])),
-                )
+                Obstacle::new(id as u64, Shape::aabb_rect(vec2(r.min[0], r.min[1]), vec2(r.max[0], r.max[1])))
             })
             .collect();
         World::new(Bounds::new(0.0, 0.0, CITY_SIZE, CITY_SIZE), obstacles)
@@ -425,16 +374,8 @@ fn draw_split(rng: &mut ChaCha8Rng) -> BlockSplit {
     match rng.random_range(0..10) {
         0..=1 => BlockSplit::Whole,
         2..=4 => BlockSplit::Halves { along_x, at },
-        5..=7 => BlockSplit::Thirds {
-            along_x,
-            at,
-            second_at,
-            split_high_part,
-        },
-        _ => BlockSplit::Quarters {
-            at_x: at,
-            at_y: second_at,
-        },
+        5..=7 => BlockSplit::Thirds { along_x, at, second_at, split_high_part },
+        _ => BlockSplit::Quarters { at_x: at, at_y: second_at },
     }
 }
 
@@ -454,12 +395,7 @@ fn split_block(r: Rect, split: BlockSplit, out: &mut Vec<Rect>) {
             let (a, b) = cut(r, along_x, at);
             out.extend([a, b]);
         }
-        BlockSplit::Thirds {
-            along_x,
-            at,
-            second_at,
-            split_high_part,
-        } => {
+        BlockSplit::Thirds { along_x, at, second_at, split_high_part } => {
             let (a, b) = cut(r, along_x, at);
             let (keep, part) = if split_high_part { (a, b) } else { (b, a) };
             let (c, d) = cut(part, !along_x, second_at);
@@ -489,21 +425,9 @@ pub fn paper_city(seed: u64) -> Result<Scenario> {
     let world = city.world()?;
     let (nx, ny) = (city.streets[0].len(), city.streets[1].len());
     let [gx, gy] = city.junction(nx - 1, ny - 1);
-    let task = Task {
-        start: city.start_pose(),
-        goal: GoalRegion::point(gx, gy, CITY_GOAL_TOLERANCE),
-    };
-    Scenario::new(
-        format!("paper-city:seed={seed}"),
-        world,
-        Vehicle::paper_car(),
-        task,
-    )
-    .map_err(|e| {
-        Error::Internal(format!(
-            "paper-city seed {seed}: generated task is invalid: {e}"
-        ))
-    })
+    let task = Task { start: city.start_pose(), goal: GoalRegion::point(gx, gy, CITY_GOAL_TOLERANCE) };
+    Scenario::new(format!("paper-city:seed={seed}"), world, Vehicle::paper_car(), task)
+        .map_err(|e| Error::Internal(format!("paper-city seed {seed}: generated task is invalid: {e}")))
 }
 
 #[cfg(test)]
@@ -525,9 +449,7 @@ mod tests {
             SegmentState::Open => true,
             SegmentState::Blocked => false,
             // A stub open at its low end touches the junction below/left of it.
-            SegmentState::DeadEnd {
-                open_at_low_end, ..
-            } => open_at_low_end == toward_high,
+            SegmentState::DeadEnd { open_at_low_end, .. } => open_at_low_end == toward_high,
         }
     }
 
@@ -537,12 +459,8 @@ mod tests {
     fn limit_left_turn(car: &Vehicle) -> Vec<Pose> {
         let ds = 0.05;
         let steer_per_metre = car.max_steer_rate / car.speed;
-        let heading_of = |steer_profile: &[f64]| -> f64 {
-            steer_profile
-                .iter()
-                .map(|d| d.tan() / car.wheelbase * ds)
-                .sum()
-        };
+        let heading_of =
+            |steer_profile: &[f64]| -> f64 { steer_profile.iter().map(|d| d.tan() / car.wheelbase * ds).sum() };
         let mut ramp = vec![];
         let mut steer = 0.0f64;
         while steer < car.max_steer {
@@ -562,10 +480,7 @@ mod tests {
             pose = drive_arc(&pose, d.tan() / car.wheelbase, ds);
             poses.push(pose);
         }
-        assert!(
-            (pose.theta - std::f64::consts::FRAC_PI_2).abs() < 0.01,
-            "{pose:?}"
-        );
+        assert!((pose.theta - std::f64::consts::FRAC_PI_2).abs() < 0.01, "{pose:?}");
         poses
     }
 
@@ -595,21 +510,17 @@ mod tests {
                             // manoeuvre ends on the exit centre line (x' = 0), drive 3 m
                             // straight before and after.
                             let theta = heading_index as f64 * std::f64::consts::FRAC_PI_2;
-                            let (fwd, lat) = (
-                                vec2(theta.cos(), theta.sin()),
-                                vec2(-theta.sin(), theta.cos()) * side,
-                            );
+                            let (fwd, lat) = (vec2(theta.cos(), theta.sin()), vec2(-theta.sin(), theta.cos()) * side);
                             let to_world = |p: &Pose| {
                                 let q = c + fwd * (p.x - end.x) + lat * p.y;
                                 Pose::new(q.x, q.y, theta + side * p.theta)
                             };
-                            let mut poses: Vec<Pose> = (0..=60)
-                                .map(|k| to_world(&Pose::new(-3.0 + 0.05 * k as f64, 0.0, 0.0)))
-                                .collect();
+                            let mut poses: Vec<Pose> =
+                                (0..=60).map(|k| to_world(&Pose::new(-3.0 + 0.05 * k as f64, 0.0, 0.0))).collect();
                             poses.extend(turn.iter().map(to_world));
-                            poses.extend((0..=60).map(|k| {
-                                to_world(&Pose::new(end.x, end.y + 0.05 * k as f64, end.theta))
-                            }));
+                            poses.extend(
+                                (0..=60).map(|k| to_world(&Pose::new(end.x, end.y + 0.05 * k as f64, end.theta))),
+                            );
                             for p in &poses {
                                 assert!(
                                     !world.collides(&fp, p),
@@ -621,10 +532,7 @@ mod tests {
                     }
                 }
             }
-            assert!(
-                turns >= 2 * nx * ny,
-                "seed {seed}: only {turns} turns checked"
-            );
+            assert!(turns >= 2 * nx * ny, "seed {seed}: only {turns} turns checked");
         }
     }
 
@@ -648,18 +556,8 @@ mod tests {
     fn every_map_has_dead_ends_and_filled_segments() {
         for seed in 0..8 {
             let city = CityLayout::generate(seed).unwrap();
-            let all = || {
-                city.streets
-                    .iter()
-                    .flatten()
-                    .flat_map(|s| s.segments.iter())
-            };
-            assert!(
-                all()
-                    .filter(|s| matches!(s, SegmentState::DeadEnd { .. }))
-                    .count()
-                    >= *DEAD_ENDS.start()
-            );
+            let all = || city.streets.iter().flatten().flat_map(|s| s.segments.iter());
+            assert!(all().filter(|s| matches!(s, SegmentState::DeadEnd { .. })).count() >= *DEAD_ENDS.start());
             let (nx, ny) = (city.streets[0].len(), city.streets[1].len());
             let interior_blocked = (0..2)
                 .flat_map(|a| city.streets[a].iter().map(move |s| (a, s)))
@@ -669,10 +567,7 @@ mod tests {
                 })
                 .filter(|s| **s == SegmentState::Blocked)
                 .count();
-            assert!(
-                interior_blocked >= *INTERIOR_BLOCKS.start(),
-                "seed {seed}: a perfect grid"
-            );
+            assert!(interior_blocked >= *INTERIOR_BLOCKS.start(), "seed {seed}: a perfect grid");
         }
     }
 }

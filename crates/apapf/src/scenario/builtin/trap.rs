@@ -44,20 +44,11 @@ pub fn trap() -> Result<Scenario> {
     };
     let obstacles = vec![
         Obstacle::new(0, u),
-        Obstacle::new(
-            1,
-            Shape::Circle {
-                center: [24.0, 50.0],
-                radius: 2.0,
-            },
-        ),
+        Obstacle::new(1, Shape::Circle { center: [24.0, 50.0], radius: 2.0 }),
         Obstacle::new(2, Shape::aabb_rect(vec2(76.0, 8.0), vec2(80.0, 12.0))),
     ];
     let world = World::new(Bounds::new(0.0, 0.0, TRAP_SIZE[0], TRAP_SIZE[1]), obstacles)?;
-    let task = Task {
-        start: Pose::new(10.0, 30.0, 0.0),
-        goal: GoalRegion::point(90.0, 30.0, 3.0),
-    };
+    let task = Task { start: Pose::new(10.0, 30.0, 0.0), goal: GoalRegion::point(90.0, 30.0, 3.0) };
     Scenario::new("trap", world, Vehicle::paper_car(), task)
 }
 
@@ -73,15 +64,10 @@ mod tests {
         assert!(s.world.segment_collides(start, goal, 0.01));
         // The line is free up to the inner face of the closed end...
         let inner_face = TRAP_U_MAX[0] - TRAP_WALL;
-        assert!(!s
-            .world
-            .segment_collides(start, vec2(inner_face - 0.5, 30.0), 0.01));
+        assert!(!s.world.segment_collides(start, vec2(inner_face - 0.5, 30.0), 0.01));
         // ...and the cavity is enclosed on three sides.
         for p in [vec2(50.0, 21.0), vec2(50.0, 39.0), vec2(61.0, 30.0)] {
-            assert!(
-                s.world.disc_collides(p, 0.01),
-                "{p:?} should be inside the U's wall"
-            );
+            assert!(s.world.disc_collides(p, 0.01), "{p:?} should be inside the U's wall");
         }
         assert!((s.world.obstacles()[0].shape.area() - (22.0 * 20.0 - 20.0 * 16.0)).abs() < 1e-9);
     }

@@ -21,7 +21,9 @@ impl Bounds {
     }
 
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [("min[0]", self.min[0]), ("min[1]", self.min[1]), ("max[0]", self.max[0]), ("max[1]", self.max[1])] {
+        for (name, v) in
+            [("min[0]", self.min[0]), ("min[1]", self.min[1]), ("max[0]", self.max[0]), ("max[1]", self.max[1])]
+        {
             crate::error::require_finite(name, v)?;
         }
         if self.max[0] <= self.min[0] || self.max[1] <= self.min[1] {
@@ -195,7 +197,9 @@ impl World {
         let aabb = self.query_aabb(fp, pose, 0.0);
         let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
             let c = &self.colliders[i as usize];
-            query::intersection_test(&place, fp.shape(), &c.pose, c.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true)
+            query::intersection_test(&place, fp.shape(), &c.pose, c.shape.as_ref())
+                .map(|r| r.intersecting)
+                .unwrap_or(true)
         });
         hit
     }
@@ -230,7 +234,9 @@ impl World {
         let aabb = Aabb::new(a.min(b) - r, a.max(b) + r);
         let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
             let c = &self.colliders[i as usize];
-            query::intersection_test(&PPose::IDENTITY, &capsule, &c.pose, c.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true)
+            query::intersection_test(&PPose::IDENTITY, &capsule, &c.pose, c.shape.as_ref())
+                .map(|r| r.intersecting)
+                .unwrap_or(true)
         });
         hit
     }
@@ -273,14 +279,23 @@ impl World {
                 // negative prediction, which `clearance` passes for a footprint already
                 // outside the bounds: ask with 0 and keep only contacts that deep.
                 None if radius < 0.0 && c.shape.as_composite_shape().is_some() => {
-                    query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), 0.0).ok().flatten().filter(|ct| ct.dist <= radius)
+                    query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), 0.0)
+                        .ok()
+                        .flatten()
+                        .filter(|ct| ct.dist <= radius)
                 }
                 None => query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).ok().flatten(),
             };
             if let Some(ct) = contact {
                 let away = -ct.normal1;
                 let away = if away.is_finite() && away.length_squared() > 0.0 { away } else { Vec2::new(1.0, 0.0) };
-                f(Proximity { index: i as usize, distance: ct.dist, on_footprint: ct.point1, on_obstacle: ct.point2, away });
+                f(Proximity {
+                    index: i as usize,
+                    distance: ct.dist,
+                    on_footprint: ct.point1,
+                    on_obstacle: ct.point2,
+                    away,
+                });
             }
         }
     }
@@ -299,7 +314,7 @@ impl World {
         loop {
             let r = radius.min(best);
             self.for_each_near(fp, pose, r, |p| best = best.min(p.distance));
-            if best <= r || r >= max_distance || r >= best {
+            if best <= r || r >= max_distance {
                 return best;
             }
             radius *= 2.0;
@@ -320,7 +335,11 @@ impl World {
                 let depth = (boundary.point - p).length();
                 // At a ball's exact centre parry's boundary projection is NaN (no
                 // direction), which `min` would ignore: the point is still inside.
-                if depth.is_finite() { -depth } else { 0.0 }
+                if depth.is_finite() {
+                    -depth
+                } else {
+                    0.0
+                }
             } else {
                 (solid.point - p).length()
             };
@@ -437,7 +456,18 @@ mod tests {
 
     #[test]
     fn clearance_outside_the_bounds_next_to_a_polygon_does_not_panic() {
-        let u = Shape::Polygon { points: vec![[1.0, 10.0], [7.0, 10.0], [7.0, 16.0], [5.0, 16.0], [5.0, 12.0], [3.0, 12.0], [3.0, 16.0], [1.0, 16.0]] };
+        let u = Shape::Polygon {
+            points: vec![
+                [1.0, 10.0],
+                [7.0, 10.0],
+                [7.0, 16.0],
+                [5.0, 16.0],
+                [5.0, 12.0],
+                [3.0, 12.0],
+                [3.0, 16.0],
+                [1.0, 16.0],
+            ],
+        };
         let w = World::new(Bounds::new(0.0, 0.0, 50.0, 50.0), vec![Obstacle::new(0, u)]).unwrap();
         let fp = Footprint::new(4.0, 2.0, 0.0);
         // Centre 0.5 m inside the left bound: corners 1.5 m outside; the U is 0.5 m away.
