@@ -57,7 +57,7 @@ fuzz_target!(|data: &[u8]| {
         repulsive: vec![n.next(), n.next()],
         default_repulsive: n.next(),
     };
-    let prior = [scenario.task.start.position(), vec2(n.next(), n.next()), scenario.task.goal.position()];
+    let prior = [scenario.problem.task.start.position(), vec2(n.next(), n.next()), scenario.problem.task.goal.position()];
     let config = RolloutConfig { max_steps: Some(300), ..RolloutConfig::default() };
     let r = rollout(&scenario, &weights, if mode & 1 == 0 { None } else { Some(&prior) }, &config);
     assert!(r.poses.len() <= 301 + 1, "{} poses for 300 steps", r.poses.len());

@@ -8,12 +8,12 @@ use std::time::{Duration, Instant};
 
 use apapf::io::{parse_world_update_str, ScenarioFormat};
 use apapf::optimize::{evaluate_in, EvaluatorConfig, Metrics};
-use apapf::planner::apa_apf::WorldUpdateSender;
 use apapf::planner::background::{BackgroundHandle, BackgroundPlanner};
 use apapf::planner::registry::{self, PlannerOptions};
 use apapf::planner::{Plan, Planner, Termination};
 use apapf::scenario::Scenario;
 use apapf::world::World;
+use apapf::world::WorldUpdateSender;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

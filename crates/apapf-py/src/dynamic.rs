@@ -40,7 +40,7 @@ fn replanning_trials<'py>(
                 elites: GaConfig::default().elites.min(population.saturating_sub(1)),
                 ..GaConfig::default()
             },
-            ..ApaApfConfig::for_vehicle(&s.vehicle)
+            ..ApaApfConfig::for_vehicle(&s.problem.vehicle)
         },
         ..ReplanTrialConfig::default()
     };
@@ -52,7 +52,7 @@ fn replanning_trials<'py>(
         d.set_item("method", r.method)?;
         d.set_item("latency_ms", r.latency_ms)?;
         d.set_item("valid", r.valid)?;
-        d.set_item("how", r.how)?;
+        d.set_item("how", r.how.map(|m| m.as_str()).unwrap_or(""))?;
         d.set_item("obstacle", (r.obstacle.x, r.obstacle.y, r.obstacle.theta))?;
         out.append(d)?;
     }

@@ -164,7 +164,7 @@ fn rrt_prior_path<'py>(
     let scn = Arc::clone(&scenario.inner);
     let it = without_gil(py, move || {
         let mut source = EllipticRrtSource::for_scenario(&scn, RrtConfig { margin, ..RrtConfig::default() }, seed)?;
-        source.next_path(&scn.world, scn.task.start.position(), scn.task.goal.position());
+        source.next_path(&scn.world, scn.problem.task.start.position(), scn.problem.task.goal.position());
         source.last_iteration().cloned().ok_or_else(|| {
             apapf::Error::argument("scenario", "the RRT could not start (invalid start, goal or bounds)")
         })
@@ -206,7 +206,7 @@ fn apa_apf_result<'py>(
     }
     let scn = Arc::clone(&scenario.inner);
     let (status, best, progress) = without_gil(py, move || {
-        let config = ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) };
+        let config = ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.problem.vehicle) };
         let rrt = config.rrt.clone();
         let mut apa = ApaApf::new(&scn, seed, config)?;
         if let Some(s) = prior_seed {

@@ -17,9 +17,8 @@ use apapf::field::{sample_field as core_sample_field, Weights};
 use apapf::geometry::{Pose, Vec2};
 use apapf::io::{self, ScenarioFormat};
 use apapf::optimize::evaluate as core_evaluate;
-use apapf::planner::apa_apf::{ApaApf, ApaApfConfig, ProgressRecord};
 use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
-use apapf::planner::{Planner, Termination};
+use apapf::planner::{ProgressRecord, Termination};
 use apapf::scenario::{builtin, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
 use numpy::ndarray::{Array2, Array3};
@@ -152,20 +151,20 @@ impl PyScenario {
 
     #[getter]
     fn vehicle<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &self.inner.vehicle)
+        to_python(py, &self.inner.problem.vehicle)
     }
 
     /// Start pose `(x, y, theta)`.
     #[getter]
     fn start(&self) -> (f64, f64, f64) {
-        let s = &self.inner.task.start;
+        let s = &self.inner.problem.task.start;
         (s.x, s.y, s.theta)
     }
 
     /// Goal region as a dict `{"x", "y", "tolerance", "heading"?, "heading_tolerance"}`.
     #[getter]
     fn goal<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &self.inner.task.goal)
+        to_python(py, &self.inner.problem.task.goal)
     }
 
     /// Same scenario with another start `(x, y, theta)` and/or goal `(x, y)`.
@@ -216,7 +215,7 @@ impl PyScenario {
             b.max[0],
             b.max[1],
             self.inner.world.obstacles().len(),
-            self.inner.vehicle.name
+            self.inner.problem.vehicle.name
         )
     }
 }
@@ -345,25 +344,20 @@ fn plan<'py>(
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
     let (status, best, progress, solve_s, planner_name, history, tree) = without_gil(py, move || {
-        // APA-APF is built directly (not through the registry's `dyn Planner`) so its
-        // anytime curve (progress.csv, Fig. 11) can be read after the solve.
-        let mut apa: Option<ApaApf> = None;
-        let mut boxed: Option<Box<dyn Planner>> = None;
-        let p: &mut dyn Planner = if name == "apa-apf" {
-            apa.insert(ApaApf::new(&scn, seed, ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) })?)
-        } else {
-            let options = PlannerOptions { seed, threads };
-            boxed.insert(registry::create(&name, &scn, &options)?).as_mut()
-        };
+        let options = PlannerOptions { seed, threads };
+        let mut p = registry::create(&name, &scn, &options)?;
         let started = Instant::now();
         let status = p.solve(&Termination::time_secs(time));
         let solve_s = started.elapsed().as_secs_f64();
         let (best, progress, planner_name, tree) = (p.best(), p.progress(), p.name().to_string(), p.tree_edges());
-        let history = apa.as_ref().map(|a| history_rows(a.history()));
+        let history = Some(history_rows(p.history())).filter(|h| !h.is_empty());
         Ok((status, best, progress, solve_s, planner_name, history, tree))
     })?;
-    let rows = best.map(|b| b.rows()).unwrap_or_default();
+    let rows = best.as_ref().map(|b| b.rows()).unwrap_or_default();
     let d = PyDict::new(py);
+    // The planner scored its plan; Python reports these metrics instead of scoring again.
+    let metrics = best.as_ref().and_then(|b| b.metrics.as_ref());
+    d.set_item("metrics", metrics.map(|m| to_python(py, m)).transpose()?)?;
     d.set_item("planner", planner_name)?;
     d.set_item("status", status.as_str())?;
     d.set_item("status_location", status.location())?;

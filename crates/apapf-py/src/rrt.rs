@@ -84,7 +84,7 @@ fn elliptic_rrt_iterations<'py>(
         let config = RrtConfig { elliptic_limit, limit_length, margin, ..RrtConfig::default() };
         // The built-in prior-path source: one elliptic-limit iteration per call, seeded once.
         let mut source = EllipticRrtSource::for_scenario(&scn, config, seed)?;
-        let (start, goal) = (scn.task.start.position(), scn.task.goal.position());
+        let (start, goal) = (scn.problem.task.start.position(), scn.problem.task.goal.position());
         let mut records = Vec::with_capacity(iterations);
         for _ in 0..iterations {
             source.next_path(&scn.world, start, goal);

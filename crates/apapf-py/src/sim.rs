@@ -102,7 +102,7 @@ fn simulate(
         // Lengths of the planner (prior-path margin, field, roll-out) follow the
         // scenario's vehicle; the population is the caller's.
         let mut config = config;
-        config.planner = ApaApfConfig { ga: config.planner.ga.clone(), ..default_planner_for(&scn.vehicle) };
+        config.planner = ApaApfConfig { ga: config.planner.ga.clone(), ..default_planner_for(&scn.problem.vehicle) };
         Ok(core_simulate(&scn, &events, &hidden, &config, seed)?.to_json())
     })
 }

@@ -36,7 +36,7 @@ fn valid(scenario: &Scenario, footprint: &Footprint, x: f64, y: f64, theta: f64)
 fn footprint_valid(scenario: PyRef<'_, PyScenario>, x: f64, y: f64, theta: f64) -> PyResult<bool> {
     CHECKS.fetch_add(1, Ordering::Relaxed);
     let s = &scenario.inner;
-    valid(s, &s.vehicle.footprint(), x, y, theta)
+    valid(s, &s.problem.vehicle.footprint(), x, y, theta)
 }
 
 /// `footprint_valid` for each row of `poses` ((N, 3) or (N, 4) float64, finite);
@@ -51,7 +51,7 @@ fn footprints_valid<'py>(
     CHECKS.fetch_add(poses.len() as u64, Ordering::Relaxed);
     let s = Arc::clone(&scenario.inner);
     let out = without_gil(py, move || {
-        let fp = s.vehicle.footprint();
+        let fp = s.problem.vehicle.footprint();
         Ok(poses.iter().map(|p| !s.world.collides(&fp, p)).collect::<Vec<bool>>())
     })?;
     Ok(Array1::from_vec(out).into_pyarray(py))
@@ -84,7 +84,7 @@ impl PyFootprintChecker {
     #[new]
     fn new(scenario: PyRef<'_, PyScenario>) -> Self {
         let scenario = Arc::clone(&scenario.inner);
-        let footprint = scenario.vehicle.footprint();
+        let footprint = scenario.problem.vehicle.footprint();
         PyFootprintChecker { scenario, footprint, checks: AtomicU64::new(0) }
     }
 

@@ -33,13 +33,13 @@ fn city(seed: u64) -> Scenario {
 
 fn describe(label: &str, scenario: &Scenario, r: &Rollout) {
     let steps = r.poses.len() - 1;
-    let length = steps as f64 * scenario.vehicle.step_length();
+    let length = steps as f64 * scenario.problem.vehicle.step_length();
     eprintln!(
         "[core] {label}: {} status {}, {steps} steps, {length:.1} m, {} footprint queries (start-goal {:.1} m)",
         scenario.name,
         r.status.as_str(),
         r.checks,
-        (scenario.task.goal.position() - scenario.task.start.position()).length()
+        (scenario.problem.task.goal.position() - scenario.problem.task.start.position()).length()
     );
 }
 
@@ -48,7 +48,7 @@ fn prior_path(scenario: &Scenario) -> Vec<Vec2> {
     let config = RrtConfig { margin: 1.0, ..Default::default() };
     let mut source = EllipticRrtSource::for_scenario(scenario, config, RRT_SEED).expect("valid RRT config");
     source
-        .next_path(&scenario.world, scenario.task.start.position(), scenario.task.goal.position())
+        .next_path(&scenario.world, scenario.problem.task.start.position(), scenario.problem.task.goal.position())
         .expect("paper-city has a street path")
 }
 
@@ -87,7 +87,7 @@ fn street_poses(s: &Scenario) -> Vec<Pose> {
     let r = rollout(s, &Weights::apa_default(s.world.obstacles().len()), Some(&path), &RolloutConfig::default());
     let (dense, length) = resample(&r.poses, 0.1);
     let poses: Vec<Pose> = (0..QUERY_POSES).map(|i| dense[i * (dense.len() - 1) / (QUERY_POSES - 1)]).collect();
-    let fp = s.vehicle.footprint();
+    let fp = s.problem.vehicle.footprint();
     assert!(poses.iter().all(|p| !s.world.collides(&fp, p)), "query poses must be free");
     eprintln!("[core] {} query poses along {length:.1} m of street", poses.len());
     poses
@@ -95,7 +95,7 @@ fn street_poses(s: &Scenario) -> Vec<Pose> {
 
 fn footprint_queries(c: &mut Criterion) {
     let s = city(CITY_SEED);
-    let fp = s.vehicle.footprint();
+    let fp = s.problem.vehicle.footprint();
     let poses = street_poses(&s);
     let mean: f64 = poses.iter().map(|p| s.world.clearance(&fp, p, 20.0)).sum::<f64>() / poses.len() as f64;
     eprintln!("[core] mean footprint clearance at the query poses (cap 20 m): {mean:.2} m");
@@ -134,7 +134,7 @@ fn evaluation(c: &mut Criterion) {
     let s = city(CITY_SEED);
     let path = prior_path(&s);
     let r = rollout(&s, &Weights::apa_default(s.world.obstacles().len()), Some(&path), &RolloutConfig::default());
-    let step = s.vehicle.step_length();
+    let step = s.problem.vehicle.step_length();
     let n = ((EVALUATED_LENGTH / step).round() as usize + 1).min(r.poses.len());
     let plan = &r.poses[..n];
     let m = evaluate(&s, plan);

@@ -13,8 +13,8 @@ use std::hint::black_box;
 
 fn rrt_first_path(c: &mut Criterion) {
     let city = apapf::scenario::builtin::load("paper-city").expect("built-in scenario");
-    let radius = 0.5 * city.vehicle.width;
-    let (start, goal) = (city.task.start.position(), city.task.goal.position());
+    let radius = 0.5 * city.problem.vehicle.width;
+    let (start, goal) = (city.problem.task.start.position(), city.problem.task.goal.position());
     let config = RrtConfig::default();
     let mut seed = 0u64;
     c.bench_function("rrt first path, paper-city (raw tree path)", |b| {

@@ -12,7 +12,8 @@
 //! - [`field`]: attractive, repulsive and directive forces.
 //! - [`planner`]: rollout, naive APF, RRT family, APA-APF, terminations.
 //! - [`optimize`]: the one evaluator, the prior-path bank, the genetic algorithm.
-//! - [`scenario`]: scenario = world + vehicle + task, and the built-in scenarios.
+//! - [`problem`]: vehicle + task + objective, and the validity checker.
+//! - [`scenario`]: scenario = world + problem, and the built-in scenarios.
 //! - [`io`]: scenario files, MovingAI maps, ROS map_server maps.
 //! - [`sim`]: closed-loop driving simulation.
 
@@ -22,6 +23,7 @@ pub mod geometry;
 pub mod io;
 pub mod optimize;
 pub mod planner;
+pub mod problem;
 pub mod scenario;
 pub mod sim;
 pub mod vehicle;

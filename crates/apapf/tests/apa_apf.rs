@@ -23,7 +23,7 @@ fn check_valid(spec: &str, plan: &apapf::planner::Plan) {
     let s = builtin::load(spec).unwrap();
     let m = evaluate(&s, &plan.poses);
     assert!(m.collision_free, "{spec}: plan collides (min clearance {})", m.min_clearance);
-    assert!(m.drivable, "{spec}: max curvature {} > {}", m.max_curvature, s.vehicle.max_curvature());
+    assert!(m.drivable, "{spec}: max curvature {} > {}", m.max_curvature, s.problem.vehicle.max_curvature());
     assert!(m.reaches_goal, "{spec}: does not end in the goal region");
 }
 
@@ -138,7 +138,7 @@ fn regression_small_robot_prior_paths_fit_doorways_the_car_margin_closes() {
     let mut car_margin = planner(ApaApfConfig::default());
     car_margin.solve(&Termination::Iterations(2));
     assert_eq!(car_margin.progress()["bank size"], 1.0, "only the seed path: the car's margin closes the doorway");
-    let mut scaled = planner(ApaApfConfig::for_vehicle(&s.vehicle));
+    let mut scaled = planner(ApaApfConfig::for_vehicle(&s.problem.vehicle));
     scaled.solve(&Termination::Iterations(2));
     assert!(scaled.progress()["bank size"] > 1.0, "RRT prior paths through the doorway");
     scaled.solve(&Termination::Iterations(10));

@@ -150,7 +150,7 @@ fn an_invalid_start_ends_the_run_at_once() {
     let s = builtin::load("trap").unwrap();
     // A start pose whose footprint overlaps an obstacle (the scenario checks reject
     // it, so it is set directly: the planner must cope on its own).
-    let fp = s.vehicle.footprint();
+    let fp = s.problem.vehicle.footprint();
     let b = s.world.bounds();
     let start = (0..100 * 100)
         .map(|i| {
@@ -163,7 +163,7 @@ fn an_invalid_start_ends_the_run_at_once() {
         .find(|p| s.world.collides(&fp, p))
         .expect("trap has obstacles");
     let mut blocked = s.clone();
-    blocked.task.start = start;
+    blocked.problem.task.start = start;
     let bg = BackgroundPlanner::spawn(
         Box::new(ApaApf::new(&blocked, 0, ApaApfConfig::default()).unwrap()),
         Termination::time_secs(600.0),

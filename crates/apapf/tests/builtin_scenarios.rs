@@ -16,13 +16,13 @@ const CELL: f64 = 0.5;
 /// the point of obstacle i nearest to the footprint, driven through the transfer
 /// function. Returns whether the goal was reached and the poses driven.
 fn naive_apf_rollout(s: &Scenario, alpha: f64, beta: f64, steps: usize) -> (bool, Vec<Pose>) {
-    let tf = TransferFunction::new(&s.vehicle);
-    let fp = s.vehicle.footprint();
-    let goal = s.task.goal.position();
-    let mut state = VehicleState::new(s.task.start);
+    let tf = TransferFunction::new(&s.problem.vehicle);
+    let fp = s.problem.vehicle.footprint();
+    let goal = s.problem.task.goal.position();
+    let mut state = VehicleState::new(s.problem.task.start);
     let mut poses = vec![state.pose];
     for _ in 0..steps {
-        if s.task.goal.contains(&state.pose) {
+        if s.problem.task.goal.contains(&state.pose) {
             return (true, poses);
         }
         if s.world.collides(&fp, &state.pose) {
@@ -63,7 +63,7 @@ fn list_names_every_builtin_and_each_loads() {
     for (name, description) in builtin::list() {
         assert!(description.len() > 20, "{name}: {description}");
         let s = builtin::load(name).unwrap();
-        assert_eq!(s.vehicle, apapf::vehicle::Vehicle::paper_car());
+        assert_eq!(s.problem.vehicle, apapf::vehicle::Vehicle::paper_car());
         s.validate().unwrap();
     }
 }
@@ -103,7 +103,7 @@ fn the_name_of_a_loaded_builtin_loads_it_again() {
         let again = builtin::load(&s.name).unwrap();
         assert_eq!(again.name, s.name);
         assert_eq!(again.world.obstacles(), s.world.obstacles());
-        assert_eq!(again.task, s.task);
+        assert_eq!(again.problem.task, s.problem.task);
     }
     assert_eq!(builtin::load("paper-city").unwrap().name, "paper-city:seed=0");
 }
@@ -125,12 +125,12 @@ fn naive_apf_is_caught_in_the_trap() {
 #[test]
 fn the_car_enters_the_trap_cavity_without_touching_it() {
     let s = builtin::load("trap").unwrap();
-    let fp = s.vehicle.footprint();
+    let fp = s.problem.vehicle.footprint();
     let inner_face = builtin::TRAP_U_MAX[0] - builtin::TRAP_WALL;
     let deepest_rear_axle = inner_face - (fp.offset + 0.5 * fp.length) - 0.5;
-    let mut x = s.task.start.x;
+    let mut x = s.problem.task.start.x;
     while x <= deepest_rear_axle {
-        let p = Pose::new(x, s.task.start.y, 0.0);
+        let p = Pose::new(x, s.problem.task.start.y, 0.0);
         assert!(!s.world.collides(&fp, &p), "straight drive collides at {p:?}");
         // Nothing nearer than the closed end ahead (the side walls are 6.75 m away).
         let to_closed_end = inner_face - (x + fp.offset + 0.5 * fp.length);
@@ -150,7 +150,7 @@ fn there_is_plenty_of_room_around_the_trap() {
     }
     let raster = FreeSpaceRaster::new(&s.world, CAR_CLEARANCE, CELL).unwrap();
     assert_eq!(raster.component_sizes().len(), 1);
-    let (a, g) = (s.task.start.position(), s.task.goal.position());
+    let (a, g) = (s.problem.task.start.position(), s.problem.task.goal.position());
     assert!(raster.connects([a.x, a.y], [g.x, g.y]));
 }
 
@@ -188,13 +188,13 @@ fn paper_city_has_the_promised_coverage_connectivity_start_and_goal() {
         let raster = FreeSpaceRaster::new(w, CAR_CLEARANCE, CELL).unwrap();
         assert_eq!(raster.component_sizes().len(), 1, "seed {seed}: {:?}", raster.component_sizes());
 
-        let fp = s.vehicle.footprint();
-        let (start, goal) = (s.task.start, s.task.goal.position());
+        let fp = s.problem.vehicle.footprint();
+        let (start, goal) = (s.problem.task.start, s.problem.task.goal.position());
         assert!(!w.collides(&fp, &start));
         assert!(w.clearance(&fp, &start, 10.0) > 2.5, "seed {seed}: start footprint too close to a building");
         assert!(w.point_clearance(start.position(), 10.0) >= 3.0);
         assert!(w.point_clearance(goal, 10.0) >= 3.0);
-        assert_eq!(s.task.goal.tolerance, 3.0);
+        assert_eq!(s.problem.task.goal.tolerance, 3.0);
         assert!((goal - start.position()).length() >= 200.0);
         assert!(
             start.x < 60.0 && start.y < 60.0 && goal.x > 240.0 && goal.y > 240.0,
@@ -214,7 +214,7 @@ fn paper_city_is_deterministic_per_seed_and_differs_between_seeds() {
     for (seed, s) in maps.iter().enumerate() {
         let again = builtin::paper_city(seed as u64).unwrap();
         assert_eq!(again.world.obstacles(), s.world.obstacles(), "seed {seed}");
-        assert_eq!(again.task, s.task);
+        assert_eq!(again.problem.task, s.problem.task);
         for other in &maps[seed + 1..] {
             assert_ne!(other.world.obstacles(), s.world.obstacles());
         }
@@ -227,7 +227,7 @@ fn paper_city_coverage_holds_for_many_seeds() {
     for seed in [6u64, 7, 8, 9, 10, 42, 1000, 123_456_789, u64::MAX] {
         let s = builtin::paper_city(seed).unwrap();
         assert!((s.world.coverage() - 0.775).abs() <= 0.01, "seed {seed}: {}", s.world.coverage());
-        assert!((s.task.goal.position() - s.task.start.position()).length() >= 200.0);
+        assert!((s.problem.task.goal.position() - s.problem.task.start.position()).length() >= 200.0);
     }
 }
 
@@ -250,9 +250,9 @@ proptest::proptest! {
                 proptest::prop_assert!(ox * oy < 1e-9);
             }
         }
-        proptest::prop_assert!((s.task.goal.position() - s.task.start.position()).length() >= 200.0);
-        proptest::prop_assert!(s.world.point_clearance(s.task.start.position(), 10.0) >= 3.0);
-        proptest::prop_assert!(s.world.point_clearance(s.task.goal.position(), 10.0) >= 3.0);
+        proptest::prop_assert!((s.problem.task.goal.position() - s.problem.task.start.position()).length() >= 200.0);
+        proptest::prop_assert!(s.world.point_clearance(s.problem.task.start.position(), 10.0) >= 3.0);
+        proptest::prop_assert!(s.world.point_clearance(s.problem.task.goal.position(), 10.0) >= 3.0);
     }
 
     /// Any spec string gives a scenario or a user error, never a panic.

@@ -151,8 +151,8 @@ fn boston_tasks_become_scenarios_for_the_paper_car() {
         match movingai_task_scenario("boston", &grid, &world, task, &car) {
             Ok(s) => {
                 ok += 1;
-                assert!(!s.world.collides(&car.footprint(), &s.task.start));
-                assert!(s.task.goal.tolerance >= 4.0);
+                assert!(!s.world.collides(&car.footprint(), &s.problem.task.start));
+                assert!(s.problem.task.goal.tolerance >= 4.0);
             }
             Err(e) => {
                 let msg = e.to_string();
@@ -171,7 +171,7 @@ fn boston_tasks_become_scenarios_for_the_paper_car() {
     // The one-call form gives the same scenario.
     let one = movingai_scenario(&map, 2.0, sample[0], &car);
     let two = movingai_task_scenario("boston", &grid, &world, sample[0], &car);
-    assert_eq!(one.map(|s| s.task).ok(), two.map(|s| s.task).ok());
+    assert_eq!(one.map(|s| s.problem.task).ok(), two.map(|s| s.problem.task).ok());
 }
 
 #[test]

@@ -88,11 +88,11 @@ impl Motion {
     fn scenario(&self, s: &Scenario, bounds: Bounds) -> Scenario {
         let obstacles =
             s.world.obstacles().iter().map(|o| Obstacle { id: o.id, shape: self.shape(&o.shape) }).collect();
-        let g = &s.task.goal;
+        let g = &s.problem.task.goal;
         let gp = self.point(g.position());
         let goal = GoalRegion { x: gp.x, y: gp.y, heading: g.heading.map(|h| h + self.angle), ..g.clone() };
-        let task = Task { start: self.pose(&s.task.start), goal };
-        Scenario::new(&s.name, World::new(bounds, obstacles).unwrap(), s.vehicle.clone(), task).unwrap()
+        let task = Task { start: self.pose(&s.problem.task.start), goal };
+        Scenario::new(&s.name, World::new(bounds, obstacles).unwrap(), s.problem.vehicle.clone(), task).unwrap()
     }
 }
 
@@ -119,11 +119,11 @@ fn assert_same_metrics(a: &Metrics, b: &Metrics, s: &Scenario, last: &Pose) -> R
     if a.min_clearance.abs() > 1e-6 {
         prop_assert_eq!(a.collision_free, b.collision_free);
     }
-    let to_goal = (last.position() - s.task.goal.position()).length();
-    if (to_goal - s.task.goal.tolerance).abs() > 1e-6 {
+    let to_goal = (last.position() - s.problem.task.goal.position()).length();
+    if (to_goal - s.problem.task.goal.tolerance).abs() > 1e-6 {
         prop_assert_eq!(a.reaches_goal, b.reaches_goal);
     }
-    if (a.max_curvature - 1.01 * s.vehicle.max_curvature()).abs() > 1e-6 * (1.0 + a.max_curvature) {
+    if (a.max_curvature - 1.01 * s.problem.vehicle.max_curvature()).abs() > 1e-6 * (1.0 + a.max_curvature) {
         prop_assert_eq!(a.drivable, b.drivable);
     }
     Ok(())
@@ -176,7 +176,7 @@ fn rect_circle_overlap(r: &[Vec2; 4], center: Vec2, radius: f64) -> bool {
 }
 
 fn independent_collides(s: &Scenario, pose: &Pose) -> bool {
-    let v = &s.vehicle;
+    let v = &s.problem.vehicle;
     let heading = vec2(pose.theta.cos(), pose.theta.sin());
     let center = pose.position() + heading * (0.5 * v.length - v.rear_overhang);
     let car = rect_corners(center, [0.5 * v.length, 0.5 * v.width], pose.theta);
@@ -270,8 +270,8 @@ proptest! {
         let n = wobble.len();
         let points: Vec<Vec2> = wobble.iter().enumerate().map(|(i, (dy, _))| {
             let t = i as f64 / (n - 1) as f64;
-            let start = s.task.start.position();
-            let goal = s.task.goal.position();
+            let start = s.problem.task.start.position();
+            let goal = s.problem.task.goal.position();
             start + (goal - start) * t + vec2(0.0, if i == 0 { 0.0 } else { *dy })
         }).collect();
         let odd: Vec<Pose> = points.iter().zip(&wobble).map(|(p, (_, th))| Pose::new(p.x, p.y, *th)).collect();
@@ -299,9 +299,9 @@ proptest! {
         attempts in 0usize..40, seed in any::<u64>(),
     ) {
         let n = ys.len() + 2;
-        let mut points = vec![s.task.start.position()];
+        let mut points = vec![s.problem.task.start.position()];
         points.extend(ys.iter().enumerate().map(|(i, y)| vec2(8.0 + 84.0 * (i + 1) as f64 / (n - 1) as f64, *y)));
-        points.push(s.task.goal.position());
+        points.push(s.problem.task.goal.position());
         let out = simplify_path(&s.world, &points, radius, attempts, &mut ChaCha8Rng::seed_from_u64(seed));
         prop_assert!(polyline_length(&out.points) <= polyline_length(&points) + 1e-9,
             "{} > {}", polyline_length(&out.points), polyline_length(&points));

@@ -14,6 +14,12 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// Whether a status says the search found a geometric path: its verdict for the car
+/// may still be a collision or a corner too tight to drive (the validity checker's).
+fn found_path(s: Status) -> bool {
+    matches!(s, Status::Reached | Status::Collision { .. } | Status::NotDrivable { .. })
+}
+
 /// The paper car's half-width: the disc radius every RRT here plans for.
 const RADIUS: f64 = 1.25;
 
@@ -172,7 +178,7 @@ fn a_fixed_seed_gives_the_same_path() {
     let scenario = test_scenario();
     let run = |seed| {
         let mut p = RrtPlanner::new(&scenario, seed, RrtConfig::default()).unwrap();
-        assert_eq!(p.solve(&Termination::Iterations(20_000)), Status::Reached);
+        assert!(found_path(p.solve(&Termination::Iterations(20_000))));
         (p.best().unwrap(), p.progress())
     };
     let (a, pa) = run(7);
@@ -188,22 +194,22 @@ fn rrt_planner_is_resumable_and_reports_progress() {
     let scenario = test_scenario();
     let mut p = RrtPlanner::new(&scenario, 1, RrtConfig::default()).unwrap();
     assert_eq!(p.name(), "rrt");
-    assert_eq!(p.solve(&Termination::FirstSolution), Status::Reached);
+    assert!(found_path(p.solve(&Termination::FirstSolution)));
     let first = p.progress();
     for key in ["best cost", "iterations", "nodes", "samples", "collision checks"] {
         assert!(first.contains_key(key), "missing {key}");
     }
     assert_eq!(first["iterations"], 1.0);
     let plan = p.best().unwrap();
-    assert_eq!(plan.status, Status::Reached);
+    assert!(found_path(plan.status));
     assert_eq!(plan.planner, "rrt");
-    assert_eq!(plan.poses[0].theta, scenario.task.start.theta);
-    assert!((plan.positions().last().unwrap() - scenario.task.goal.position()).length() < 1e-9);
+    assert_eq!(plan.poses[0].theta, scenario.problem.task.start.theta);
+    assert!((plan.positions().last().unwrap() - scenario.problem.task.goal.position()).length() < 1e-9);
     assert_path_free(&scenario.world, &plan.positions(), p.radius());
     // Resume: more iterations, never a longer best path.
     let mut best = first["best cost"];
     for _ in 0..5 {
-        assert_eq!(p.solve(&Termination::Iterations(3000)), Status::Reached);
+        assert!(found_path(p.solve(&Termination::Iterations(3000))));
         let now = p.progress()["best cost"];
         assert!(now <= best + 1e-12);
         best = now;
@@ -267,7 +273,7 @@ fn rrt_star_path_length_never_increases() {
         for _ in 0..12 {
             let status = planner.solve(&Termination::Iterations(500));
             let cost = planner.progress()["best cost"];
-            if status == Status::Reached {
+            if found_path(status) {
                 let plan = planner.best().unwrap();
                 assert!((polyline_length(&plan.positions()) - cost).abs() < 1e-6);
                 assert_path_free(&scenario.world, &plan.positions(), RADIUS);
@@ -310,11 +316,7 @@ fn rrt_finds_a_collision_free_path_on_paper_city() {
     let city = paper_city();
     for seed in 0..3 {
         let mut p = RrtPlanner::new(&city, seed, RrtConfig::default()).unwrap();
-        assert_eq!(
-            p.solve(&Termination::FirstSolution.or(Termination::time_secs(60.0))),
-            Status::Reached,
-            "seed {seed}"
-        );
+        assert!(found_path(p.solve(&Termination::FirstSolution.or(Termination::time_secs(60.0)))), "seed {seed}");
         let it = &p.iterations()[0];
         assert_path_free(&city.world, it.raw_path.as_ref().unwrap(), p.radius());
         assert_path_free(&city.world, it.path.as_ref().unwrap(), p.radius());
@@ -334,8 +336,8 @@ fn rrt_finds_a_collision_free_path_on_paper_city() {
 #[ignore = "the paper-city task's detour (~2x the straight distance) makes E_1 cover the whole map; see doc comment"]
 fn elliptic_limit_halves_the_nodes_at_the_second_iteration_on_paper_city() {
     let city = paper_city();
-    let radius = 0.5 * city.vehicle.width;
-    let (start, goal) = (city.task.start.position(), city.task.goal.position());
+    let radius = 0.5 * city.problem.vehicle.width;
+    let (start, goal) = (city.problem.task.start.position(), city.problem.task.goal.position());
     let seeds = 0..5u64;
     let mut nodes = [0.0f64; 10];
     for seed in seeds.clone() {
@@ -398,9 +400,9 @@ fn star_planners_find_collision_free_paths_on_paper_city() {
     ];
     for p in &mut planners {
         let status = p.solve(&Termination::FirstSolution.or(Termination::time_secs(60.0)));
-        assert_eq!(status, Status::Reached, "{}", p.name());
+        assert!(found_path(status), "{}", p.name());
         let first = p.progress()["best cost"];
-        assert_eq!(p.solve(&Termination::Iterations(2000)), Status::Reached);
+        assert!(found_path(p.solve(&Termination::Iterations(2000))));
         assert!(p.progress()["best cost"] <= first);
         assert_path_free(&city.world, &p.best().unwrap().positions(), RADIUS);
         eprintln!(

@@ -29,8 +29,8 @@ fn assert_same(a: &Scenario, b: &Scenario) {
     assert_eq!(a.name, b.name);
     assert_eq!(a.world.bounds(), b.world.bounds());
     assert_eq!(a.world.obstacles(), b.world.obstacles());
-    assert_eq!(a.vehicle, b.vehicle);
-    assert_eq!(a.task, b.task);
+    assert_eq!(a.problem.vehicle, b.problem.vehicle);
+    assert_eq!(a.problem.task, b.problem.task);
 }
 
 #[test]
@@ -43,7 +43,7 @@ fn toml_and_json_fixtures_describe_the_same_scenario() {
     assert_eq!(s.name, "my-scene");
     assert_eq!(s.world.obstacles().len(), 4);
     assert!(matches!(s.world.obstacles()[3].shape, Shape::Compound { ref parts } if parts.len() == 2));
-    assert_eq!(s.task.goal.tolerance, 2.0);
+    assert_eq!(s.problem.task.goal.tolerance, 2.0);
     assert_eq!(t.events.len(), 3);
     assert!(matches!(t.events[1].action, EventAction::Move { target: MoveTarget::To(p), .. } if p.x == 62.0));
     // The events replay on the world.
@@ -128,10 +128,10 @@ proptest! {
     fn random_scenarios_round_trip_exactly(s in arb_scenario()) {
         let back = apapf::io::parse_scenario_str(&scenario_to_toml(&s), apapf::io::ScenarioFormat::Toml, "p.toml").unwrap();
         prop_assert_eq!(back.world.obstacles(), s.world.obstacles());
-        prop_assert_eq!(&back.task, &s.task);
+        prop_assert_eq!(&back.problem.task, &s.problem.task);
         let back = apapf::io::parse_scenario_str(&scenario_to_json(&s), apapf::io::ScenarioFormat::Json, "p.json").unwrap();
         prop_assert_eq!(back.world.obstacles(), s.world.obstacles());
-        prop_assert_eq!(&back.task, &s.task);
+        prop_assert_eq!(&back.problem.task, &s.problem.task);
     }
 }
 
@@ -368,10 +368,10 @@ fn defaults_fill_optional_fields() {
     let f: ScenarioFile =
         apapf::io::parse_scenario_file_str(BASE_JSON, apapf::io::ScenarioFormat::Json, "dir/plain.json").unwrap();
     assert_eq!(f.scenario.name, "plain", "name defaults to the file stem");
-    assert_eq!(f.scenario.vehicle, Vehicle::paper_car(), "vehicle defaults to the paper car");
+    assert_eq!(f.scenario.problem.vehicle, Vehicle::paper_car(), "vehicle defaults to the paper car");
     assert_eq!(f.scenario.world.obstacles()[0].id.0, 1, "ids default to 1, 2, ...");
-    assert_eq!(f.scenario.task.goal.tolerance, 2.0);
-    assert!(f.scenario.task.goal.heading.is_none());
+    assert_eq!(f.scenario.problem.task.goal.tolerance, 2.0);
+    assert!(f.scenario.problem.task.goal.heading.is_none());
     assert!(f.events.is_empty());
 }
 

@@ -104,7 +104,7 @@ fn street_drive_reaches_the_goal_around_scripted_and_hidden_obstacles() {
     let s = street_drive().unwrap();
     let log = simulate(&s.scenario, &s.events, &s.hidden, &config(), 3).unwrap();
     assert_eq!(log.status, SimStatus::Reached, "{}", log.reason);
-    assert!(s.scenario.task.goal.contains(&apapf::geometry::Pose::new(
+    assert!(s.scenario.problem.task.goal.contains(&apapf::geometry::Pose::new(
         log.trajectory.last().unwrap()[1],
         log.trajectory.last().unwrap()[2],
         log.trajectory.last().unwrap()[3]

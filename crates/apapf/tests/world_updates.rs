@@ -4,7 +4,7 @@
 use apapf::geometry::{Pose, Shape};
 use apapf::optimize::evaluate_in;
 use apapf::optimize::ga::GaConfig;
-use apapf::planner::apa_apf::{ApaApf, ApaApfConfig};
+use apapf::planner::apa_apf::{ApaApf, ApaApfConfig, ReplanMethod};
 use apapf::planner::{Planner, Termination};
 use apapf::scenario::builtin;
 use apapf::world::{MoveTarget, Obstacle, ObstacleId, WorldUpdate};
@@ -56,7 +56,7 @@ fn removing_or_moving_away_keeps_a_valid_plan_and_bad_updates_change_nothing() {
     let r = p.apply_update(&WorldUpdate::Move { id, target: MoveTarget::To(far) }).unwrap();
     assert!(r.valid);
     let r = p.apply_update(&WorldUpdate::Remove { id }).unwrap();
-    assert!(r.valid && r.method == "still valid", "{r:?}");
+    assert!(r.valid && r.method == ReplanMethod::StillValid, "{r:?}");
     let n = p.world().obstacles().len();
     let e = p.apply_update(&WorldUpdate::Remove { id: ObstacleId(999_999) }).unwrap_err();
     assert!(e.to_string().contains("no obstacle with id 999999"), "{e}");

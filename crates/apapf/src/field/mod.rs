@@ -17,7 +17,7 @@ mod directive;
 mod weights;
 
 pub use directive::DirectiveForce;
-pub use weights::Weights;
+pub use weights::{Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
 
 use crate::geometry::{Footprint, Pose, Vec2};
 use crate::scenario::Scenario;
@@ -201,10 +201,11 @@ pub fn sample_field(
     let ny = ny.max(2);
     let xs: Vec<f64> = (0..nx).map(|i| b.min[0] + b.width() * (i as f64 + 0.5) / nx as f64).collect();
     let ys: Vec<f64> = (0..ny).map(|j| b.min[1] + b.height() * (j as f64 + 0.5) / ny as f64).collect();
-    let config = FieldConfig::for_vehicle(&scenario.vehicle);
+    let config = FieldConfig::for_vehicle(&scenario.problem.vehicle);
     let dir = prior.and_then(|p| DirectiveForce::subdivided(p, config.directive_max_segment));
-    let fp = scenario.vehicle.footprint();
-    let field = ForceField::new(&scenario.world, fp, scenario.task.goal.position(), weights, dir.as_ref(), config);
+    let fp = scenario.problem.vehicle.footprint();
+    let field =
+        ForceField::new(&scenario.world, fp, scenario.problem.task.goal.position(), weights, dir.as_ref(), config);
     let mut out = FieldSamples { xs: xs.clone(), ys: ys.clone(), ..Default::default() };
     for &y in &ys {
         for &x in &xs {

@@ -12,6 +12,14 @@ pub struct Weights {
     pub default_repulsive: f64,
 }
 
+/// Repulsive coefficient beta of every obstacle before optimisation (naive APF and
+/// APA-APF alike).
+pub const DEFAULT_REPULSIVE: f64 = 20.0;
+
+/// APA-APF's directive coefficient gamma before optimisation: the directive force
+/// (a unit vector) must dominate the saturated attraction (at most 10 alpha).
+pub const DEFAULT_DIRECTIVE: f64 = 200.0;
+
 impl Weights {
     /// Same beta for all `n` obstacles.
     pub fn uniform(attractive: f64, directive: f64, repulsive: f64, n: usize) -> Self {
@@ -20,14 +28,14 @@ impl Weights {
 
     /// Naive-APF defaults (no directive force): alpha 1, beta 20 for every obstacle.
     pub fn naive_default(n: usize) -> Self {
-        Self::uniform(1.0, 0.0, 20.0, n)
+        Self::uniform(1.0, 0.0, DEFAULT_REPULSIVE, n)
     }
 
     /// APA-APF defaults: alpha 1, gamma 200, beta 20: the directive force (unit
     /// vector) dominates the saturated attraction (at most 10 alpha), so the vehicle
     /// follows the prior path rather than the straight line to the goal.
     pub fn apa_default(n: usize) -> Self {
-        Self::uniform(1.0, 200.0, 20.0, n)
+        Self::uniform(1.0, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE, n)
     }
 
     #[inline]

@@ -456,10 +456,10 @@ mod tests {
             optimal_length: 30.0,
         };
         let s = movingai_task_scenario("c", &g, &w, &task, &v).unwrap();
-        assert_eq!(s.task.start.theta, 0.0, "along the corridor, toward the goal");
+        assert_eq!(s.problem.task.start.theta, 0.0, "along the corridor, toward the goal");
         let back = ScenTask { start: [35, 4], goal: [5, 4], ..task.clone() };
         let s = movingai_task_scenario("c", &g, &w, &back, &v).unwrap();
-        assert!((s.task.start.theta.abs() - std::f64::consts::PI).abs() < 1e-12);
+        assert!((s.problem.task.start.theta.abs() - std::f64::consts::PI).abs() < 1e-12);
         // The paper car (5 x 2.5 m) does not fit a 5 m corridor at 22.5 degree steps
         // except along it; a 1-cell-wide gap fits it nowhere.
         let car = Vehicle::paper_car();

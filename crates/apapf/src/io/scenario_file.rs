@@ -774,9 +774,9 @@ fn to_doc(s: &Scenario, events: &[Event], hidden: &[Obstacle]) -> ScenarioDoc {
     ScenarioDoc {
         name: Some(s.name.clone()),
         bounds: BoundsDoc { min: b.min, max: b.max },
-        vehicle: vehicle_doc(&s.vehicle),
-        start: StartDoc { x: s.task.start.x, y: s.task.start.y, theta: s.task.start.theta },
-        goal: s.task.goal.clone(),
+        vehicle: vehicle_doc(&s.problem.vehicle),
+        start: StartDoc { x: s.problem.task.start.x, y: s.problem.task.start.y, theta: s.problem.task.start.theta },
+        goal: s.problem.task.goal.clone(),
         obstacles: s.world.obstacles().iter().map(|o| ShapeDoc::from_shape(Some(o.id.0), &o.shape)).collect(),
         events: events.iter().map(event_doc).collect(),
         hidden: hidden.iter().map(|o| ShapeDoc::from_shape(Some(o.id.0), &o.shape)).collect(),
@@ -852,7 +852,7 @@ radius = 3
         let s = parse_scenario_str(BASIC, ScenarioFormat::Toml, "basic.toml").unwrap();
         let ids: Vec<u64> = s.world.obstacles().iter().map(|o| o.id.0).collect();
         assert_eq!(ids, vec![1, 2]);
-        assert_eq!(s.vehicle, Vehicle::paper_car());
+        assert_eq!(s.problem.vehicle, Vehicle::paper_car());
         assert_eq!(s.name, "my-scene");
     }
 
@@ -867,11 +867,11 @@ radius = 3
     fn preset_with_override_is_renamed() {
         let text = BASIC.replace("{ preset = \"paper-car\" }", "{ preset = \"paper-car\", speed = 3 }");
         let s = parse_scenario_str(&text, ScenarioFormat::Toml, "o.toml").unwrap();
-        assert_eq!(s.vehicle.speed, 3.0);
-        assert_eq!(s.vehicle.name, "paper-car (modified)");
+        assert_eq!(s.problem.vehicle.speed, 3.0);
+        assert_eq!(s.problem.vehicle.name, "paper-car (modified)");
         // Round trip writes the full parameters since it is no longer the preset.
         let back = parse_scenario_str(&scenario_to_toml(&s), ScenarioFormat::Toml, "o2.toml").unwrap();
-        assert_eq!(back.vehicle, s.vehicle);
+        assert_eq!(back.problem.vehicle, s.problem.vehicle);
     }
 
     #[test]

@@ -22,13 +22,11 @@ pub struct EvaluatorConfig {
     pub clearance_cap: f64,
     /// Safety term decay (1/m): safety = mean exp(-decay * clearance) (CommonRoad uses 0.2).
     pub safety_decay: f64,
-    /// Weights of the length, safety and smoothness terms in `cost`.
-    pub cost_weights: [f64; 3],
 }
 
 impl Default for EvaluatorConfig {
     fn default() -> Self {
-        EvaluatorConfig { spacing: None, clearance_cap: 20.0, safety_decay: 0.2, cost_weights: [1.0, 1.0, 1.0] }
+        EvaluatorConfig { spacing: None, clearance_cap: 20.0, safety_decay: 0.2 }
     }
 }
 
@@ -49,6 +47,7 @@ pub struct Metrics {
     pub drivable: bool,
     /// Mean of exp(-decay * max(clearance, 0)) over resampled poses, in (0, 1].
     pub safety: f64,
+    /// The problem's [`crate::problem::Objective`] of `objectives`:
     /// w_L * length / straight-line distance + w_S * safety + w_M * smoothness_term.
     pub cost: f64,
     /// The three objectives the cost adds up (paper section IV): length term,
@@ -58,6 +57,15 @@ pub struct Metrics {
     pub collision_free: bool,
     /// Whether the last pose is inside the goal region.
     pub reaches_goal: bool,
+    /// The one definition of a valid plan: collision-free (swept), inside the bounds,
+    /// in the goal region and drivable. Only valid plans are `reached`.
+    pub valid: bool,
+    /// Where the plan first touches an obstacle or the bounds, if it does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision_at: Option<[f64; 2]>,
+    /// Where the plan first bends tighter than the vehicle can steer, if it does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub not_drivable_at: Option<[f64; 2]>,
     /// Direction changes (forward <-> reverse) along the plan; curvature and
     /// smoothness are measured within each direction, not across a cusp.
     #[serde(default)]
@@ -65,10 +73,10 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// A plan is valid when it is collision-free and reaches the goal; only valid
-    /// plans are ever returned as best.
+    /// See [`Metrics::valid`]; the validity checker ([`crate::problem::validity`])
+    /// turns the reasons into a status.
     pub fn is_valid(&self) -> bool {
-        self.collision_free && self.reaches_goal
+        self.valid
     }
 }
 
@@ -176,7 +184,7 @@ pub fn evaluate(scenario: &Scenario, poses: &[Pose]) -> Metrics {
 
 /// Scores `poses` in `world` (e.g. after obstacles were added) with `config`.
 pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &EvaluatorConfig) -> Metrics {
-    let v = &scenario.vehicle;
+    let v = &scenario.problem.vehicle;
     let fp = v.footprint();
     let spacing = config.spacing.unwrap_or_else(|| 0.5f64.min(v.length / 10.0));
     let motion = motions(poses);
@@ -187,8 +195,13 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
     let mut sum_c = 0.0;
     let mut safety = 0.0;
     let mut resampled_c = Vec::with_capacity(rs.len());
+    // First contact in path order, from the resampled poses (every 0.5 m or finer).
+    let mut contact: Option<Vec2> = None;
     for p in &rs {
         let c = world.clearance(&fp, p, cap);
+        if c <= 0.0 && contact.is_none() {
+            contact = Some(p.position());
+        }
         min_c = min_c.min(c);
         sum_c += c;
         safety += (-config.safety_decay * c.max(0.0)).exp();
@@ -207,7 +220,11 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
             .fold(f64::NEG_INFINITY, f64::max);
         // NaN bounds (non-finite poses) are queried too.
         if bound.partial_cmp(&min_c) != Some(std::cmp::Ordering::Greater) {
-            min_c = min_c.min(world.clearance(&fp, p, cap));
+            let c = world.clearance(&fp, p, cap);
+            if c <= 0.0 && contact.is_none() {
+                contact = Some(p.position());
+            }
+            min_c = min_c.min(c);
         }
     }
     let finite = poses.iter().all(|p| p.is_finite());
@@ -220,8 +237,11 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
             points.push(end);
             resampled_c.push(world.clearance(&fp, poses.last().expect("non-empty"), cap));
         }
-        if let Some(c) = sweep_contact(world, &fp, cap, &motion, &points, &resampled_c) {
+        if let Some((c, i)) = sweep_contact(world, &fp, cap, &motion, &points, &resampled_c) {
             min_c = min_c.min(c);
+            if c <= 0.0 && contact.is_none() {
+                contact = rs.get(i).or(poses.last()).map(|p| p.position());
+            }
         }
     }
     let n = rs.len().max(1) as f64;
@@ -232,6 +252,9 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
     let mut sum_k2 = 0.0;
     let mut cusps = 0usize;
     let mut curvature_triples = 0usize;
+    let kmax = v.max_curvature();
+    let drivable_curvature = |k: f64| k <= kmax * 1.01 + 1e-9;
+    let mut too_tight: Option<Vec2> = None;
     for t in rs.windows(3) {
         let (a, b, c) = (t[0].position(), t[1].position(), t[2].position());
         let la = (b - a).length();
@@ -251,18 +274,25 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
         let k = 2.0 * (std::f64::consts::PI - angle) / (la + lb);
         smoothness += k * k;
         let m = menger(a, b, c);
+        if !drivable_curvature(m) && too_tight.is_none() {
+            too_tight = Some(b);
+        }
         max_k = max_k.max(m);
         sum_k2 += m * m;
     }
-    let kmax = v.max_curvature();
-    let drivable = max_k <= kmax * 1.01 + 1e-9;
-    let start = scenario.task.start.position();
-    let reference = (scenario.task.goal.position() - start).length().max(1.0);
+    let drivable = drivable_curvature(max_k);
+    let start = scenario.problem.task.start.position();
+    let reference = (scenario.problem.task.goal.position() - start).length().max(1.0);
     let mean_k2 = if curvature_triples > 0 { sum_k2 / curvature_triples as f64 } else { 0.0 };
     let objectives = [length / reference, safety / n, mean_k2 / (kmax * kmax)];
-    let w = config.cost_weights;
-    let cost = w[0] * objectives[0] + w[1] * objectives[1] + w[2] * objectives[2];
-    let reaches_goal = poses.last().map(|p| scenario.task.goal.contains(p)).unwrap_or(false);
+    let cost = scenario.problem.objective.cost(&objectives);
+    let reaches_goal = poses.last().map(|p| scenario.problem.task.goal.contains(p)).unwrap_or(false);
+    // A plan off the finite coordinates has no meaningful place of contact; report its start.
+    let collision_at = if collision_free {
+        None
+    } else {
+        Some(contact.or_else(|| poses.first().map(|p| p.position())).unwrap_or_default())
+    };
     Metrics {
         length,
         min_clearance: min_c,
@@ -275,6 +305,9 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
         objectives,
         collision_free,
         reaches_goal,
+        valid: collision_free && reaches_goal && drivable,
+        collision_at: collision_at.map(|p| [p.x, p.y]),
+        not_drivable_at: too_tight.filter(|_| !drivable).map(|p| [p.x, p.y]),
         cusps,
     }
 }
@@ -305,7 +338,7 @@ mod tests {
 
     /// The minimum over every resampled and every input pose, each queried.
     fn reference_min_clearance(s: &Scenario, poses: &[Pose], spacing: f64, cap: f64) -> f64 {
-        let fp = s.vehicle.footprint();
+        let fp = s.problem.vehicle.footprint();
         let (rs, _) = resample(poses, spacing);
         rs.iter().chain(poses).map(|p| s.world.clearance(&fp, p, cap)).fold(cap, f64::min)
     }
@@ -338,7 +371,7 @@ mod tests {
             let expected = reference_min_clearance(&s, &poses, spacing, config.clearance_cap);
             assert_eq!(m.min_clearance.to_bits(), expected.to_bits(), "plan {k}: {} vs {expected}", m.min_clearance);
             let (rs, _) = resample(&poses, spacing);
-            let fp = s.vehicle.footprint();
+            let fp = s.problem.vehicle.footprint();
             let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
             skipped_any |= poses.iter().any(|p| {
                 rs.iter().any(|q| clearance_lower_bound(q, s.world.clearance(&fp, q, 20.0), p, reach) > expected)
@@ -351,7 +384,7 @@ mod tests {
     fn clearance_lower_bound_holds() {
         use rand::{RngExt, SeedableRng};
         let s = scenario();
-        let fp = s.vehicle.footprint();
+        let fp = s.problem.vehicle.footprint();
         let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for _ in 0..2000 {

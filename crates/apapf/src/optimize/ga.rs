@@ -5,7 +5,7 @@
 //! the total force steers the vehicle, so scaling every weight by one constant
 //! changes no plan (fixing alpha loses nothing). Operators: uniform crossover
 //! (probability 0.75), per-gene Gaussian mutation (probability 0.15), binary
-//! tournament selection on fitness (sum of the three objectives) with NSGA-II
+//! tournament selection on fitness (the problem's cost of the three objectives) with NSGA-II
 //! crowding distance over the objectives breaking near-ties, and elitism.
 //!
 //! The GA is generic over the evaluation: the caller turns genes into a plan and
@@ -79,10 +79,13 @@ impl GaConfig {
 /// What one evaluation returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evaluation<P> {
-    /// Valid plans reach the goal without collision; invalid ones never win.
+    /// Valid by the validity checker; invalid ones never win.
     pub valid: bool,
     /// The three objectives (length, safety, smoothness terms); lower is better.
+    /// Crowding distance is measured over them.
     pub objectives: [f64; 3],
+    /// The problem's objective of them ([`crate::problem::Objective::cost`]): the fitness.
+    pub cost: f64,
     /// For invalid plans: how far from success (e.g. remaining distance), to rank them.
     pub shortfall: f64,
     /// Whatever the caller keeps with the evaluation (the plan).
@@ -90,10 +93,11 @@ pub struct Evaluation<P> {
 }
 
 impl<P> Evaluation<P> {
-    /// Scalar fitness: sum of the objectives, infinite when invalid.
+    /// Scalar fitness: the cost, the same number the best plan is chosen by and the
+    /// evaluator reports; infinite when invalid.
     pub fn fitness(&self) -> f64 {
         if self.valid {
-            self.objectives.iter().sum()
+            self.cost
         } else {
             f64::INFINITY
         }
@@ -371,7 +375,7 @@ mod tests {
 
     fn eval_sphere(g: &[f64], _rng: &mut ChaCha8Rng) -> Evaluation<()> {
         let s: f64 = g.iter().map(|x| (x - 1.0) * (x - 1.0)).sum();
-        Evaluation { valid: g[0] > -0.5, objectives: [s, 0.0, 0.0], shortfall: -g[0], payload: () }
+        Evaluation { valid: g[0] > -0.5, objectives: [s, 0.0, 0.0], cost: s, shortfall: -g[0], payload: () }
     }
 
     #[test]
@@ -413,7 +417,7 @@ mod tests {
     fn crowding_marks_boundaries_infinite() {
         let mk = |o: [f64; 3]| Individual {
             genes: vec![],
-            eval: Evaluation { valid: true, objectives: o, shortfall: 0.0, payload: () },
+            eval: Evaluation { valid: true, objectives: o, cost: o.iter().sum(), shortfall: 0.0, payload: () },
             crowding: 0.0,
         };
         let mut pop = vec![mk([0.0, 3.0, 1.0]), mk([1.0, 2.0, 1.0]), mk([2.0, 1.0, 1.0]), mk([3.0, 0.0, 1.0])];

@@ -125,7 +125,8 @@ pub type MotionPoint = (usize, f64);
 /// (at `points` on `motions`, with clearances `clearances`), or `None` when every
 /// stretch between consecutive samples is certified clear. A returned value is
 /// <= 0: a measured collision, or (for an uncertifiable stretch) an upper bound on
-/// the true minimum there, which is within [`CONTACT_RESOLUTION`] of touching.
+/// the true minimum there, which is within [`CONTACT_RESOLUTION`] of touching; with
+/// it the index of the sample that ends the stretch.
 pub fn sweep_contact(
     world: &World,
     fp: &Footprint,
@@ -133,7 +134,7 @@ pub fn sweep_contact(
     motions: &[Motion],
     points: &[MotionPoint],
     clearances: &[f64],
-) -> Option<f64> {
+) -> Option<(f64, usize)> {
     let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
     let mut queries_left = SWEEP_QUERIES_PER_SAMPLE * points.len() + 4096;
     let clearance = |k: usize, u: f64| world.clearance(fp, &motions[k].pose_at(u), cap);
@@ -157,7 +158,7 @@ pub fn sweep_contact(
                 c1
             } else {
                 if queries_left == 0 {
-                    return Some(0.0);
+                    return Some((0.0, i));
                 }
                 queries_left -= 1;
                 clearance(k, b)
@@ -165,7 +166,7 @@ pub fn sweep_contact(
             if let Some(c) =
                 bisect(&motions[k], (a, start_c), (b, end_c), reach, &mut queries_left, |u| clearance(k, u))
             {
-                return Some(c);
+                return Some((c, i));
             }
             start_c = end_c;
         }
@@ -294,8 +295,9 @@ mod tests {
         let points = [(0, 0.0), (0, 6.0)];
         let cs: Vec<f64> = points.iter().map(|&(k, u)| world.clearance(&fp, &ms[k].pose_at(u), 20.0)).collect();
         assert!(cs.iter().all(|&c| c > 0.0), "both ends are clear: {cs:?}");
-        let c = sweep_contact(&world, &fp, 20.0, &ms, &points, &cs).expect("the sweep finds the contact");
+        let (c, i) = sweep_contact(&world, &fp, 20.0, &ms, &points, &cs).expect("the sweep finds the contact");
         assert!(c <= 0.0);
+        assert_eq!(i, 1, "the stretch ending at the second sample");
         // Moved 10 cm away from the side, the same motion is certified clear.
         let post =
             Obstacle::new(0, Shape::Rectangle { center: [13.0 + fp.offset, side + 0.6], size: [0.1, 1.0], angle: 0.0 });

@@ -99,7 +99,10 @@ mod tests {
             last = best;
         }
         let final_plan = samples.last().unwrap().plan.as_ref().expect("RRT finds a path on trap in 0.15 s");
-        assert_eq!(final_plan.status, Status::Reached);
+        // A geometric path (for a disc of the car's width): its status is the validity
+        // checker's verdict for the car.
+        let valid = final_plan.metrics.as_ref().expect("checked").valid;
+        assert_eq!(final_plan.status == Status::Reached, valid, "{:?}", final_plan.status);
         assert!(samples[0].plan.is_none(), "nothing is solved at t = 0");
     }
 

@@ -390,7 +390,10 @@ fn run(
             if solved {
                 state.solved();
             }
-            let hopeless = matches!(status, Status::InvalidStart | Status::InvalidGoal);
+            let hopeless = matches!(
+                status,
+                Status::InvalidStart | Status::InvalidGoal | Status::Unreachable | Status::BlockedStart
+            );
             let running = !(idle || hopeless || stop.is_set() || state.done());
             last = Snapshot {
                 best,

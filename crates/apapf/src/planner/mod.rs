@@ -21,7 +21,7 @@ mod status;
 mod termination;
 
 pub use plan::Plan;
-pub use status::Status;
+pub use status::{Status, STATUS_NAMES};
 pub use termination::{StopFlag, Termination, TerminationState};
 
 use crate::geometry::Vec2;
@@ -34,6 +34,24 @@ pub type Progress = BTreeMap<String, f64>;
 /// Called with every new best plan the moment a planner has it, from inside `solve`
 /// (see [`Planner::set_plan_listener`]).
 pub type PlanListener = Box<dyn FnMut(&Plan) + Send>;
+
+/// Called with each new progress record (see [`apa_apf::ApaApf::set_on_improvement`]).
+pub type ImprovementListener = Box<dyn FnMut(&ProgressRecord) + Send>;
+
+/// One point of a planner's anytime curve (progress.csv, Fig. 11): written when
+/// the best plan improves and after each iteration (a GA generation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgressRecord {
+    /// Seconds of solving so far (summed over `solve` calls).
+    pub time_s: f64,
+    pub generation: u64,
+    pub evaluations: u64,
+    /// Infinite before the first valid plan.
+    pub best_cost: f64,
+    /// Length, safety and smoothness terms of the best plan.
+    pub objectives: [f64; 3],
+    pub bank_size: usize,
+}
 
 /// The interface every planner implements.
 pub trait Planner: Send {
@@ -54,8 +72,12 @@ pub trait Planner: Send {
     }
     /// A handle to send world updates from other threads, also while the planner
     /// runs in the background, if the planner reacts to them (APA-APF); `None` else.
-    fn update_sender(&self) -> Option<apa_apf::WorldUpdateSender> {
+    fn update_sender(&self) -> Option<crate::world::WorldUpdateSender> {
         None
+    }
+    /// The anytime curve so far (empty for planners that do not record one).
+    fn history(&self) -> &[ProgressRecord] {
+        &[]
     }
     /// Installs (or with `None` removes) a listener for new best plans, so a caller
     /// running `solve` on another thread can publish them at once instead of when

@@ -4,6 +4,8 @@
 use super::rollout::{rollout, RolloutConfig};
 use super::{Plan, Planner, Progress, Status, Termination};
 use crate::field::Weights;
+use crate::optimize::EvaluatorConfig;
+use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
 
 /// The naive APF planner; `solve` performs the single rollout once.
@@ -21,7 +23,7 @@ impl NaiveApf {
         NaiveApf {
             scenario: scenario.clone(),
             weights: Weights::naive_default(n),
-            config: RolloutConfig::for_vehicle(&scenario.vehicle),
+            config: RolloutConfig::for_vehicle(&scenario.problem.vehicle),
             result: None,
             checks: 0,
         }
@@ -47,10 +49,14 @@ impl Planner for NaiveApf {
         if let Some(p) = &self.result {
             return p.status;
         }
+        if let Precheck::Done { status, plan } = precheck(&self.scenario.world, &self.scenario, "naive-apf") {
+            self.result = plan.map(|p| *p);
+            return status;
+        }
         let r = rollout(&self.scenario, &self.weights, None, &self.config);
         self.checks += r.checks;
-        let plan = Plan::from_poses("naive-apf", r.status, r.poses, self.scenario.vehicle.dt);
-        let status = plan.status;
+        let mut plan = Plan::from_poses("naive-apf", r.status, r.poses, self.scenario.problem.vehicle.dt);
+        let status = check_plan(&self.scenario.world, &self.scenario, &mut plan, &EvaluatorConfig::default());
         self.result = Some(plan);
         status
     }

@@ -1,21 +1,25 @@
 use super::Status;
 use crate::geometry::Pose;
+use crate::optimize::Metrics;
 
-/// A plan: timed poses (rear-axle pose and time in seconds from the start) and the
-/// status of the planner that made it.
+/// A plan: timed poses (rear-axle pose and time in seconds from the start), the
+/// status of the planner that made it and, once scored, its metrics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
     pub planner: String,
     pub status: Status,
     pub poses: Vec<Pose>,
     pub times: Vec<f64>,
+    /// The evaluator's metrics in the world the plan was made for (`None` before it
+    /// was scored).
+    pub metrics: Option<Metrics>,
 }
 
 impl Plan {
     /// Plan from poses spaced by equal time steps `dt`.
     pub fn from_poses(planner: impl Into<String>, status: Status, poses: Vec<Pose>, dt: f64) -> Self {
         let times = (0..poses.len()).map(|i| i as f64 * dt).collect();
-        Plan { planner: planner.into(), status, poses, times }
+        Plan { planner: planner.into(), status, poses, times, metrics: None }
     }
 
     /// Plan from a geometric polyline (RRT family): headings along the segments,
@@ -46,7 +50,7 @@ impl Plan {
             poses.push(Pose::new(p.x, p.y, if i == 0 { start_theta } else { theta }));
             times.push(t);
         }
-        Plan { planner: planner.into(), status, poses, times }
+        Plan { planner: planner.into(), status, poses, times, metrics: None }
     }
 
     /// Poses as rows `[x, y, theta, t]`.

@@ -38,7 +38,7 @@ pub fn create(name: &str, scenario: &Scenario, options: &PlannerOptions) -> Resu
         "apa-apf" => Ok(Box::new(ApaApf::new(
             scenario,
             options.seed,
-            ApaApfConfig { threads: options.threads.max(1), ..ApaApfConfig::for_vehicle(&scenario.vehicle) },
+            ApaApfConfig { threads: options.threads.max(1), ..ApaApfConfig::for_vehicle(&scenario.problem.vehicle) },
         )?)),
         "rrt" => Ok(Box::new(RrtPlanner::new(scenario, options.seed, RrtConfig::default())?)),
         "rrt-star" => Ok(Box::new(RrtStarPlanner::new(scenario, options.seed, RrtStarConfig::default())?)),

@@ -3,9 +3,9 @@
 //! again, for APA-APF's reactive replanning and for RRT replanning from scratch,
 //! on the same scenario in the same run.
 
-use super::apa_apf::{ApaApf, ApaApfConfig};
+use super::apa_apf::{ApaApf, ApaApfConfig, ReplanMethod};
 use super::rrt::{RrtConfig, RrtPlanner};
-use super::{Planner, Termination};
+use super::{Planner, Status, Termination};
 use crate::error::{Error, Result};
 use crate::geometry::{Pose, Shape};
 use crate::optimize::ga::individual_seed;
@@ -51,11 +51,11 @@ pub struct ReplanTrial {
     pub trial: usize,
     pub method: &'static str,
     pub latency_ms: f64,
-    /// A valid plan (APA-APF: collision-free, drivable, reaching the goal; RRT: a
-    /// collision-free path for the vehicle's width) exists after the change.
+    /// A plan exists after the change (APA-APF: valid, i.e. collision-free, drivable,
+    /// reaching the goal; RRT: a collision-free path for the vehicle's width).
     pub valid: bool,
-    /// How APA-APF answered (see `ReplanRecord::method`); empty for RRT.
-    pub how: &'static str,
+    /// How APA-APF answered; `None` for RRT.
+    pub how: Option<ReplanMethod>,
     /// The dropped obstacle's pose (centre and heading).
     pub obstacle: Pose,
 }
@@ -83,7 +83,7 @@ pub fn obstacle_on_plan_trials(scenario: &Scenario, config: &ReplanTrialConfig) 
         let a = ((lo * n as f64) as usize).min(n - 1);
         let b = ((hi * n as f64) as usize).clamp(a + 1, n);
         let pose = plan.poses[rng.random_range(a..b)];
-        let centre = scenario.vehicle.footprint().center(&pose);
+        let centre = scenario.problem.vehicle.footprint().center(&pose);
         let id = apa.world().fresh_id();
         let car = Shape::Rectangle { center: [centre.x, centre.y], size: config.obstacle_size, angle: pose.theta };
         let obstacle = Obstacle::new(id.0, car);
@@ -94,7 +94,7 @@ pub fn obstacle_on_plan_trials(scenario: &Scenario, config: &ReplanTrialConfig) 
             method: "apa-apf",
             latency_ms: 1e3 * record.latency_s,
             valid: record.valid,
-            how: record.method,
+            how: Some(record.method),
             obstacle: Pose::new(centre.x, centre.y, pose.theta),
         });
 
@@ -107,8 +107,10 @@ pub fn obstacle_on_plan_trials(scenario: &Scenario, config: &ReplanTrialConfig) 
             trial,
             method: "rrt",
             latency_ms: 1e3 * t0.elapsed().as_secs_f64(),
-            valid: status.is_success(),
-            how: "",
+            // RRT's paths are geometric (rarely drivable): the baseline is the time to
+            // a collision-free path for the vehicle's width, as in the paper.
+            valid: rrt.best().is_some() && !matches!(status, Status::InvalidStart | Status::InvalidGoal),
+            how: None,
             obstacle: Pose::new(centre.x, centre.y, pose.theta),
         });
     }

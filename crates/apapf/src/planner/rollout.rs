@@ -78,7 +78,7 @@ fn arc_position(path: &[Vec2], cum: &[f64], p: Vec2) -> f64 {
 /// Rolls out the field for `scenario` with `weights` and an optional prior path
 /// (`None`: naive APF, eq. 2; `Some`: APA-APF with the directive force, eq. 3-5).
 pub fn rollout(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2]>, config: &RolloutConfig) -> Rollout {
-    rollout_in(&scenario.world, scenario, scenario.task.start, weights, prior, config)
+    rollout_in(&scenario.world, scenario, scenario.problem.task.start, weights, prior, config)
 }
 
 /// As [`rollout`], in `world` (which may differ from the scenario's after updates)
@@ -117,8 +117,8 @@ pub fn rollout_after(
         };
     };
     let offset = prefix.len() - 1;
-    let vehicle = &scenario.vehicle;
-    let goal = &scenario.task.goal;
+    let vehicle = &scenario.problem.vehicle;
+    let goal = &scenario.problem.task.goal;
     let directive = prior.and_then(|p| DirectiveForce::subdivided(p, config.field.directive_max_segment));
     let field =
         ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
@@ -222,7 +222,7 @@ mod tests {
         let (a, b) = (full.poses[k - 1], full.poses[k]);
         let chord = b.position() - a.position();
         let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
-        let steer = (s.vehicle.wheelbase * 2.0 * alpha.sin() / chord.length()).atan();
+        let steer = (s.problem.vehicle.wheelbase * 2.0 * alpha.sin() / chord.length()).atan();
         let cont = rollout_after(&s.world, &s, &full.poses[..=k], steer, &w, None, &cfg);
         assert_eq!(cont.status, full.status);
         assert_eq!(cont.poses.len(), full.poses.len());

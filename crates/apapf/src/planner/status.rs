@@ -2,6 +2,11 @@ use serde::{Deserialize, Serialize};
 
 /// Why a rollout or a planner stopped. Serialised in snake_case (`reached`,
 /// `local_minimum`, ...) with the place where it happened when there is one.
+///
+/// A planner's `Reached` always agrees with the validity checker
+/// ([`crate::problem::validity`]): the plan is collision-free, in the goal region
+/// and drivable. A plan that reaches the goal but fails a check is `Collision` or
+/// `NotDrivable` at the place it fails.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum Status {
@@ -9,8 +14,14 @@ pub enum Status {
     Reached,
     /// Caught in a local minimum of the field (stall or oscillation) at `(x, y)`.
     LocalMinimum { x: f64, y: f64 },
-    /// The next step would collide with an obstacle or leave the bounds at `(x, y)`.
+    /// The plan (or the next step of a rollout) collides with an obstacle or leaves
+    /// the bounds at `(x, y)`.
     Collision { x: f64, y: f64 },
+    /// The plan reaches the goal but bends tighter than the vehicle can steer at `(x, y)`
+    /// (a geometric path, e.g. from RRT, that is not curvature-limited).
+    NotDrivable { x: f64, y: f64 },
+    /// The plan ends outside the goal region at `(x, y)`.
+    GoalMissed { x: f64, y: f64 },
     /// The rollout used its step limit without reaching the goal.
     StepLimit,
     /// The planner's termination condition ended it before it found a plan.
@@ -21,7 +32,32 @@ pub enum Status {
     InvalidStart,
     /// The goal is in collision or outside the bounds.
     InvalidGoal,
+    /// Proven: start and goal lie in different free-space components for this vehicle.
+    Unreachable,
+    /// The vehicle cannot move forward out of its start pose.
+    BlockedStart,
+    /// A stop request (a stop flag, SIGINT / SIGTERM) ended the run; the best plan so
+    /// far, if any, is kept and is valid.
+    Interrupted,
 }
+
+/// Every status name, in declaration order (docs and the Python stubs are checked
+/// against it).
+pub const STATUS_NAMES: &[&str] = &[
+    "reached",
+    "local_minimum",
+    "collision",
+    "not_drivable",
+    "goal_missed",
+    "step_limit",
+    "timeout",
+    "no_prior_path",
+    "invalid_start",
+    "invalid_goal",
+    "unreachable",
+    "blocked_start",
+    "interrupted",
+];
 
 impl Status {
     /// The snake_case name used in plan.json and on the command line.
@@ -35,6 +71,11 @@ impl Status {
             Status::NoPriorPath => "no_prior_path",
             Status::InvalidStart => "invalid_start",
             Status::InvalidGoal => "invalid_goal",
+            Status::NotDrivable { .. } => "not_drivable",
+            Status::GoalMissed { .. } => "goal_missed",
+            Status::Unreachable => "unreachable",
+            Status::BlockedStart => "blocked_start",
+            Status::Interrupted => "interrupted",
         }
     }
 
@@ -45,7 +86,10 @@ impl Status {
     /// Where it happened, for statuses that have a place.
     pub fn location(&self) -> Option<(f64, f64)> {
         match self {
-            Status::LocalMinimum { x, y } | Status::Collision { x, y } => Some((*x, *y)),
+            Status::LocalMinimum { x, y }
+            | Status::Collision { x, y }
+            | Status::NotDrivable { x, y }
+            | Status::GoalMissed { x, y } => Some((*x, *y)),
             _ => None,
         }
     }

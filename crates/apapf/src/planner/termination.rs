@@ -32,6 +32,8 @@ pub enum Termination {
     CostConvergence { window: u64, epsilon: f64 },
     /// As soon as a first valid plan exists.
     FirstSolution,
+    /// As soon as a valid plan costs at most this (the problem's objective).
+    TargetCost(f64),
     /// When another thread sets the flag.
     Flag(StopFlag),
     /// When any of the conditions holds.
@@ -58,7 +60,14 @@ impl Termination {
 
     /// Starts tracking this condition for one `solve` call.
     pub fn start(&self) -> TerminationState<'_> {
-        TerminationState { cond: self, started: Instant::now(), iterations: 0, history: Vec::new(), solved: false }
+        TerminationState {
+            cond: self,
+            started: Instant::now(),
+            iterations: 0,
+            history: Vec::new(),
+            solved: false,
+            best_cost: f64::INFINITY,
+        }
     }
 }
 
@@ -71,10 +80,14 @@ pub struct TerminationState<'a> {
     iterations: u64,
     history: Vec<f64>,
     solved: bool,
+    /// Lowest cost of a valid plan reported so far.
+    best_cost: f64,
 }
 
 impl TerminationState<'_> {
     /// Records one finished iteration with the best cost after it (infinite if none).
+    /// (`best_cost` is the planner's own progress measure, which cost convergence
+    /// watches; a target cost is judged on [`TerminationState::improved`] alone.)
     pub fn iteration(&mut self, best_cost: f64) {
         self.iterations += 1;
         self.history.push(best_cost);
@@ -86,6 +99,28 @@ impl TerminationState<'_> {
     /// Records that a valid solution exists.
     pub fn solved(&mut self) {
         self.solved = true;
+    }
+
+    /// Records a valid plan of cost `cost` (between iterations too, so a target cost
+    /// or a first solution ends the call without waiting for the iteration's end).
+    pub fn improved(&mut self, cost: f64) {
+        if cost.is_finite() {
+            self.solved = true;
+            self.best_cost = self.best_cost.min(cost);
+        }
+    }
+
+    /// Whether the condition looks at costs (a planner whose iterations do not
+    /// produce costs for free computes them only then).
+    pub fn wants_cost(&self) -> bool {
+        fn any(c: &Termination) -> bool {
+            match c {
+                Termination::TargetCost(_) | Termination::CostConvergence { .. } => true,
+                Termination::AnyOf(v) => v.iter().any(any),
+                _ => false,
+            }
+        }
+        any(self.cond)
     }
 
     pub fn elapsed(&self) -> Duration {
@@ -141,6 +176,7 @@ impl TerminationState<'_> {
                 now.is_finite() && then.is_finite() && (then - now) <= epsilon * then.abs().max(1e-12)
             }
             Termination::FirstSolution => self.solved,
+            Termination::TargetCost(c) => self.best_cost <= *c,
             Termination::Flag(f) => f.is_set(),
             Termination::AnyOf(v) => v.iter().any(|c| self.holds(c)),
         }
@@ -173,6 +209,20 @@ mod tests {
         s.iteration(6.0);
         s.iteration(6.0);
         assert!(s.done());
+    }
+
+    #[test]
+    fn target_cost_holds_once_a_plan_is_that_cheap() {
+        let t = Termination::TargetCost(2.0);
+        let mut s = t.start();
+        assert!(s.wants_cost());
+        s.improved(3.0);
+        assert!(!s.done());
+        s.improved(f64::INFINITY);
+        assert!(!s.done());
+        s.improved(2.0);
+        assert!(s.done());
+        assert!(!Termination::FirstSolution.start().wants_cost());
     }
 
     #[test]

@@ -1,10 +1,11 @@
-//! A scenario = world (bounds + obstacles) + vehicle + task (start pose, goal region),
-//! plus optional timed events for the driving simulation.
+//! A scenario = a world (bounds + obstacles) + a problem (vehicle, task, objective:
+//! [`crate::problem`]), plus optional timed events for the driving simulation.
 
 pub mod builtin;
 
 use crate::error::{require_finite, require_positive, Error, Num, Result};
 use crate::geometry::{angle_diff, Pose, Vec2};
+use crate::problem::Problem;
 use crate::vehicle::Vehicle;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -72,32 +73,31 @@ pub struct Task {
     pub goal: GoalRegion,
 }
 
-/// A complete planning problem.
+/// A named world with a planning problem in it.
 #[derive(Clone, Debug)]
 pub struct Scenario {
     pub name: String,
     pub world: World,
-    pub vehicle: Vehicle,
-    pub task: Task,
+    pub problem: Problem,
 }
 
 impl Scenario {
     /// Builds a scenario and checks the task against the world: start and goal
     /// finite, inside the bounds and free of obstacles.
     pub fn new(name: impl Into<String>, world: World, vehicle: Vehicle, task: Task) -> Result<Self> {
-        let s = Scenario { name: name.into(), world, vehicle, task };
+        let s = Scenario { name: name.into(), world, problem: Problem::new(vehicle, task) };
         s.validate()?;
         Ok(s)
     }
 
     /// Validates vehicle and task against the world; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        self.vehicle.validate().map_err(|e| e.in_field("vehicle"))?;
-        let st = &self.task.start;
+        self.problem.vehicle.validate().map_err(|e| e.in_field("vehicle"))?;
+        let st = &self.problem.task.start;
         require_finite("x", st.x).map_err(|e| e.in_field("start"))?;
         require_finite("y", st.y).map_err(|e| e.in_field("start"))?;
         require_finite("theta", st.theta).map_err(|e| e.in_field("start"))?;
-        self.task.goal.validate().map_err(|e| e.in_field("goal"))?;
+        self.problem.task.goal.validate().map_err(|e| e.in_field("goal"))?;
         let b = self.world.bounds();
         if !b.contains(st.position()) {
             return Err(Error::argument(
@@ -105,13 +105,17 @@ impl Scenario {
                 format!("start ({}, {}) is outside the world bounds", Num(st.x), Num(st.y)),
             ));
         }
-        if !b.contains(self.task.goal.position()) {
+        if !b.contains(self.problem.task.goal.position()) {
             return Err(Error::argument(
                 "goal",
-                format!("goal ({}, {}) is outside the world bounds", Num(self.task.goal.x), Num(self.task.goal.y)),
+                format!(
+                    "goal ({}, {}) is outside the world bounds",
+                    Num(self.problem.task.goal.x),
+                    Num(self.problem.task.goal.y)
+                ),
             ));
         }
-        let fp = self.vehicle.footprint();
+        let fp = self.problem.vehicle.footprint();
         if self.world.collides(&fp, st) {
             return Err(Error::argument(
                 "start",
@@ -123,10 +127,14 @@ impl Scenario {
                 ),
             ));
         }
-        if self.world.point_clearance(self.task.goal.position(), 1.0) <= 0.0 {
+        if self.world.point_clearance(self.problem.task.goal.position(), 1.0) <= 0.0 {
             return Err(Error::argument(
                 "goal",
-                format!("goal ({}, {}) is inside an obstacle", Num(self.task.goal.x), Num(self.task.goal.y)),
+                format!(
+                    "goal ({}, {}) is inside an obstacle",
+                    Num(self.problem.task.goal.x),
+                    Num(self.problem.task.goal.y)
+                ),
             ));
         }
         Ok(())
@@ -136,11 +144,11 @@ impl Scenario {
     pub fn with_task(&self, start: Option<Pose>, goal: Option<Vec2>) -> Result<Self> {
         let mut s = self.clone();
         if let Some(p) = start {
-            s.task.start = p;
+            s.problem.task.start = p;
         }
         if let Some(g) = goal {
-            s.task.goal.x = g.x;
-            s.task.goal.y = g.y;
+            s.problem.task.goal.x = g.x;
+            s.problem.task.goal.y = g.y;
         }
         s.validate()?;
         Ok(s)
@@ -149,7 +157,7 @@ impl Scenario {
     /// Same scenario with another vehicle; revalidated.
     pub fn with_vehicle(&self, vehicle: Vehicle) -> Result<Self> {
         let mut s = self.clone();
-        s.vehicle = vehicle;
+        s.problem.vehicle = vehicle;
         s.validate()?;
         Ok(s)
     }

@@ -6,7 +6,7 @@ use super::{
 use crate::error::{Error, Result};
 use crate::geometry::{Pose, Vec2};
 use crate::io::Event;
-use crate::planner::apa_apf::{ApaApf, ReplanRecord};
+use crate::planner::apa_apf::{ApaApf, ReplanMethod, ReplanRecord};
 use crate::planner::{Planner, Termination};
 use crate::scenario::Scenario;
 use crate::world::{MoveTarget, Obstacle, World, WorldUpdate};
@@ -51,13 +51,13 @@ pub fn simulate(
     {
         return Err(Error::argument("events", "event times must be finite, >= 0 and in increasing order"));
     }
-    let vehicle = &scenario.vehicle;
+    let vehicle = &scenario.problem.vehicle;
     let fp = vehicle.footprint();
     let mut truth = scenario.world.clone();
     for (i, o) in hidden.iter().enumerate() {
         truth.add(o.clone()).map_err(|e| e.in_field(&format!("hidden[{i}]")))?;
     }
-    if truth.collides(&fp, &scenario.task.start) {
+    if truth.collides(&fp, &scenario.problem.task.start) {
         return Err(Error::argument("hidden", "a hidden obstacle overlaps the vehicle at the start"));
     }
     let steps_per_cycle = ((config.cycle_s / vehicle.dt).round() as usize).max(1);
@@ -82,7 +82,7 @@ pub fn simulate(
         cycles: 0,
         distance_m: 0.0,
         stopped_cycles: 0,
-        trajectory: vec![row(0.0, &scenario.task.start)],
+        trajectory: vec![row(0.0, &scenario.problem.task.start)],
         events: Vec::new(),
         replans: Vec::new(),
         plans: Vec::new(),
@@ -103,7 +103,7 @@ pub fn simulate(
     };
 
     let mut t = 0.0;
-    let mut pose = scenario.task.start;
+    let mut pose = scenario.problem.task.start;
     let mut next_event = 0;
     let mut still = 0usize;
     let budget = match config.budget {
@@ -162,7 +162,7 @@ pub fn simulate(
                 format!("an obstacle appeared on the vehicle at ({:.2}, {:.2}) at t = {t:.2} s", pose.x, pose.y),
             );
         }
-        if scenario.task.goal.contains(&pose) {
+        if scenario.problem.task.goal.contains(&pose) {
             break 'run (SimStatus::Reached, format!("goal reached at t = {t:.2} s"));
         }
         if t >= config.max_time_s - TIME_EPS {
@@ -171,7 +171,7 @@ pub fn simulate(
                 format!(
                     "time limit {} s reached {:.1} m from the goal",
                     config.max_time_s,
-                    (pose.position() - scenario.task.goal.position()).length()
+                    (pose.position() - scenario.problem.task.goal.position()).length()
                 ),
             );
         }
@@ -213,7 +213,7 @@ pub fn simulate(
                     t += vehicle.dt;
                     driven += 1;
                     log.trajectory.push(row(t, &pose));
-                    if scenario.task.goal.contains(&pose) {
+                    if scenario.problem.task.goal.contains(&pose) {
                         break;
                     }
                 }
@@ -236,9 +236,9 @@ pub fn simulate(
             still = 0;
         }
         // 6. Re-root the planner at the vehicle.
-        if driven > 0 && !scenario.task.goal.contains(&pose) {
+        if driven > 0 && !scenario.problem.task.goal.contains(&pose) {
             let r = planner.set_start(pose)?;
-            if r.method != "still valid" {
+            if r.method != ReplanMethod::StillValid {
                 note(&mut log, t, r.cause.clone(), &r);
             }
         }

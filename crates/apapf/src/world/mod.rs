@@ -9,4 +9,4 @@ mod update;
 
 pub use model::{Bounds, Proximity, World};
 pub use obstacle::{Obstacle, ObstacleId};
-pub use update::{MoveTarget, WorldUpdate};
+pub use update::{MoveTarget, WorldUpdate, WorldUpdateSender};

@@ -4,6 +4,8 @@
 use super::{Obstacle, ObstacleId, World};
 use crate::error::{Error, Result};
 use crate::geometry::{Shape, Vec2};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// One change to a world.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,5 +68,36 @@ impl WorldUpdate {
                 world.set_shape(*id, shape)
             }
         }
+    }
+}
+
+#[derive(Default)]
+struct UpdateInbox {
+    queue: Mutex<Vec<WorldUpdate>>,
+    pending: AtomicBool,
+}
+
+/// Sends world updates to a planner from any thread, also while it solves.
+#[derive(Clone, Default)]
+pub struct WorldUpdateSender(Arc<UpdateInbox>);
+
+impl WorldUpdateSender {
+    /// Queues `update`; the planner applies queued updates in order.
+    pub fn send(&self, update: WorldUpdate) {
+        let mut q = self.0.queue.lock().unwrap_or_else(|e| e.into_inner());
+        q.push(update);
+        self.0.pending.store(true, Ordering::SeqCst);
+    }
+
+    /// Every queued update, oldest first; the queue is empty afterwards.
+    pub fn take(&self) -> Vec<WorldUpdate> {
+        let mut q = self.0.queue.lock().unwrap_or_else(|e| e.into_inner());
+        self.0.pending.store(false, Ordering::SeqCst);
+        std::mem::take(&mut *q)
+    }
+
+    /// Whether updates are queued (cheap: long work polls it).
+    pub fn pending(&self) -> bool {
+        self.0.pending.load(Ordering::Relaxed)
     }
 }

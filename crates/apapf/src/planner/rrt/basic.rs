@@ -6,7 +6,9 @@ use super::simplify::simplify_path;
 use super::tree::{NodeGrid, Tree};
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::geometry::{polyline_length, Pose, Vec2};
-use crate::planner::{Plan, Planner, Progress, Status, Termination};
+use crate::optimize::EvaluatorConfig;
+use crate::planner::{Plan, Planner, Progress, Status, Termination, TerminationState};
+use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
 use crate::world::{Bounds, World};
 use rand::{Rng, RngExt, SeedableRng};
@@ -467,37 +469,69 @@ impl EllipticRrt {
     }
 }
 
-/// What every RRT-family planner needs from a scenario: the world snapshot, start
-/// pose, goal point, disc radius (half-width + margin) and plan speed.
+/// What every RRT-family planner needs from a scenario: the scenario (its world
+/// snapshot, vehicle and goal region: plans are checked against them), start pose,
+/// goal point, disc radius (half-width + margin) and plan speed.
 #[derive(Clone, Debug)]
 pub(crate) struct PlannerSetup {
-    pub world: World,
+    pub scenario: Scenario,
     pub start: Pose,
     pub goal: Vec2,
     pub radius: f64,
     pub speed: f64,
-    /// `InvalidStart` / `InvalidGoal` when the disc collides there.
-    pub invalid: Option<Status>,
+    /// The answer when it is known before any search ([`precheck`], or the disc
+    /// colliding at the start or the goal): the status and the plan if there is one.
+    pub known: Option<(Status, Option<Plan>)>,
 }
 
 impl PlannerSetup {
-    pub fn new(scenario: &Scenario, margin: f64) -> Self {
-        let radius = 0.5 * scenario.vehicle.width + margin;
-        let start = scenario.task.start;
-        let goal = scenario.task.goal.position();
-        let world = scenario.world.clone();
-        let invalid = if world.disc_collides(start.position(), radius) {
-            Some(Status::InvalidStart)
-        } else if world.disc_collides(goal, radius) {
-            Some(Status::InvalidGoal)
-        } else {
-            None
+    pub fn new(scenario: &Scenario, margin: f64, name: &str) -> Self {
+        let radius = 0.5 * scenario.problem.vehicle.width + margin;
+        let start = scenario.problem.task.start;
+        let goal = scenario.problem.task.goal.position();
+        let world = &scenario.world;
+        let known = match precheck(world, scenario, name) {
+            Precheck::Done { status, plan } => Some((status, plan.map(|p| *p))),
+            Precheck::Ready if world.disc_collides(start.position(), radius) => Some((Status::InvalidStart, None)),
+            Precheck::Ready if world.disc_collides(goal, radius) => Some((Status::InvalidGoal, None)),
+            Precheck::Ready => None,
         };
-        PlannerSetup { world, start, goal, radius, speed: scenario.vehicle.speed, invalid }
+        PlannerSetup { scenario: scenario.clone(), start, goal, radius, speed: scenario.problem.vehicle.speed, known }
     }
 
+    pub fn world(&self) -> &World {
+        &self.scenario.world
+    }
+
+    /// The plan of a geometric path (headings along its segments, times at the
+    /// vehicle's speed), checked: `reached` only if the car can drive it.
     pub fn plan(&self, name: &str, points: &[Vec2]) -> Plan {
-        Plan::from_polyline(name, Status::Reached, points, self.start.theta, self.speed)
+        let mut plan = Plan::from_polyline(name, Status::Reached, points, self.start.theta, self.speed);
+        check_plan(&self.scenario.world, &self.scenario, &mut plan, &EvaluatorConfig::default());
+        plan
+    }
+
+    /// The best plan: the known answer's, else the checked plan of `path`.
+    pub fn best(&self, name: &str, path: Option<&[Vec2]>) -> Option<Plan> {
+        match &self.known {
+            Some((_, plan)) => plan.clone(),
+            None => path.map(|p| self.plan(name, p)),
+        }
+    }
+
+    /// Tells `state` the cost of `path`'s checked plan if it is valid and the condition
+    /// looks at costs (scoring every new path would cost more than the search).
+    pub fn report_cost(&self, state: &mut TerminationState<'_>, name: &str, path: Option<&[Vec2]>) {
+        if state.wants_cost() {
+            if let Some(m) = path.and_then(|p| self.plan(name, p).metrics).filter(|m| m.valid) {
+                state.improved(m.cost);
+            }
+        }
+    }
+
+    /// The status of a search that found `path` (checked) or ended without one.
+    pub fn status(&self, name: &str, path: Option<&[Vec2]>, without: Status) -> Status {
+        path.map_or(without, |p| self.plan(name, p).status)
     }
 }
 
@@ -517,8 +551,8 @@ pub struct RrtPlanner {
 impl RrtPlanner {
     pub fn new(scenario: &Scenario, seed: u64, config: RrtConfig) -> Result<Self> {
         config.validate()?;
-        let setup = PlannerSetup::new(scenario, config.margin);
-        let rrt = EllipticRrt::new(*setup.world.bounds(), setup.start.position(), setup.goal, setup.radius, config)?;
+        let setup = PlannerSetup::new(scenario, config.margin, "rrt");
+        let rrt = EllipticRrt::new(*setup.world().bounds(), setup.start.position(), setup.goal, setup.radius, config)?;
         Ok(RrtPlanner {
             last_tree: Tree::new(setup.start.position()),
             setup,
@@ -559,13 +593,17 @@ impl Planner for RrtPlanner {
     }
 
     fn solve(&mut self, termination: &Termination) -> Status {
-        if let Some(s) = self.setup.invalid {
-            return s;
+        if let Some((s, _)) = &self.setup.known {
+            return *s;
         }
         let mut state = termination.start();
         while !state.done() {
-            let step = self.rrt.step(&self.setup.world, &mut self.rng);
+            let before = self.rrt.best_length();
+            let step = self.rrt.step(self.setup.world(), &mut self.rng);
             state.iteration(self.rrt.best_length().unwrap_or(f64::INFINITY));
+            if self.rrt.best_length() != before {
+                self.setup.report_cost(&mut state, "rrt", self.rrt.best_path());
+            }
             if let RrtStep::Finished(mut it) = step {
                 if it.path.is_none() && self.rrt.best_path().is_none() {
                     self.last_tree = std::mem::take(&mut it.tree);
@@ -579,15 +617,11 @@ impl Planner for RrtPlanner {
                 self.history.push(*it);
             }
         }
-        if self.rrt.best_path().is_some() {
-            Status::Reached
-        } else {
-            Status::Timeout
-        }
+        self.setup.status(self.name(), self.rrt.best_path(), Status::Timeout)
     }
 
     fn best(&self) -> Option<Plan> {
-        self.rrt.best_path().map(|p| self.setup.plan(self.name(), p))
+        self.setup.best(self.name(), self.rrt.best_path())
     }
 
     fn clear(&mut self) {
@@ -638,7 +672,7 @@ mod tests {
     #[test]
     fn every_rrt_planner_exposes_a_collision_free_tree_after_solving() {
         let scenario = walled_scenario();
-        let radius = 0.5 * scenario.vehicle.width;
+        let radius = 0.5 * scenario.problem.vehicle.width;
         let mut planners: Vec<Box<dyn Planner>> = vec![
             Box::new(RrtPlanner::new(&scenario, 1, RrtConfig::default()).unwrap()),
             Box::new(RrtStarPlanner::new(&scenario, 1, RrtStarConfig::default()).unwrap()),
@@ -647,7 +681,10 @@ mod tests {
         for p in &mut planners {
             assert!(p.tree_edges().is_empty(), "{}: no tree before solving", p.name());
             let status = p.solve(&Termination::Iterations(3000).or(Termination::time_secs(30.0)));
-            assert_eq!(status, Status::Reached, "{}", p.name());
+            let plan = p.best().unwrap_or_else(|| panic!("{}: no path ({status:?})", p.name()));
+            // The status is the validity checker's verdict on the plan.
+            assert_eq!(plan.status, status, "{}", p.name());
+            assert_eq!(status == Status::Reached, plan.metrics.as_ref().unwrap().valid, "{}", p.name());
             let edges = p.tree_edges();
             assert!(edges.len() > 10, "{}: {} edges", p.name(), edges.len());
             // Independent check: discs at <= 0.1 m spacing along every edge.

@@ -12,9 +12,9 @@ use rand_chacha::ChaCha8Rng;
 /// Disc radius prior paths are planned for: the vehicle's half-width plus `margin`,
 /// or plus the largest margin that still fits at both the start and the goal.
 pub fn prior_path_radius(scenario: &Scenario, margin: f64) -> f64 {
-    let half = 0.5 * scenario.vehicle.width;
+    let half = 0.5 * scenario.problem.vehicle.width;
     let room = |p: Vec2| scenario.world.point_clearance(p, half + margin + 1.0) - half;
-    let fits = room(scenario.task.start.position()).min(room(scenario.task.goal.position()));
+    let fits = room(scenario.problem.task.start.position()).min(room(scenario.problem.task.goal.position()));
     half + margin.min(fits - 1e-3).max(0.0)
 }
 
@@ -49,7 +49,7 @@ impl EllipticRrtSource {
     /// at both ends, so the search can begin at all.
     pub fn for_scenario(scenario: &Scenario, config: RrtConfig, seed: u64) -> Result<Self> {
         let radius = prior_path_radius(scenario, config.margin);
-        let margin = radius - 0.5 * scenario.vehicle.width;
+        let margin = radius - 0.5 * scenario.problem.vehicle.width;
         Self::new(radius, RrtConfig { margin, ..config }, seed)
     }
 

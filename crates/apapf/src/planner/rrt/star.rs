@@ -297,36 +297,51 @@ struct StarPlanner {
     rng: ChaCha8Rng,
 }
 
+/// The planner name of RRT* or, `informed`, Informed RRT*.
+fn label(informed: bool) -> &'static str {
+    if informed {
+        "informed-rrt-star"
+    } else {
+        "rrt-star"
+    }
+}
+
 impl StarPlanner {
     fn new(scenario: &Scenario, seed: u64, config: RrtStarConfig, informed: bool) -> Result<Self> {
         config.validate()?;
-        let setup = PlannerSetup::new(scenario, config.margin);
-        let search = StarSearch::new(&setup.world, setup.start.position(), setup.goal, setup.radius, informed, &config);
+        let setup = PlannerSetup::new(scenario, config.margin, label(informed));
+        let search =
+            StarSearch::new(setup.world(), setup.start.position(), setup.goal, setup.radius, informed, &config);
         Ok(StarPlanner { setup, config, informed, search, rng: ChaCha8Rng::seed_from_u64(seed) })
     }
 
+    fn label(&self) -> &'static str {
+        label(self.informed)
+    }
+
     fn solve(&mut self, termination: &Termination) -> Status {
-        if let Some(s) = self.setup.invalid {
-            return s;
+        if let Some((s, _)) = &self.setup.known {
+            return *s;
         }
         let mut state = termination.start();
         while !state.done() {
             if self.search.is_full(&self.config) {
                 break;
             }
-            self.search.step(&self.setup.world, &self.config, &mut self.rng);
+            let before = self.search.best_cost();
+            self.search.step(self.setup.world(), &self.config, &mut self.rng);
             state.iteration(self.search.best_cost());
+            if self.search.best_cost() != before {
+                self.setup.report_cost(&mut state, self.label(), self.search.best_path());
+            }
         }
-        match (self.search.best_path(), self.search.is_full(&self.config)) {
-            (Some(_), _) => Status::Reached,
-            (None, true) => Status::NoPriorPath,
-            (None, false) => Status::Timeout,
-        }
+        let without = if self.search.is_full(&self.config) { Status::NoPriorPath } else { Status::Timeout };
+        self.setup.status(self.label(), self.search.best_path(), without)
     }
 
     fn clear(&mut self) {
         let s = &self.setup;
-        self.search = StarSearch::new(&s.world, s.start.position(), s.goal, s.radius, self.informed, &self.config);
+        self.search = StarSearch::new(s.world(), s.start.position(), s.goal, s.radius, self.informed, &self.config);
     }
 
     fn progress(&self) -> Progress {
@@ -375,7 +390,7 @@ macro_rules! star_planner {
                 self.0.solve(termination)
             }
             fn best(&self) -> Option<Plan> {
-                self.0.search.best_path().map(|p| self.0.setup.plan($label, p))
+                self.0.setup.best($label, self.0.search.best_path())
             }
             fn clear(&mut self) {
                 self.0.clear()

@@ -116,7 +116,7 @@ pub fn city_drive(seed: u64) -> Result<DriveScript> {
     let bin = Shape::Circle { center: [p.x + 1.5 * side.x, p.y + 1.5 * side.y], radius: 0.6 };
     let hidden = vec![Obstacle::new(base + 2, bin), Obstacle::new(base + 3, kerb(0.80)?)];
     // The script must leave the start and the goal free.
-    let fp = scenario.vehicle.footprint();
+    let fp = scenario.problem.vehicle.footprint();
     let mut check = world.clone();
     for o in events
         .iter()
@@ -125,7 +125,9 @@ pub fn city_drive(seed: u64) -> Result<DriveScript> {
     {
         check.add(o)?;
     }
-    if check.collides(&fp, &scenario.task.start) || check.point_clearance(scenario.task.goal.position(), 1.0) <= 0.0 {
+    if check.collides(&fp, &scenario.problem.task.start)
+        || check.point_clearance(scenario.problem.task.goal.position(), 1.0) <= 0.0
+    {
         return Err(Error::Internal(format!(
             "city-drive: a scripted obstacle covers the start or the goal (seed {seed})"
         )));

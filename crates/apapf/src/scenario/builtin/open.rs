@@ -37,7 +37,7 @@ mod tests {
     #[test]
     fn obstacles_stay_ten_metres_off_the_straight_line() {
         let s = open().unwrap();
-        let (a, b) = (s.task.start.position(), s.task.goal.position());
+        let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
         assert!(!s.world.segment_collides(a, b, 9.9));
     }
 }

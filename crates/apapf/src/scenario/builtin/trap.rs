@@ -59,8 +59,8 @@ mod tests {
     #[test]
     fn straight_line_to_the_goal_runs_through_the_cavity_into_the_closed_end() {
         let s = trap().unwrap();
-        let start = s.task.start.position();
-        let goal = s.task.goal.position();
+        let start = s.problem.task.start.position();
+        let goal = s.problem.task.goal.position();
         assert!(s.world.segment_collides(start, goal, 0.01));
         // The line is free up to the inner face of the closed end...
         let inner_face = TRAP_U_MAX[0] - TRAP_WALL;

@@ -1,0 +1,135 @@
+//! One evaluation of the GA: roll the field out with a chromosome's weights on a
+//! prior path and score the plan with the one evaluator.
+
+use super::super::rollout::rollout_after;
+use super::ApaApfConfig;
+use crate::field::Weights;
+use crate::geometry::{Pose, Vec2};
+use crate::optimize::bank::PathId;
+use crate::optimize::ga::Evaluation;
+use crate::optimize::{evaluate_in, Metrics};
+use crate::planner::{Plan, Status};
+use crate::scenario::Scenario;
+use crate::world::World;
+
+/// The payload the GA keeps with each evaluation.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub poses: Vec<Pose>,
+    pub status: Status,
+    pub metrics: Option<Metrics>,
+    /// The bank path it was rolled out on (`None`: a path not in the bank, e.g. a
+    /// repaired one).
+    pub prior: Option<PathId>,
+    pub checks: u64,
+}
+
+/// The best plan so far with what produced it.
+#[derive(Clone, Debug)]
+pub struct BestPlan {
+    pub plan: Plan,
+    pub metrics: Metrics,
+    /// The force weights, indexed like the world's obstacles when the plan was found.
+    pub weights: Weights,
+    /// The chromosome (log10 weights, repulsive genes by obstacle id).
+    pub genes: Vec<f64>,
+    pub prior: Vec<Vec2>,
+}
+
+impl BestPlan {
+    /// The plan with its metrics attached (they are kept here, once).
+    pub fn scored_plan(&self) -> Plan {
+        Plan { metrics: Some(self.metrics.clone()), ..self.plan.clone() }
+    }
+}
+
+pub(super) fn shortfall(poses: &[Pose], goal: Vec2) -> f64 {
+    poses.last().map(|p| (p.position() - goal).length()).unwrap_or(f64::INFINITY)
+}
+
+/// An individual that was not rolled out (budget over, or no prior path): invalid.
+pub(super) fn unevaluated(status: Status) -> Evaluation<Candidate> {
+    Evaluation {
+        valid: false,
+        objectives: [f64::INFINITY; 3],
+        cost: f64::INFINITY,
+        shortfall: f64::INFINITY,
+        payload: Candidate { poses: vec![], status, metrics: None, prior: None, checks: 0 },
+    }
+}
+
+/// Rolls out `weights` on `prior` and scores the plan.
+pub(super) fn evaluate_weights(
+    world: &World,
+    scenario: &Scenario,
+    config: &ApaApfConfig,
+    weights: &Weights,
+    prior: &[Vec2],
+    prior_id: Option<PathId>,
+) -> Evaluation<Candidate> {
+    evaluate_weights_after(world, scenario, config, weights, prior, prior_id, &[scenario.problem.task.start], 0.0)
+}
+
+/// The longest prefix of `poses` whose footprints all stay farther than `margin`
+/// metres from `shape`'s bounding box, and the steering angle at its last pose
+/// (recovered from the arc into it). At least the first pose.
+pub(super) fn unchanged_prefix(
+    poses: &[Pose],
+    shape: &crate::geometry::Shape,
+    scenario: &Scenario,
+    margin: f64,
+) -> (Vec<Pose>, f64) {
+    let Ok((pose, parry)) = shape.to_parry() else { return (poses[..1.min(poses.len())].to_vec(), 0.0) };
+    let aabb = parry.compute_aabb(&pose);
+    let fp = scenario.problem.vehicle.footprint();
+    let reach = fp.bounding_radius() + margin;
+    let far = |p: &Pose| {
+        let c = fp.center(p);
+        let dx = (aabb.mins.x - c.x).max(c.x - aabb.maxs.x).max(0.0);
+        let dy = (aabb.mins.y - c.y).max(c.y - aabb.maxs.y).max(0.0);
+        dx.hypot(dy) > reach
+    };
+    let n = poses.iter().take_while(|p| far(p)).count().max(1).min(poses.len());
+    let steer = if n >= 2 {
+        let (a, b) = (poses[n - 2], poses[n - 1]);
+        let chord = b.position() - a.position();
+        let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
+        let c = chord.length();
+        if c > 0.0 {
+            (scenario.problem.vehicle.wheelbase * 2.0 * alpha.sin() / c).atan()
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    (poses[..n].to_vec(), steer)
+}
+
+/// As [`evaluate_weights`], continuing after the driven `prefix` (see
+/// [`super::rollout::rollout_after`]).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn evaluate_weights_after(
+    world: &World,
+    scenario: &Scenario,
+    config: &ApaApfConfig,
+    weights: &Weights,
+    prior: &[Vec2],
+    prior_id: Option<PathId>,
+    prefix: &[Pose],
+    steer: f64,
+) -> Evaluation<Candidate> {
+    let r = rollout_after(world, scenario, prefix, steer, weights, Some(prior), &config.rollout);
+    let goal = scenario.problem.task.goal.position();
+    let metrics =
+        if r.status.is_success() { Some(evaluate_in(world, scenario, &r.poses, &config.evaluator)) } else { None };
+    let valid = metrics.as_ref().is_some_and(|m| m.valid);
+    let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
+    Evaluation {
+        valid,
+        objectives,
+        cost: metrics.as_ref().map_or(f64::INFINITY, |m| m.cost),
+        shortfall: shortfall(&r.poses, goal),
+        payload: Candidate { poses: r.poses, status: r.status, metrics, prior: prior_id, checks: r.checks },
+    }
+}

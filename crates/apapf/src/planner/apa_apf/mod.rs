@@ -1,0 +1,468 @@
+//! The anytime APA-APF planner (paper sections III-IV, Fig. 4).
+//!
+//! A path generator (RRT with elliptic sampling limits) fills the prior-path bank
+//! while a genetic algorithm evolves the force weights; every evaluation picks a
+//! prior path from the bank by roulette, rolls the field out through the transfer
+//! function and scores the plan with the one evaluator. The best valid plan is
+//! available at any moment; invalid plans (collision, local minimum) never are.
+//!
+//! Fast first plan: as soon as the generator adds a path, the current best weights
+//! (the defaults at first) are rolled out on it at once, before a whole generation
+//! is spent; the same mechanism answers world changes (reactive replanning,
+//! paper section V / Fig. 10): [`ApaApf::apply_update`] changes the world, keeps
+//! the best plan if it is still valid, else rolls the best weights out at once in
+//! the new field, invalidates the bank paths that now collide and lets evolution
+//! continue. Updates can also be sent from another thread while `solve` runs
+//! ([`ApaApf::update_sender`]); `solve` applies them between evaluations.
+//!
+//! Repulsive genes belong to obstacle ids, not positions, so removing an obstacle
+//! does not shift every other obstacle's weight; new obstacles get the mean weight.
+
+mod candidate;
+mod chromosome;
+mod config;
+mod replanning;
+mod reroot;
+
+pub use candidate::{BestPlan, Candidate};
+pub use chromosome::{genes_from_weights, weights_for, weights_from_genes};
+pub use config::{ApaApfConfig, PRIOR_MARGIN_PER_HALF_WIDTH};
+pub use replanning::{ReplanMethod, ReplanRecord};
+
+use super::{ImprovementListener, Plan, Planner, Progress, ProgressRecord, Status, Termination};
+use crate::error::Result;
+use crate::field::Weights;
+use crate::geometry::Vec2;
+use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
+use crate::optimize::evaluate_in;
+use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
+use crate::planner::rrt::EllipticRrtSource;
+use crate::problem::{precheck, Precheck};
+use crate::scenario::Scenario;
+use crate::world::{ObstacleId, World, WorldUpdateSender};
+use candidate::{evaluate_weights, unevaluated};
+use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// How one `evolve` call ended.
+enum Evolved {
+    Done,
+    /// The time budget ran out mid-generation (generation discarded).
+    Deadline,
+    /// World updates arrived mid-generation (generation discarded, updates first).
+    Interrupted,
+}
+
+/// The APA-APF planner.
+pub struct ApaApf {
+    scenario: Scenario,
+    world: World,
+    config: ApaApfConfig,
+    seed: u64,
+    bank: PriorPathBank,
+    source: Box<dyn PriorPathSource>,
+    ga: GeneticAlgorithm<Candidate>,
+    pool: Option<rayon::ThreadPool>,
+    best: Option<BestPlan>,
+    history: Vec<ProgressRecord>,
+    solve_time: f64,
+    checks: u64,
+    rrt_iterations: usize,
+    first_solution_s: Option<f64>,
+    on_improvement: Option<ImprovementListener>,
+    plan_listener: Option<super::PlanListener>,
+    /// Obstacle id of each repulsive gene (the world's obstacles at construction).
+    gene_ids: Vec<ObstacleId>,
+    /// Gene of each current world obstacle.
+    gene_of_index: Vec<Option<usize>>,
+    inbox: WorldUpdateSender,
+    replans: Vec<ReplanRecord>,
+    /// The population was evaluated in an older world.
+    population_stale: bool,
+    /// Path-generator iterations allowed so far (raised after each world change).
+    rrt_limit: usize,
+}
+
+impl ApaApf {
+    pub fn new(scenario: &Scenario, seed: u64, config: ApaApfConfig) -> Result<Self> {
+        config.ga.validate()?;
+        let start = scenario.problem.task.start.position();
+        let goal = scenario.problem.task.goal.position();
+        let bank = PriorPathBank::with_capacity(start, goal, config.bank_capacity)?;
+        let source = EllipticRrtSource::for_scenario(scenario, config.rrt.clone(), seed ^ 0x5E_ED0F_7EE5)?;
+        let pool = if config.threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(config.threads)
+                    .build()
+                    .map_err(|e| crate::Error::Internal(format!("thread pool: {e}")))?,
+            )
+        } else {
+            None
+        };
+        let rrt_limit = config.max_rrt_iterations;
+        Ok(ApaApf {
+            scenario: scenario.clone(),
+            world: scenario.world.clone(),
+            ga: GeneticAlgorithm::new(config.ga.clone(), seed)?,
+            config,
+            seed,
+            bank,
+            source: Box::new(source),
+            pool,
+            best: None,
+            history: Vec::new(),
+            solve_time: 0.0,
+            checks: 0,
+            rrt_iterations: 0,
+            first_solution_s: None,
+            on_improvement: None,
+            plan_listener: None,
+            gene_ids: scenario.world.obstacles().iter().map(|o| o.id).collect(),
+            gene_of_index: (0..scenario.world.obstacles().len()).map(Some).collect(),
+            inbox: WorldUpdateSender::default(),
+            replans: Vec::new(),
+            population_stale: false,
+            rrt_limit,
+        })
+    }
+
+    /// A handle to send world updates from other threads (also during `solve`).
+    pub fn update_sender(&self) -> WorldUpdateSender {
+        self.inbox.clone()
+    }
+
+    /// The world the planner currently plans in.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Every world change so far and how the planner answered it.
+    pub fn replans(&self) -> &[ReplanRecord] {
+        &self.replans
+    }
+
+    fn weights(&self, genes: &[f64]) -> Weights {
+        weights_for(genes, &self.gene_of_index)
+    }
+
+    fn default_genes(&self) -> Vec<f64> {
+        let k = self.gene_ids.len();
+        genes_from_weights(&Weights::apa_default(k), k)
+    }
+
+    /// Uses another prior-path source (any planner that yields polylines).
+    pub fn with_source(mut self, source: Box<dyn PriorPathSource>) -> Self {
+        self.source = source;
+        self
+    }
+
+    /// Called with the new progress record each time the best plan improves.
+    pub fn set_on_improvement(&mut self, f: ImprovementListener) {
+        self.on_improvement = Some(f);
+    }
+
+    pub fn bank(&self) -> &PriorPathBank {
+        &self.bank
+    }
+
+    /// Adds a prior path of the user's (e.g. from another planner) to the bank.
+    pub fn add_prior_path(&mut self, points: Vec<Vec2>) -> Result<()> {
+        self.bank.insert(points).map(|_| ())
+    }
+
+    pub fn best_plan(&self) -> Option<&BestPlan> {
+        self.best.as_ref()
+    }
+
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Cost of the best plan (infinite before the first).
+    fn best_cost(&self) -> f64 {
+        self.best.as_ref().map_or(f64::INFINITY, |b| b.metrics.cost)
+    }
+
+    fn record(&mut self, started: Instant) -> ProgressRecord {
+        let (best_cost, objectives) = match &self.best {
+            Some(b) => (b.metrics.cost, b.metrics.objectives),
+            None => (f64::INFINITY, [f64::INFINITY; 3]),
+        };
+        ProgressRecord {
+            time_s: self.solve_time + started.elapsed().as_secs_f64(),
+            generation: self.ga.generation(),
+            evaluations: self.ga.evaluations(),
+            best_cost,
+            objectives,
+            bank_size: self.bank.len(),
+        }
+    }
+
+    /// Takes `e` (made with `genes` on `prior`) as the best plan if it is valid and
+    /// cheaper than the current one.
+    fn offer(&mut self, e: &Evaluation<Candidate>, genes: &[f64], prior: Vec<Vec2>, started: Instant) -> bool {
+        let Some(m) = e.payload.metrics.as_ref() else { return false };
+        if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
+            return false;
+        }
+        let plan =
+            Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.scenario.problem.vehicle.dt);
+        let weights = self.weights(genes);
+        self.best = Some(BestPlan { plan, metrics: m.clone(), weights, genes: genes.to_vec(), prior });
+        let rec = self.record(started);
+        if self.first_solution_s.is_none() {
+            self.first_solution_s = Some(rec.time_s);
+        }
+        self.history.push(rec.clone());
+        if let Some(cb) = self.on_improvement.as_mut() {
+            cb(&rec);
+        }
+        if let (Some(listener), Some(best)) = (self.plan_listener.as_mut(), self.best.as_ref()) {
+            listener(&best.scored_plan());
+        }
+        true
+    }
+
+    /// Runs the path generator once; rolls the best-known weights out on a new path.
+    fn generate_prior_path(&mut self, started: Instant) {
+        if self.rrt_iterations >= self.rrt_limit {
+            return;
+        }
+        self.rrt_iterations += 1;
+        let start = self.scenario.problem.task.start.position();
+        let goal = self.scenario.problem.task.goal.position();
+        let Some(path) = self.source.next_path(&self.world, start, goal) else { return };
+        let Ok(ins) = self.bank.insert(path) else { return };
+        let Some(id) = ins.id() else { return };
+        // The start -> goal seed only stands in until a real prior path exists
+        // (paper section IV: "like naive APF until ... a prior path is found"). If it
+        // stayed, as the shortest path it would take the largest roulette share. The
+        // bank re-seeds it when invalidation empties the bank.
+        let seeds: Vec<PathId> = self.bank.paths().iter().filter(|p| p.is_seed && p.id != id).map(|p| p.id).collect();
+        for s in seeds {
+            self.bank.remove(s);
+        }
+        let genes = match &self.best {
+            Some(b) => b.genes.clone(),
+            None => self.default_genes(),
+        };
+        let points = match self.bank.get(id) {
+            Some(p) => p.points.clone(),
+            None => return,
+        };
+        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &self.weights(&genes), &points, Some(id));
+        self.checks += e.payload.checks;
+        self.offer(&e, &genes, points, started);
+    }
+
+    fn absorb_population(&mut self, started: Instant) {
+        let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), b.genes.clone()));
+        self.checks += self.population_checks();
+        self.offer_with_prior(best, started);
+    }
+
+    /// Collision checks spent on the current population's evaluations.
+    fn population_checks(&self) -> u64 {
+        self.ga.population().iter().map(|i| i.eval.payload.checks).sum()
+    }
+
+    /// Offers an evaluated individual, with the bank path it was rolled out on.
+    fn offer_with_prior(&mut self, chosen: Option<(Evaluation<Candidate>, Vec<f64>)>, started: Instant) {
+        if let Some((e, genes)) = chosen {
+            let prior = e.payload.prior.and_then(|id| self.bank.get(id)).map(|p| p.points.clone()).unwrap_or_default();
+            self.offer(&e, &genes, prior, started);
+        }
+    }
+
+    /// One GA step (or the initial population), abandoned when the deadline passes, a
+    /// stop flag is set or world updates arrive while it runs, so a budget is kept
+    /// without a partial generation.
+    fn evolve(&mut self, started: Instant, deadline: Option<Instant>, flags: &[super::StopFlag]) -> Evolved {
+        let abort = AtomicBool::new(false);
+        let backup = self.ga.clone();
+        let (world, scenario, config, bank, inbox) =
+            (&self.world, &self.scenario, &self.config, &self.bank, &self.inbox);
+        let gene_of_index = &self.gene_of_index;
+        let k = self.gene_ids.len();
+        let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
+            if abort.load(Ordering::Relaxed)
+                || inbox.pending()
+                || deadline.is_some_and(|d| Instant::now() >= d)
+                || flags.iter().any(|f| f.is_set())
+            {
+                abort.store(true, Ordering::Relaxed);
+                return unevaluated(Status::Timeout);
+            }
+            let w = weights_for(genes, gene_of_index);
+            let chosen = bank.select(rng);
+            match chosen {
+                Some(p) => evaluate_weights(world, scenario, config, &w, &p.points, Some(p.id)),
+                None => unevaluated(Status::NoPriorPath),
+            }
+        };
+        let stale = self.population_stale;
+        if self.ga.generation() == 0 {
+            let default = genes_from_weights(&Weights::apa_default(k), k);
+            let seeds = match &self.best {
+                Some(b) => vec![b.genes.clone(), default],
+                None => vec![default],
+            };
+            self.ga.initialize(k + 1, &seeds, self.pool.as_ref(), &eval);
+        } else if stale {
+            // The population was scored in an older world: score it again first.
+            self.ga.reevaluate(self.pool.as_ref(), &eval);
+        } else {
+            self.ga.step(self.pool.as_ref(), &eval);
+        }
+        if abort.load(Ordering::Relaxed) {
+            let interrupted = self.inbox.pending();
+            // The individuals the abandoned generation did evaluate are real, fully
+            // scored plans: keep the cheapest valid one (anytime within a generation,
+            // which matters when one generation takes longer than the budget, e.g. a
+            // small robot's long rollouts). Not after world updates: they were scored
+            // in the world before them, and the GA state goes back either way.
+            let cost = |i: &crate::optimize::ga::Individual<Candidate>| {
+                i.eval.payload.metrics.as_ref().map_or(f64::INFINITY, |m| m.cost)
+            };
+            let partial = if interrupted {
+                None
+            } else {
+                self.ga
+                    .population()
+                    .iter()
+                    .filter(|i| i.eval.valid)
+                    .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+                    .map(|i| (i.eval.clone(), i.genes.clone()))
+            };
+            self.checks += self.population_checks();
+            self.ga = backup;
+            self.offer_with_prior(partial, started);
+            return if interrupted { Evolved::Interrupted } else { Evolved::Deadline };
+        }
+        self.population_stale = false;
+        self.absorb_population(started);
+        Evolved::Done
+    }
+}
+
+impl Planner for ApaApf {
+    fn name(&self) -> &str {
+        "apa-apf"
+    }
+
+    fn solve(&mut self, termination: &Termination) -> Status {
+        let started = Instant::now();
+        let mut ts = termination.start();
+        if let Precheck::Done { status, plan } = precheck(&self.world, &self.scenario, "apa-apf") {
+            // A start in the goal region is its own plan.
+            if let Some(plan) = plan.filter(|p| p.status == Status::Reached && self.best.is_none()) {
+                let genes = self.default_genes();
+                let metrics = plan
+                    .metrics
+                    .clone()
+                    .unwrap_or_else(|| evaluate_in(&self.world, &self.scenario, &plan.poses, &self.config.evaluator));
+                let start = plan.poses[0].position();
+                self.best = Some(BestPlan {
+                    weights: self.weights(&genes),
+                    genes,
+                    prior: vec![start, start],
+                    metrics,
+                    plan: *plan,
+                });
+            }
+            return status;
+        }
+        self.drain_updates();
+        // A stop request ends even a generation in progress (it is then discarded).
+        let flags = ts.flags();
+        ts.improved(self.best_cost());
+        // Fig. 4: the path generator feeds the bank before the first generation.
+        if self.ga.generation() == 0 && self.rrt_iterations == 0 {
+            self.generate_prior_path(started);
+            ts.improved(self.best_cost());
+        }
+        while !ts.done() {
+            self.drain_updates();
+            for _ in 0..self.config.rrt_iterations_per_generation {
+                self.generate_prior_path(started);
+            }
+            if self.best.is_some() {
+                ts.improved(self.best_cost());
+                if ts.done() {
+                    break;
+                }
+            }
+            let deadline = ts.time_left().map(|left| Instant::now() + left);
+            match self.evolve(started, deadline, &flags) {
+                Evolved::Done => {}
+                Evolved::Interrupted => continue,
+                Evolved::Deadline => break,
+            }
+            ts.iteration(self.best_cost());
+            ts.improved(self.best_cost());
+            if self.history.last().is_none_or(|r| r.generation != self.ga.generation()) {
+                let rec = self.record(started);
+                self.history.push(rec);
+            }
+        }
+        self.drain_updates();
+        self.solve_time += started.elapsed().as_secs_f64();
+        if flags.iter().any(|f| f.is_set()) {
+            return Status::Interrupted;
+        }
+        match &self.best {
+            Some(_) => Status::Reached,
+            None if self.bank.paths().iter().all(|p| p.is_seed) && self.rrt_iterations > 0 => Status::NoPriorPath,
+            None => Status::Timeout,
+        }
+    }
+
+    fn best(&self) -> Option<Plan> {
+        self.best.as_ref().map(BestPlan::scored_plan)
+    }
+
+    fn clear(&mut self) {
+        let fresh = ApaApf::new(&self.scenario, self.seed, self.config.clone());
+        if let Ok(mut f) = fresh {
+            f.on_improvement = self.on_improvement.take();
+            f.plan_listener = self.plan_listener.take();
+            // Senders handed out before keep reaching this planner.
+            f.inbox = self.inbox.clone();
+            *self = f;
+        }
+    }
+
+    fn progress(&self) -> Progress {
+        let mut p = Progress::new();
+        let (cost, obj) = match &self.best {
+            Some(b) => (b.metrics.cost, b.metrics.objectives),
+            None => (f64::INFINITY, [f64::INFINITY; 3]),
+        };
+        p.insert("best cost".into(), cost);
+        p.insert("best length".into(), obj[0]);
+        p.insert("best safety".into(), obj[1]);
+        p.insert("best smoothness".into(), obj[2]);
+        p.insert("generations".into(), self.ga.generation() as f64);
+        p.insert("evaluations".into(), self.ga.evaluations() as f64);
+        p.insert("bank size".into(), self.bank.len() as f64);
+        p.insert("collision checks".into(), self.checks as f64);
+        p.insert("rrt iterations".into(), self.rrt_iterations as f64);
+        p.insert("time to first solution".into(), self.first_solution_s.unwrap_or(f64::INFINITY));
+        p.insert("world updates".into(), self.replans.len() as f64);
+        p
+    }
+
+    fn update_sender(&self) -> Option<WorldUpdateSender> {
+        Some(self.inbox.clone())
+    }
+
+    fn history(&self) -> &[ProgressRecord] {
+        &self.history
+    }
+
+    fn set_plan_listener(&mut self, listener: Option<super::PlanListener>) {
+        self.plan_listener = listener;
+    }
+}

@@ -1,0 +1,133 @@
+//! The validity checker: the one definition of a valid plan (footprint collision-free
+//! along the swept motion, inside the bounds, in the goal region, drivable) and the
+//! status that says which check a plan fails and where. Planners ask it instead of
+//! re-stating the rule; the evaluator ([`crate::optimize::evaluator`]) measures the
+//! facts it decides on.
+
+use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
+use crate::planner::{Plan, Status};
+use crate::scenario::Scenario;
+use crate::world::World;
+
+/// The status a plan deserves: the planner's own status unless it claims `Reached`,
+/// in which case `Reached` only if the metrics say valid, else the first failed check
+/// (collision, then drivability, then the goal region) with its place.
+pub fn verdict(own: Status, metrics: &Metrics, plan: &Plan) -> Status {
+    if own != Status::Reached || metrics.valid {
+        return own;
+    }
+    let at = |p: Option<[f64; 2]>| p.unwrap_or_else(|| plan.poses.last().map_or([0.0; 2], |q| [q.x, q.y]));
+    if !metrics.collision_free {
+        let [x, y] = at(metrics.collision_at);
+        return Status::Collision { x, y };
+    }
+    if !metrics.drivable {
+        let [x, y] = at(metrics.not_drivable_at);
+        return Status::NotDrivable { x, y };
+    }
+    let [x, y] = at(None);
+    Status::GoalMissed { x, y }
+}
+
+/// Scores `plan` in `world`, attaches the metrics and replaces its status by the
+/// [`verdict`]; returns that status.
+pub fn check_plan(world: &World, scenario: &Scenario, plan: &mut Plan, config: &EvaluatorConfig) -> Status {
+    let metrics = evaluate_in(world, scenario, &plan.poses, config);
+    plan.status = verdict(plan.status, &metrics, plan);
+    plan.metrics = Some(metrics);
+    plan.status
+}
+
+/// What is known about a problem before any search.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Precheck {
+    /// Nothing is known: plan.
+    Ready,
+    /// The answer is known at once: the status, and the plan when there is one (a
+    /// start already in the goal region is its own one-pose plan).
+    Done { status: Status, plan: Option<Box<Plan>> },
+}
+
+/// Answers what needs no search: a start whose footprint collides or leaves the
+/// bounds (`InvalidStart`), a goal inside an obstacle (`InvalidGoal`), a start already
+/// in the goal region (`Reached` with the start as the plan).
+pub fn precheck(world: &World, scenario: &Scenario, planner: &str) -> Precheck {
+    let task = &scenario.problem.task;
+    let fp = scenario.problem.vehicle.footprint();
+    if world.collides(&fp, &task.start) {
+        return Precheck::Done { status: Status::InvalidStart, plan: None };
+    }
+    if world.point_clearance(task.goal.position(), 1.0) <= 0.0 {
+        return Precheck::Done { status: Status::InvalidGoal, plan: None };
+    }
+    if task.goal.contains(&task.start) {
+        let mut plan = Plan::from_poses(planner, Status::Reached, vec![task.start], scenario.problem.vehicle.dt);
+        let status = check_plan(world, scenario, &mut plan, &EvaluatorConfig::default());
+        return Precheck::Done { status, plan: Some(Box::new(plan)) };
+    }
+    Precheck::Ready
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Pose, Shape};
+    use crate::scenario::{GoalRegion, Task};
+    use crate::vehicle::Vehicle;
+    use crate::world::{Bounds, Obstacle};
+
+    fn scenario(goal: GoalRegion) -> Scenario {
+        let wall = Obstacle::new(0, Shape::Rectangle { center: [50.0, 50.0], size: [4.0, 30.0], angle: 0.0 });
+        let world = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![wall]).unwrap();
+        Scenario::new("v", world, Vehicle::paper_car(), Task { start: Pose::new(10.0, 50.0, 0.0), goal }).unwrap()
+    }
+
+    fn straight(s: &Scenario, to_x: f64) -> Plan {
+        let poses = (0..=((to_x - 10.0) * 2.0) as usize).map(|i| Pose::new(10.0 + 0.5 * i as f64, 50.0, 0.0)).collect();
+        Plan::from_poses("test", Status::Reached, poses, s.problem.vehicle.dt)
+    }
+
+    #[test]
+    fn regression_a_colliding_plan_that_reaches_the_goal_is_not_reached() {
+        let s = scenario(GoalRegion::point(90.0, 50.0, 2.0));
+        let mut plan = straight(&s, 90.0);
+        let status = check_plan(&s.world, &s, &mut plan, &EvaluatorConfig::default());
+        let Status::Collision { x, .. } = status else { panic!("{status:?}") };
+        // The car's front reaches the wall's face (x = 48) with its rear axle near 44.
+        assert!((40.0..50.0).contains(&x), "first contact at x = {x}");
+        assert!(!plan.metrics.as_ref().unwrap().valid);
+    }
+
+    #[test]
+    fn a_corner_no_car_can_turn_is_not_drivable_where_it_bends() {
+        let s = scenario(GoalRegion::point(30.0, 80.0, 2.0));
+        let poses = vec![
+            Pose::new(10.0, 50.0, 0.0),
+            Pose::new(30.0, 50.0, 0.0),
+            Pose::new(30.0, 80.0, std::f64::consts::FRAC_PI_2),
+        ];
+        let mut plan = Plan::from_poses("test", Status::Reached, poses, 0.1);
+        let status = check_plan(&s.world, &s, &mut plan, &EvaluatorConfig::default());
+        let Status::NotDrivable { x, y } = status else { panic!("{status:?}") };
+        assert!((x - 30.0).abs() < 1.0 && (y - 50.0).abs() < 1.0, "({x}, {y})");
+    }
+
+    #[test]
+    fn a_valid_plan_keeps_reached_and_other_statuses_are_kept() {
+        let s = scenario(GoalRegion::point(40.0, 50.0, 2.0));
+        let mut plan = straight(&s, 40.0);
+        assert_eq!(check_plan(&s.world, &s, &mut plan, &EvaluatorConfig::default()), Status::Reached);
+        let mut caught = straight(&s, 30.0);
+        caught.status = Status::LocalMinimum { x: 30.0, y: 50.0 };
+        assert_eq!(check_plan(&s.world, &s, &mut caught, &EvaluatorConfig::default()), caught.status);
+    }
+
+    #[test]
+    fn a_start_in_the_goal_region_is_answered_at_once() {
+        let s = scenario(GoalRegion::point(11.0, 50.0, 2.0));
+        let Precheck::Done { status, plan } = precheck(&s.world, &s, "x") else { panic!("not answered") };
+        assert_eq!(status, Status::Reached);
+        assert_eq!(plan.unwrap().poses.len(), 1);
+        assert_eq!(precheck(&s.world, &scenario(GoalRegion::point(90.0, 50.0, 2.0)), "x"), Precheck::Ready);
+    }
+}
