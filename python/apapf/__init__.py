@@ -243,7 +243,8 @@ class PlanResult:
         metrics: the evaluator's scores (``length, min_clearance, mean_clearance,
             smoothness, max_curvature, drivable, safety, cost``); None where undefined.
         planner, seed: what produced it.
-        timing: seconds, ``solve_s`` (planning) and ``evaluate_s`` (scoring).
+        timing: seconds: ``solve_s`` (planning, which includes scoring the plan); for
+            :class:`AnytimePlanner` results also ``evaluate_s`` (scoring in the current world).
         progress: the planner's named progress values (``generations``, ``collision checks``, ...).
         history: for ``apa-apf``, the anytime curve as a ``(K, 8)`` float64 array with the
             columns :data:`HISTORY_COLUMNS` (``best_cost`` is inf before the first valid
@@ -339,9 +340,9 @@ def plan(
     time = _check_number("time", time, positive=True)
     threads = _check_int("threads", threads, 1)
     raw = _core.plan(scn._inner, str(planner), seed, time, threads)
-    poses = raw["poses"]
-    metrics, evaluate_s = _evaluate_raw(scn, poses)
-    return _plan_result(raw, seed, metrics, {"solve_s": raw["solve_s"], "evaluate_s": evaluate_s})
+    # The planner scored its plan with the one evaluator inside the solve.
+    metrics = dict(raw["metrics"]) if raw["metrics"] is not None else {k: None for k in _METRIC_KEYS}
+    return _plan_result(raw, seed, metrics, {"solve_s": raw["solve_s"]})
 
 
 def _plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing: dict[str, float]) -> PlanResult:

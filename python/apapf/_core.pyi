@@ -45,8 +45,9 @@ def list_vehicles() -> list[tuple[str, str]]: ...
 def vehicle_preset(name: str) -> dict[str, Any]: ...
 def list_planners() -> list[tuple[str, str]]: ...
 def plan(scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1) -> dict[str, Any]:
-    """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s,
-    history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None),
+    """Keys: planner, status, status_location, poses ((N, 4) float64), metrics (dict of the
+    planner's own scoring, None without a plan), progress, solve_s,
+    history ((K, 8) float64 in HISTORY_COLUMNS order for planners with an anytime curve, else None),
     tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None)."""
 
 def evaluate(scenario: Scenario, poses: npt.NDArray[np.float64]) -> dict[str, Any]:

@@ -385,7 +385,7 @@ def _prior_path(scn: apapf.Scenario, spec: str, seed: int):
 
     if spec == "rrt":
         result = apapf.plan(scn, planner="rrt", seed=seed, time=1.0)
-        if not result.reached or len(result.poses) < 2:
+        if len(result.poses) < 2:
             raise ValueError(f"--prior rrt: RRT found no path on {scn.name} (status {result.status})")
         return np.ascontiguousarray(result.poses[:, :2])
     path = Path(spec)

@@ -101,7 +101,9 @@ def test_sample_anytime_binding_reads_rrt_at_each_time():
     samples = _core.sample_anytime(scn._inner, "rrt", [0.0, 0.05, 0.1], 1)
     assert [s["time_s"] for s in samples] == [0.0, 0.05, 0.1]
     assert all(s["elapsed_s"] >= s["time_s"] for s in samples)
-    assert samples[-1]["status"] == "reached" and samples[-1]["poses"].shape[1] == 4
+    # A geometric path: its status is the validity checker's verdict for the car.
+    assert samples[-1]["status"] in {"reached", "collision", "not_drivable"}
+    assert samples[-1]["poses"].shape[0] >= 2 and samples[-1]["poses"].shape[1] == 4
     with pytest.raises(apapf.InvalidInputError, match="sample_times"):
         _core.sample_anytime(scn._inner, "rrt", [0.1, 0.0])
     with pytest.raises(apapf.InvalidInputError, match="margin"):

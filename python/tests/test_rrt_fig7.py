@@ -175,10 +175,14 @@ def test_elliptic_iterations_reject_bad_arguments(trap):
         _core.elliptic_rrt_iterations(trap._inner, 1, margin=float("nan"))
 
 
+# The statuses of a found geometric path: valid for the car, or the check it fails.
+GEOMETRIC_PATH_STATUSES = {"reached", "collision", "not_drivable"}
+
+
 @pytest.mark.parametrize("planner", ["rrt", "rrt-star", "informed-rrt-star"])
 def test_rrt_family_plans_carry_their_tree(trap, planner):
     result = apapf.plan(trap, planner=planner, seed=2, time=0.3)
-    assert result.reached
+    assert len(result.poses) >= 2 and result.status in GEOMETRIC_PATH_STATUSES, result.status
     tree = result.tree
     assert tree is not None and tree.ndim == 3 and tree.shape[1:] == (2, 2) and len(tree) > 0
     assert np.all(np.isfinite(tree))
@@ -191,11 +195,15 @@ def test_planners_without_a_tree_give_none(trap):
     assert apapf.plan(trap, planner="naive-apf", time=0.2).tree is None
 
 
-def test_plan_cli_with_rrt_still_writes_plan_json_and_png(tmp_path):
+def test_regression_an_rrt_path_the_car_cannot_drive_is_not_reached_and_exits_2(tmp_path):
+    # RRT plans for a disc of the car's width: on trap its path cuts corners the 5 m car
+    # collides with or cannot steer round. It used to print "reached" and exit 0.
     proc = run_cli("plan", "trap", "--planner", "rrt", "--time", "0.3", "--out", str(tmp_path))
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 2, proc.stderr
     doc = json.loads((tmp_path / "plan.json").read_text())
-    assert doc["planner"] == "rrt" and doc["status"] == "reached" and len(doc["poses"]) >= 2
+    assert doc["planner"] == "rrt" and doc["status"] in {"collision", "not_drivable"} and len(doc["poses"]) >= 2
+    assert doc["metrics"]["valid"] is False and doc["status_location"] is not None
+    assert doc["status"] in proc.stdout
     assert is_png(tmp_path / "plan.png")
 
 

@@ -105,7 +105,7 @@ impl PyAnytimePlanner {
         let (scn, poses) = (Arc::clone(&self.scenario), plan.poses.clone());
         let (metrics, evaluate_s) = without_gil(py, move || {
             let started = Instant::now();
-            let m = evaluate_in(&world, &scn, &poses, &EvaluatorConfig::default());
+            let m = evaluate_in(&world, &scn.problem, &poses, &EvaluatorConfig::default());
             Ok((Arc::new(m), started.elapsed().as_secs_f64()))
         })?;
         self.lock().scored = Some((plan.clone(), version, Arc::clone(&metrics), evaluate_s));

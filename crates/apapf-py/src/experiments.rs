@@ -11,7 +11,7 @@ use apapf::planner::anytime::sample_anytime as core_sample_anytime;
 use apapf::planner::apa_apf::{ApaApf, ApaApfConfig};
 use apapf::planner::registry::{self, PlannerOptions};
 use apapf::planner::rrt::{EllipticRrtSource, RrtConfig, RrtPlanner};
-use apapf::planner::{Plan, Planner, Progress, Status, Termination};
+use apapf::planner::{Plan, Planner, Progress, Termination};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::exceptions::PyRuntimeError;
@@ -141,7 +141,8 @@ fn time_to_first_solution<'py>(
     })?;
     let d = PyDict::new(py);
     d.set_item("status", status.as_str())?;
-    d.set_item("solved", status == Status::Reached && best.is_some())?;
+    // A plan exists (for the RRT family a geometric path, whose status says whether a car can drive it).
+    d.set_item("solved", best.is_some())?;
     d.set_item("solve_s", solve_s)?;
     d.set_item("poses", rows_to_array(py, &plan_rows(&best))?)?;
     d.set_item("progress", progress_dict(py, progress)?)?;

@@ -336,7 +336,7 @@ fn a_replan_after_a_world_update_is_published_before_the_slice_ends() {
     let slices = bg.snapshot().slices;
     sender.send(WorldUpdate::Add(post));
     wait_for(&bg, "a plan valid in the new world", Duration::from_secs(60), |bg| {
-        bg.best().is_some_and(|p| evaluate_in(&world, &s, &p.poses, &Default::default()).is_valid())
+        bg.best().is_some_and(|p| evaluate_in(&world, &s.problem, &p.poses, &Default::default()).is_valid())
     });
     assert_eq!(bg.snapshot().slices, slices, "published from inside the slice");
     bg.stop();

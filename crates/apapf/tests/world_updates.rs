@@ -35,11 +35,11 @@ fn an_obstacle_dropped_on_the_plan_is_avoided() {
     assert!(r.valid, "a safe route exists around a parked car: {r:?}");
     let new = p.best().unwrap();
     assert_ne!(new.poses, plan.poses, "the old plan went through the car");
-    let m = evaluate_in(p.world(), &s, &new.poses, &Default::default());
+    let m = evaluate_in(p.world(), &s.problem, &new.poses, &Default::default());
     assert!(m.is_valid() && m.drivable, "replanned plan valid in the new world: {m:?}");
     // Evolution continues in the new world.
     p.solve(&Termination::Iterations(2));
-    let m = evaluate_in(p.world(), &s, &p.best().unwrap().poses, &Default::default());
+    let m = evaluate_in(p.world(), &s.problem, &p.best().unwrap().poses, &Default::default());
     assert!(m.is_valid());
 }
 
@@ -97,6 +97,6 @@ fn thousands_of_updates_from_another_thread_during_solve_are_all_applied() {
     assert_eq!(present, expected, "no update lost or applied twice");
     assert_eq!(p.replans().len() as u64, n_updates, "one record per update");
     assert!(p.replans().iter().all(|r| r.error.is_none()), "all updates were valid");
-    let m = evaluate_in(p.world(), &s, &p.best().unwrap().poses, &Default::default());
+    let m = evaluate_in(p.world(), &s.problem, &p.best().unwrap().poses, &Default::default());
     assert!(m.is_valid());
 }

@@ -9,6 +9,7 @@
 
 use super::sweep::{motions, sweep_contact, Motion, MotionPoint};
 use crate::geometry::{angle_diff, Pose, Vec2};
+use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -179,12 +180,12 @@ fn clearance_lower_bound(q: &Pose, c_q: f64, p: &Pose, reach: f64) -> f64 {
 
 /// Scores `poses` in the scenario's own world.
 pub fn evaluate(scenario: &Scenario, poses: &[Pose]) -> Metrics {
-    evaluate_in(&scenario.world, scenario, poses, &EvaluatorConfig::default())
+    evaluate_in(&scenario.world, &scenario.problem, poses, &EvaluatorConfig::default())
 }
 
-/// Scores `poses` in `world` (e.g. after obstacles were added) with `config`.
-pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &EvaluatorConfig) -> Metrics {
-    let v = &scenario.problem.vehicle;
+/// Scores `poses` for `problem` in `world` (e.g. after obstacles were added) with `config`.
+pub fn evaluate_in(world: &World, problem: &Problem, poses: &[Pose], config: &EvaluatorConfig) -> Metrics {
+    let v = &problem.vehicle;
     let fp = v.footprint();
     let spacing = config.spacing.unwrap_or_else(|| 0.5f64.min(v.length / 10.0));
     let motion = motions(poses);
@@ -281,12 +282,12 @@ pub fn evaluate_in(world: &World, scenario: &Scenario, poses: &[Pose], config: &
         sum_k2 += m * m;
     }
     let drivable = drivable_curvature(max_k);
-    let start = scenario.problem.task.start.position();
-    let reference = (scenario.problem.task.goal.position() - start).length().max(1.0);
+    let start = problem.task.start.position();
+    let reference = (problem.task.goal.position() - start).length().max(1.0);
     let mean_k2 = if curvature_triples > 0 { sum_k2 / curvature_triples as f64 } else { 0.0 };
     let objectives = [length / reference, safety / n, mean_k2 / (kmax * kmax)];
-    let cost = scenario.problem.objective.cost(&objectives);
-    let reaches_goal = poses.last().map(|p| scenario.problem.task.goal.contains(p)).unwrap_or(false);
+    let cost = problem.objective.cost(&objectives);
+    let reaches_goal = poses.last().map(|p| problem.task.goal.contains(p)).unwrap_or(false);
     // A plan off the finite coordinates has no meaningful place of contact; report its start.
     let collision_at = if collision_free {
         None
@@ -367,7 +368,7 @@ mod tests {
             }
             let spacing = [0.5, 0.37, 3.0][k % 3];
             let config = EvaluatorConfig { spacing: Some(spacing), ..Default::default() };
-            let m = evaluate_in(&s.world, &s, &poses, &config);
+            let m = evaluate_in(&s.world, &s.problem, &poses, &config);
             let expected = reference_min_clearance(&s, &poses, spacing, config.clearance_cap);
             assert_eq!(m.min_clearance.to_bits(), expected.to_bits(), "plan {k}: {} vs {expected}", m.min_clearance);
             let (rs, _) = resample(&poses, spacing);
@@ -502,7 +503,7 @@ mod tests {
         for (dy, free) in [(0.47, false), (0.6, true)] {
             let world = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![post(dy)]).unwrap();
             let s = Scenario::new("graze", world, v.clone(), task.clone()).unwrap();
-            let m = evaluate_in(&s.world, &s, &poses, &config);
+            let m = evaluate_in(&s.world, &s.problem, &poses, &config);
             assert_eq!(m.collision_free, free, "post at +{dy} m: {m:?}");
             assert_eq!(m.min_clearance > 0.0, free);
         }

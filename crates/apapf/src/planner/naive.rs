@@ -49,14 +49,14 @@ impl Planner for NaiveApf {
         if let Some(p) = &self.result {
             return p.status;
         }
-        if let Precheck::Done { status, plan } = precheck(&self.scenario.world, &self.scenario, "naive-apf") {
+        if let Precheck::Done { status, plan } = precheck(&self.scenario.world, &self.scenario.problem, "naive-apf") {
             self.result = plan.map(|p| *p);
             return status;
         }
         let r = rollout(&self.scenario, &self.weights, None, &self.config);
         self.checks += r.checks;
         let mut plan = Plan::from_poses("naive-apf", r.status, r.poses, self.scenario.problem.vehicle.dt);
-        let status = check_plan(&self.scenario.world, &self.scenario, &mut plan, &EvaluatorConfig::default());
+        let status = check_plan(&self.scenario.world, &self.scenario.problem, &mut plan, &EvaluatorConfig::default());
         self.result = Some(plan);
         status
     }

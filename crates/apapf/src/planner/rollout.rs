@@ -5,6 +5,7 @@
 use super::Status;
 use crate::field::{DirectiveForce, FieldConfig, ForceField, Weights};
 use crate::geometry::{Pose, Vec2};
+use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::vehicle::{TransferFunction, VehicleState};
 use crate::world::World;
@@ -78,20 +79,20 @@ fn arc_position(path: &[Vec2], cum: &[f64], p: Vec2) -> f64 {
 /// Rolls out the field for `scenario` with `weights` and an optional prior path
 /// (`None`: naive APF, eq. 2; `Some`: APA-APF with the directive force, eq. 3-5).
 pub fn rollout(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2]>, config: &RolloutConfig) -> Rollout {
-    rollout_in(&scenario.world, scenario, scenario.problem.task.start, weights, prior, config)
+    rollout_in(&scenario.world, &scenario.problem, scenario.problem.task.start, weights, prior, config)
 }
 
 /// As [`rollout`], in `world` (which may differ from the scenario's after updates)
 /// and from `start`.
 pub fn rollout_in(
     world: &World,
-    scenario: &Scenario,
+    problem: &Problem,
     start: Pose,
     weights: &Weights,
     prior: Option<&[Vec2]>,
     config: &RolloutConfig,
 ) -> Rollout {
-    rollout_after(world, scenario, &[start], 0.0, weights, prior, config)
+    rollout_after(world, problem, &[start], 0.0, weights, prior, config)
 }
 
 /// Continues a plan: the vehicle has driven `prefix` (non-empty; its last pose is
@@ -101,7 +102,7 @@ pub fn rollout_in(
 /// keep the part of the old plan that a new obstacle cannot have changed.
 pub fn rollout_after(
     world: &World,
-    scenario: &Scenario,
+    problem: &Problem,
     prefix: &[Pose],
     steer: f64,
     weights: &Weights,
@@ -117,8 +118,8 @@ pub fn rollout_after(
         };
     };
     let offset = prefix.len() - 1;
-    let vehicle = &scenario.problem.vehicle;
-    let goal = &scenario.problem.task.goal;
+    let vehicle = &problem.vehicle;
+    let goal = &problem.task.goal;
     let directive = prior.and_then(|p| DirectiveForce::subdivided(p, config.field.directive_max_segment));
     let field =
         ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
@@ -223,13 +224,13 @@ mod tests {
         let chord = b.position() - a.position();
         let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
         let steer = (s.problem.vehicle.wheelbase * 2.0 * alpha.sin() / chord.length()).atan();
-        let cont = rollout_after(&s.world, &s, &full.poses[..=k], steer, &w, None, &cfg);
+        let cont = rollout_after(&s.world, &s.problem, &full.poses[..=k], steer, &w, None, &cfg);
         assert_eq!(cont.status, full.status);
         assert_eq!(cont.poses.len(), full.poses.len());
         assert_eq!(&cont.poses[..=k], &full.poses[..=k], "the prefix is kept as it is");
         for (p, q) in cont.poses.iter().zip(&full.poses) {
             assert!((p.position() - q.position()).length() < 1e-6, "{p:?} vs {q:?}");
         }
-        assert_eq!(rollout_after(&s.world, &s, &[], 0.0, &w, None, &cfg).status, Status::InvalidStart);
+        assert_eq!(rollout_after(&s.world, &s.problem, &[], 0.0, &w, None, &cfg).status, Status::InvalidStart);
     }
 }

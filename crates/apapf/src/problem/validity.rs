@@ -4,9 +4,9 @@
 //! re-stating the rule; the evaluator ([`crate::optimize::evaluator`]) measures the
 //! facts it decides on.
 
+use super::Problem;
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
 use crate::planner::{Plan, Status};
-use crate::scenario::Scenario;
 use crate::world::World;
 
 /// The status a plan deserves: the planner's own status unless it claims `Reached`,
@@ -31,8 +31,8 @@ pub fn verdict(own: Status, metrics: &Metrics, plan: &Plan) -> Status {
 
 /// Scores `plan` in `world`, attaches the metrics and replaces its status by the
 /// [`verdict`]; returns that status.
-pub fn check_plan(world: &World, scenario: &Scenario, plan: &mut Plan, config: &EvaluatorConfig) -> Status {
-    let metrics = evaluate_in(world, scenario, &plan.poses, config);
+pub fn check_plan(world: &World, problem: &Problem, plan: &mut Plan, config: &EvaluatorConfig) -> Status {
+    let metrics = evaluate_in(world, problem, &plan.poses, config);
     plan.status = verdict(plan.status, &metrics, plan);
     plan.metrics = Some(metrics);
     plan.status
@@ -51,9 +51,9 @@ pub enum Precheck {
 /// Answers what needs no search: a start whose footprint collides or leaves the
 /// bounds (`InvalidStart`), a goal inside an obstacle (`InvalidGoal`), a start already
 /// in the goal region (`Reached` with the start as the plan).
-pub fn precheck(world: &World, scenario: &Scenario, planner: &str) -> Precheck {
-    let task = &scenario.problem.task;
-    let fp = scenario.problem.vehicle.footprint();
+pub fn precheck(world: &World, problem: &Problem, planner: &str) -> Precheck {
+    let task = &problem.task;
+    let fp = problem.vehicle.footprint();
     if world.collides(&fp, &task.start) {
         return Precheck::Done { status: Status::InvalidStart, plan: None };
     }
@@ -61,8 +61,8 @@ pub fn precheck(world: &World, scenario: &Scenario, planner: &str) -> Precheck {
         return Precheck::Done { status: Status::InvalidGoal, plan: None };
     }
     if task.goal.contains(&task.start) {
-        let mut plan = Plan::from_poses(planner, Status::Reached, vec![task.start], scenario.problem.vehicle.dt);
-        let status = check_plan(world, scenario, &mut plan, &EvaluatorConfig::default());
+        let mut plan = Plan::from_poses(planner, Status::Reached, vec![task.start], problem.vehicle.dt);
+        let status = check_plan(world, problem, &mut plan, &EvaluatorConfig::default());
         return Precheck::Done { status, plan: Some(Box::new(plan)) };
     }
     Precheck::Ready
@@ -72,6 +72,7 @@ pub fn precheck(world: &World, scenario: &Scenario, planner: &str) -> Precheck {
 mod tests {
     use super::*;
     use crate::geometry::{Pose, Shape};
+    use crate::scenario::Scenario;
     use crate::scenario::{GoalRegion, Task};
     use crate::vehicle::Vehicle;
     use crate::world::{Bounds, Obstacle};
@@ -91,7 +92,7 @@ mod tests {
     fn regression_a_colliding_plan_that_reaches_the_goal_is_not_reached() {
         let s = scenario(GoalRegion::point(90.0, 50.0, 2.0));
         let mut plan = straight(&s, 90.0);
-        let status = check_plan(&s.world, &s, &mut plan, &EvaluatorConfig::default());
+        let status = check_plan(&s.world, &s.problem, &mut plan, &EvaluatorConfig::default());
         let Status::Collision { x, .. } = status else { panic!("{status:?}") };
         // The car's front reaches the wall's face (x = 48) with its rear axle near 44.
         assert!((40.0..50.0).contains(&x), "first contact at x = {x}");
@@ -107,7 +108,7 @@ mod tests {
             Pose::new(30.0, 80.0, std::f64::consts::FRAC_PI_2),
         ];
         let mut plan = Plan::from_poses("test", Status::Reached, poses, 0.1);
-        let status = check_plan(&s.world, &s, &mut plan, &EvaluatorConfig::default());
+        let status = check_plan(&s.world, &s.problem, &mut plan, &EvaluatorConfig::default());
         let Status::NotDrivable { x, y } = status else { panic!("{status:?}") };
         assert!((x - 30.0).abs() < 1.0 && (y - 50.0).abs() < 1.0, "({x}, {y})");
     }
@@ -116,18 +117,19 @@ mod tests {
     fn a_valid_plan_keeps_reached_and_other_statuses_are_kept() {
         let s = scenario(GoalRegion::point(40.0, 50.0, 2.0));
         let mut plan = straight(&s, 40.0);
-        assert_eq!(check_plan(&s.world, &s, &mut plan, &EvaluatorConfig::default()), Status::Reached);
+        assert_eq!(check_plan(&s.world, &s.problem, &mut plan, &EvaluatorConfig::default()), Status::Reached);
         let mut caught = straight(&s, 30.0);
         caught.status = Status::LocalMinimum { x: 30.0, y: 50.0 };
-        assert_eq!(check_plan(&s.world, &s, &mut caught, &EvaluatorConfig::default()), caught.status);
+        assert_eq!(check_plan(&s.world, &s.problem, &mut caught, &EvaluatorConfig::default()), caught.status);
     }
 
     #[test]
     fn a_start_in_the_goal_region_is_answered_at_once() {
         let s = scenario(GoalRegion::point(11.0, 50.0, 2.0));
-        let Precheck::Done { status, plan } = precheck(&s.world, &s, "x") else { panic!("not answered") };
+        let Precheck::Done { status, plan } = precheck(&s.world, &s.problem, "x") else { panic!("not answered") };
         assert_eq!(status, Status::Reached);
         assert_eq!(plan.unwrap().poses.len(), 1);
-        assert_eq!(precheck(&s.world, &scenario(GoalRegion::point(90.0, 50.0, 2.0)), "x"), Precheck::Ready);
+        let far = scenario(GoalRegion::point(90.0, 50.0, 2.0));
+        assert_eq!(precheck(&far.world, &far.problem, "x"), Precheck::Ready);
     }
 }

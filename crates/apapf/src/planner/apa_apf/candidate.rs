@@ -9,7 +9,7 @@ use crate::optimize::bank::PathId;
 use crate::optimize::ga::Evaluation;
 use crate::optimize::{evaluate_in, Metrics};
 use crate::planner::{Plan, Status};
-use crate::scenario::Scenario;
+use crate::problem::Problem;
 use crate::world::World;
 
 /// The payload the GA keeps with each evaluation.
@@ -61,13 +61,13 @@ pub(super) fn unevaluated(status: Status) -> Evaluation<Candidate> {
 /// Rolls out `weights` on `prior` and scores the plan.
 pub(super) fn evaluate_weights(
     world: &World,
-    scenario: &Scenario,
+    problem: &Problem,
     config: &ApaApfConfig,
     weights: &Weights,
     prior: &[Vec2],
     prior_id: Option<PathId>,
 ) -> Evaluation<Candidate> {
-    evaluate_weights_after(world, scenario, config, weights, prior, prior_id, &[scenario.problem.task.start], 0.0)
+    evaluate_weights_after(world, problem, config, weights, prior, prior_id, &[problem.task.start], 0.0)
 }
 
 /// The longest prefix of `poses` whose footprints all stay farther than `margin`
@@ -76,12 +76,12 @@ pub(super) fn evaluate_weights(
 pub(super) fn unchanged_prefix(
     poses: &[Pose],
     shape: &crate::geometry::Shape,
-    scenario: &Scenario,
+    problem: &Problem,
     margin: f64,
 ) -> (Vec<Pose>, f64) {
     let Ok((pose, parry)) = shape.to_parry() else { return (poses[..1.min(poses.len())].to_vec(), 0.0) };
     let aabb = parry.compute_aabb(&pose);
-    let fp = scenario.problem.vehicle.footprint();
+    let fp = problem.vehicle.footprint();
     let reach = fp.bounding_radius() + margin;
     let far = |p: &Pose| {
         let c = fp.center(p);
@@ -96,7 +96,7 @@ pub(super) fn unchanged_prefix(
         let alpha = crate::geometry::angle_diff(chord.y.atan2(chord.x), a.theta);
         let c = chord.length();
         if c > 0.0 {
-            (scenario.problem.vehicle.wheelbase * 2.0 * alpha.sin() / c).atan()
+            (problem.vehicle.wheelbase * 2.0 * alpha.sin() / c).atan()
         } else {
             0.0
         }
@@ -111,7 +111,7 @@ pub(super) fn unchanged_prefix(
 #[allow(clippy::too_many_arguments)]
 pub(super) fn evaluate_weights_after(
     world: &World,
-    scenario: &Scenario,
+    problem: &Problem,
     config: &ApaApfConfig,
     weights: &Weights,
     prior: &[Vec2],
@@ -119,10 +119,10 @@ pub(super) fn evaluate_weights_after(
     prefix: &[Pose],
     steer: f64,
 ) -> Evaluation<Candidate> {
-    let r = rollout_after(world, scenario, prefix, steer, weights, Some(prior), &config.rollout);
-    let goal = scenario.problem.task.goal.position();
+    let r = rollout_after(world, problem, prefix, steer, weights, Some(prior), &config.rollout);
+    let goal = problem.task.goal.position();
     let metrics =
-        if r.status.is_success() { Some(evaluate_in(world, scenario, &r.poses, &config.evaluator)) } else { None };
+        if r.status.is_success() { Some(evaluate_in(world, problem, &r.poses, &config.evaluator)) } else { None };
     let valid = metrics.as_ref().is_some_and(|m| m.valid);
     let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
     Evaluation {

@@ -37,7 +37,7 @@ use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::evaluate_in;
 use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
 use crate::planner::rrt::EllipticRrtSource;
-use crate::problem::{precheck, Precheck};
+use crate::problem::{precheck, Precheck, Problem};
 use crate::scenario::Scenario;
 use crate::world::{ObstacleId, World, WorldUpdateSender};
 use candidate::{evaluate_weights, unevaluated};
@@ -56,7 +56,9 @@ enum Evolved {
 
 /// The APA-APF planner.
 pub struct ApaApf {
-    scenario: Scenario,
+    /// The scenario's name: a fresh planner after `clear` gets it again.
+    name: String,
+    problem: Problem,
     world: World,
     config: ApaApfConfig,
     seed: u64,
@@ -103,7 +105,8 @@ impl ApaApf {
         };
         let rrt_limit = config.max_rrt_iterations;
         Ok(ApaApf {
-            scenario: scenario.clone(),
+            name: scenario.name.clone(),
+            problem: scenario.problem.clone(),
             world: scenario.world.clone(),
             ga: GeneticAlgorithm::new(config.ga.clone(), seed)?,
             config,
@@ -207,8 +210,7 @@ impl ApaApf {
         if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
             return false;
         }
-        let plan =
-            Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.scenario.problem.vehicle.dt);
+        let plan = Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.problem.vehicle.dt);
         let weights = self.weights(genes);
         self.best = Some(BestPlan { plan, metrics: m.clone(), weights, genes: genes.to_vec(), prior });
         let rec = self.record(started);
@@ -231,8 +233,8 @@ impl ApaApf {
             return;
         }
         self.rrt_iterations += 1;
-        let start = self.scenario.problem.task.start.position();
-        let goal = self.scenario.problem.task.goal.position();
+        let start = self.problem.task.start.position();
+        let goal = self.problem.task.goal.position();
         let Some(path) = self.source.next_path(&self.world, start, goal) else { return };
         let Ok(ins) = self.bank.insert(path) else { return };
         let Some(id) = ins.id() else { return };
@@ -252,7 +254,7 @@ impl ApaApf {
             Some(p) => p.points.clone(),
             None => return,
         };
-        let e = evaluate_weights(&self.world, &self.scenario, &self.config, &self.weights(&genes), &points, Some(id));
+        let e = evaluate_weights(&self.world, &self.problem, &self.config, &self.weights(&genes), &points, Some(id));
         self.checks += e.payload.checks;
         self.offer(&e, &genes, points, started);
     }
@@ -282,8 +284,7 @@ impl ApaApf {
     fn evolve(&mut self, started: Instant, deadline: Option<Instant>, flags: &[super::StopFlag]) -> Evolved {
         let abort = AtomicBool::new(false);
         let backup = self.ga.clone();
-        let (world, scenario, config, bank, inbox) =
-            (&self.world, &self.scenario, &self.config, &self.bank, &self.inbox);
+        let (world, problem, config, bank, inbox) = (&self.world, &self.problem, &self.config, &self.bank, &self.inbox);
         let gene_of_index = &self.gene_of_index;
         let k = self.gene_ids.len();
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
@@ -298,7 +299,7 @@ impl ApaApf {
             let w = weights_for(genes, gene_of_index);
             let chosen = bank.select(rng);
             match chosen {
-                Some(p) => evaluate_weights(world, scenario, config, &w, &p.points, Some(p.id)),
+                Some(p) => evaluate_weights(world, problem, config, &w, &p.points, Some(p.id)),
                 None => unevaluated(Status::NoPriorPath),
             }
         };
@@ -355,14 +356,14 @@ impl Planner for ApaApf {
     fn solve(&mut self, termination: &Termination) -> Status {
         let started = Instant::now();
         let mut ts = termination.start();
-        if let Precheck::Done { status, plan } = precheck(&self.world, &self.scenario, "apa-apf") {
+        if let Precheck::Done { status, plan } = precheck(&self.world, &self.problem, "apa-apf") {
             // A start in the goal region is its own plan.
             if let Some(plan) = plan.filter(|p| p.status == Status::Reached && self.best.is_none()) {
                 let genes = self.default_genes();
                 let metrics = plan
                     .metrics
                     .clone()
-                    .unwrap_or_else(|| evaluate_in(&self.world, &self.scenario, &plan.poses, &self.config.evaluator));
+                    .unwrap_or_else(|| evaluate_in(&self.world, &self.problem, &plan.poses, &self.config.evaluator));
                 let start = plan.poses[0].position();
                 self.best = Some(BestPlan {
                     weights: self.weights(&genes),
@@ -424,7 +425,9 @@ impl Planner for ApaApf {
     }
 
     fn clear(&mut self) {
-        let fresh = ApaApf::new(&self.scenario, self.seed, self.config.clone());
+        // The world as it is now: updates are facts about it, not findings to forget.
+        let now = Scenario { name: self.name.clone(), world: self.world.clone(), problem: self.problem.clone() };
+        let fresh = ApaApf::new(&now, self.seed, self.config.clone());
         if let Ok(mut f) = fresh {
             f.on_improvement = self.on_improvement.take();
             f.plan_listener = self.plan_listener.take();

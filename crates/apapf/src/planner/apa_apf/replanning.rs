@@ -74,8 +74,7 @@ impl ApaApf {
     ) -> Option<Attempt> {
         for a in attempts {
             let w = self.weights(&a.genes);
-            let e =
-                evaluate_weights_after(&self.world, &self.scenario, &self.config, &w, &a.prior, a.id, prefix, steer);
+            let e = evaluate_weights_after(&self.world, &self.problem, &self.config, &w, &a.prior, a.id, prefix, steer);
             self.checks += e.payload.checks;
             if self.offer(&e, &a.genes, a.prior.clone(), t0) {
                 return Some(a);
@@ -149,13 +148,13 @@ impl ApaApf {
             )
             .ok()
         });
-        let fp = self.scenario.problem.vehicle.footprint();
+        let fp = self.problem.vehicle.footprint();
         if let Some(b) = &old {
             let hit = alone.as_ref().is_some_and(|w| b.plan.poses.iter().any(|p| w.collides(&fp, p)));
             let m = if hit {
                 None
             } else {
-                Some(evaluate_in(&self.world, &self.scenario, &b.plan.poses, &self.config.evaluator))
+                Some(evaluate_in(&self.world, &self.problem, &b.plan.poses, &self.config.evaluator))
             };
             if let Some(m) = m.filter(|m| m.valid) {
                 let mut kept = b.clone();
@@ -170,7 +169,7 @@ impl ApaApf {
         // The changed obstacle's gene: its repulsion is what has to bend the plan, so
         // the reactive roll-out tries it at its value and then stronger (log10 steps).
         let changed_gene = self.gene_ids.iter().position(|g| *g == update.obstacle_id()).map(|g| g + 1);
-        let radius = prior_path_radius(&self.scenario, self.config.rrt.margin);
+        let radius = prior_path_radius(&self.world, &self.problem, self.config.rrt.margin);
         if self.best.is_none() {
             if let Some(b) = old.as_ref().filter(|b| b.prior.len() >= 2) {
                 // The same prior path, then the same path bent around the changed
@@ -196,9 +195,9 @@ impl ApaApf {
                 // roll-out continues from there instead of from the start.
                 let (prefix, steer) = match &changed_shape {
                     Some(shape) => {
-                        unchanged_prefix(&b.plan.poses, shape, &self.scenario, self.config.rollout.field.cutoff + 15.0)
+                        unchanged_prefix(&b.plan.poses, shape, &self.problem, self.config.rollout.field.cutoff + 15.0)
                     }
-                    None => (vec![self.scenario.problem.task.start], 0.0),
+                    None => (vec![self.problem.task.start], 0.0),
                 };
                 let attempts: Vec<Attempt> = priors
                     .iter()
@@ -228,7 +227,7 @@ impl ApaApf {
         let invalidated = self.bank.invalidate_in(&self.world, radius).len();
         if self.best.is_none() {
             let attempts = self.bank_attempts(&genes);
-            let start = [self.scenario.problem.task.start];
+            let start = [self.problem.task.start];
             if self.offer_first(attempts, &start, 0.0, t0).is_some() {
                 method = ReplanMethod::Bank;
                 latency = Some(t0.elapsed());

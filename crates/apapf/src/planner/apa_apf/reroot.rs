@@ -8,7 +8,7 @@ use crate::optimize::bank::{PathId, PriorPathBank};
 use crate::optimize::evaluate_in;
 use crate::planner::rrt::prior_path_radius;
 use crate::planner::{Plan, Status};
-use crate::scenario::Scenario;
+use crate::problem::Problem;
 use std::time::Instant;
 
 /// Re-rooting for closed-loop driving (`crate::sim`): the vehicle moves along the
@@ -49,11 +49,11 @@ impl ApaApf {
             ));
         }
         let t0 = Instant::now();
-        self.scenario.problem.task.start = pose;
+        self.problem.task.start = pose;
         let here = pose.position();
-        let goal = self.scenario.problem.task.goal.position();
-        let lookahead = 2.0 * self.scenario.problem.vehicle.length;
-        let radius = prior_path_radius(&self.scenario, self.config.rrt.margin);
+        let goal = self.problem.task.goal.position();
+        let lookahead = 2.0 * self.problem.vehicle.length;
+        let radius = prior_path_radius(&self.world, &self.problem, self.config.rrt.margin);
 
         let mut bank = PriorPathBank::with_capacity(here, goal, self.config.bank_capacity)?;
         let mut any = false;
@@ -86,10 +86,10 @@ impl ApaApf {
             if let Some(k) = nearest.filter(|&k| k + 1 < b.plan.poses.len()) {
                 let mut poses = b.plan.poses[k..].to_vec();
                 poses[0] = pose;
-                let m = evaluate_in(&self.world, &self.scenario, &poses, &self.config.evaluator);
+                let m = evaluate_in(&self.world, &self.problem, &poses, &self.config.evaluator);
                 if m.valid {
                     let prior = reanchored(&b.prior, here, lookahead).unwrap_or_else(|| vec![here, goal]);
-                    let plan = Plan::from_poses("apa-apf", Status::Reached, poses, self.scenario.problem.vehicle.dt);
+                    let plan = Plan::from_poses("apa-apf", Status::Reached, poses, self.problem.vehicle.dt);
                     self.best =
                         Some(BestPlan { plan, metrics: m, weights: b.weights.clone(), genes: b.genes.clone(), prior });
                     method = ReplanMethod::StillValid;
@@ -125,9 +125,9 @@ impl ApaApf {
         })
     }
 
-    /// The scenario the planner works on (its start follows [`ApaApf::set_start`]).
-    pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+    /// The problem the planner works on (its start follows [`ApaApf::set_start`]).
+    pub fn problem(&self) -> &Problem {
+        &self.problem
     }
 }
 

@@ -490,7 +490,7 @@ impl PlannerSetup {
         let start = scenario.problem.task.start;
         let goal = scenario.problem.task.goal.position();
         let world = &scenario.world;
-        let known = match precheck(world, scenario, name) {
+        let known = match precheck(world, &scenario.problem, name) {
             Precheck::Done { status, plan } => Some((status, plan.map(|p| *p))),
             Precheck::Ready if world.disc_collides(start.position(), radius) => Some((Status::InvalidStart, None)),
             Precheck::Ready if world.disc_collides(goal, radius) => Some((Status::InvalidGoal, None)),
@@ -507,7 +507,7 @@ impl PlannerSetup {
     /// vehicle's speed), checked: `reached` only if the car can drive it.
     pub fn plan(&self, name: &str, points: &[Vec2]) -> Plan {
         let mut plan = Plan::from_polyline(name, Status::Reached, points, self.start.theta, self.speed);
-        check_plan(&self.scenario.world, &self.scenario, &mut plan, &EvaluatorConfig::default());
+        check_plan(&self.scenario.world, &self.scenario.problem, &mut plan, &EvaluatorConfig::default());
         plan
     }
 

@@ -4,6 +4,7 @@ use super::basic::{EllipticRrt, RrtConfig, RrtIteration};
 use crate::error::{require_finite, Error, Result};
 use crate::geometry::Vec2;
 use crate::optimize::bank::PriorPathSource;
+use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::world::World;
 use rand::SeedableRng;
@@ -11,10 +12,10 @@ use rand_chacha::ChaCha8Rng;
 
 /// Disc radius prior paths are planned for: the vehicle's half-width plus `margin`,
 /// or plus the largest margin that still fits at both the start and the goal.
-pub fn prior_path_radius(scenario: &Scenario, margin: f64) -> f64 {
-    let half = 0.5 * scenario.problem.vehicle.width;
-    let room = |p: Vec2| scenario.world.point_clearance(p, half + margin + 1.0) - half;
-    let fits = room(scenario.problem.task.start.position()).min(room(scenario.problem.task.goal.position()));
+pub fn prior_path_radius(world: &World, problem: &Problem, margin: f64) -> f64 {
+    let half = 0.5 * problem.vehicle.width;
+    let room = |p: Vec2| world.point_clearance(p, half + margin + 1.0) - half;
+    let fits = room(problem.task.start.position()).min(room(problem.task.goal.position()));
     half + margin.min(fits - 1e-3).max(0.0)
 }
 
@@ -48,7 +49,7 @@ impl EllipticRrtSource {
     /// than that (a task on a narrow grid street), the largest margin that still fits
     /// at both ends, so the search can begin at all.
     pub fn for_scenario(scenario: &Scenario, config: RrtConfig, seed: u64) -> Result<Self> {
-        let radius = prior_path_radius(scenario, config.margin);
+        let radius = prior_path_radius(&scenario.world, &scenario.problem, config.margin);
         let margin = radius - 0.5 * scenario.problem.vehicle.width;
         Self::new(radius, RrtConfig { margin, ..config }, seed)
     }
