@@ -1,4 +1,4 @@
-"""Closed-loop driving with APA-APF (paper section V, issue 5).
+"""Closed-loop driving with APA-APF (paper section V).
 
 The car drives the current best plan while the genetic algorithm keeps tuning the
 force weights (2 generations per 0.2 s cycle here). A parked car is dropped on the

@@ -1,5 +1,5 @@
 """Plan export for other tools: CSV (``x,y,theta,t``) and a JSON document shaped
-like ROS ``nav_msgs/Path`` (issue 6, item 5).
+like ROS ``nav_msgs/Path``.
 
 ``nav_msgs/Path`` is ``{header, poses: [geometry_msgs/PoseStamped]}``; each pose has
 a ``position`` (z = 0) and an ``orientation`` quaternion for the yaw ``theta``

@@ -197,7 +197,7 @@ def test_planners_without_a_tree_give_none(trap):
 
 def test_regression_an_rrt_path_the_car_cannot_drive_is_not_reached_and_exits_2(tmp_path):
     # RRT plans for a disc of the car's width: on trap its path cuts corners the 5 m car
-    # collides with or cannot steer round. It used to print "reached" and exit 0.
+    # collides with or cannot steer round; the bug printed "reached" and exited 0.
     proc = run_cli("plan", "trap", "--planner", "rrt", "--time", "0.3", "--out", str(tmp_path))
     assert proc.returncode == 2, proc.stderr
     doc = json.loads((tmp_path / "plan.json").read_text())

@@ -1,4 +1,4 @@
-"""`apapf sim` (issue 5): the closed-loop simulation writes sim.json and sim.gif, is
+"""`apapf sim`: the closed-loop simulation writes sim.json and sim.gif, is
 deterministic in generations mode, and its logged trajectory never touches an
 obstacle of the final true world (checked with shapely, independently of the core)."""
 

@@ -1,4 +1,4 @@
-//! Binding of the closed-loop driving simulation (`apapf::sim`, issue 5).
+//! Binding of the closed-loop driving simulation (`apapf::sim`).
 
 use std::path::Path;
 use std::sync::Arc;

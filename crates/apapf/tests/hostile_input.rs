@@ -360,7 +360,7 @@ fn regression_prior_path_with_a_far_vertex_does_not_exhaust_memory() {
     assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
 }
 
-/// A start at x = -1e308 used to be reported with all 309 digits of the number.
+/// A start at x = -1e308 must not be reported with all 309 digits of the number.
 #[test]
 fn regression_huge_coordinates_in_errors_are_printed_short() {
     let e = scenario_error(Pose::new(-1e308, 30.0, 0.0), [90.0, 30.0]);

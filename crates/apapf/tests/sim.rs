@@ -1,4 +1,4 @@
-//! Closed-loop driving simulation (issue 5): the vehicle reaches the goal around
+//! Closed-loop driving simulation: the vehicle reaches the goal around
 //! scripted and hidden obstacles without touching any (checked by our own
 //! separating-axis test on the logged trajectory, not `World::collides`), the log is
 //! reproducible, and a blocked route makes the vehicle stop and say why.

@@ -450,7 +450,7 @@ mod tests {
     #[test]
     fn regression_no_curvature_spike_when_samples_drift_onto_the_last_pose() {
         // Steps slightly shorter than the spacing drift the samples until one lands a
-        // hair before the last pose; that used to report a curvature of 3.25 1/m on a
+        // hair before the last pose; the bug reported a curvature of 3.25 1/m on a
         // drivable rollout (python test_random_worlds_plans_never_collide).
         let s = scenario();
         for n in 20..80 {

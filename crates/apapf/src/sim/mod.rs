@@ -1,4 +1,4 @@
-//! Closed-loop driving simulation (issue 5; paper section V, where the vehicle
+//! Closed-loop driving simulation (paper section V, where the vehicle
 //! drives in Webots while APA-APF keeps optimising). Our own deterministic loop, so
 //! anyone can reproduce and test it.
 //!

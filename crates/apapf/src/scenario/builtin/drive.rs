@@ -1,4 +1,4 @@
-//! Scripted driving scenarios for the closed-loop simulation (`crate::sim`, issue 5):
+//! Scripted driving scenarios for the closed-loop simulation (`crate::sim`):
 //! a scenario plus timed events and hidden obstacles (not on the prior map; the
 //! vehicle's sensor reveals them).
 //!

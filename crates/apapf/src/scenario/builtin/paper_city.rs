@@ -537,7 +537,7 @@ mod tests {
     }
 
     #[test]
-    fn streets_are_between_8_and_12_metres_and_coverage_is_solved() {
+    fn street_widths_stay_within_the_limits_and_coverage_is_solved() {
         for seed in 0..8 {
             let city = CityLayout::generate(seed).unwrap();
             for axis in 0..2 {
