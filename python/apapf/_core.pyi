@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 __version__: str
 HISTORY_COLUMNS: list[str]
+STATUS_NAMES: list[str]
 
 class InvalidInputError(ValueError):
     """Invalid input: the message names the file or argument, the field and the reason."""

@@ -498,6 +498,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InvalidInputError", m.py().get_type::<InvalidInputError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("HISTORY_COLUMNS", HISTORY_COLUMNS.to_vec())?;
+    m.add("STATUS_NAMES", apapf::planner::STATUS_NAMES.to_vec())?;
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(list_vehicles, m)?)?;
     m.add_function(wrap_pyfunction!(vehicle_preset, m)?)?;

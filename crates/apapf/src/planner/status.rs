@@ -103,3 +103,35 @@ impl std::fmt::Display for Status {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_names_list_every_status_once_in_order() {
+        let p = (1.0, 2.0);
+        let all = [
+            Status::Reached,
+            Status::LocalMinimum { x: p.0, y: p.1 },
+            Status::Collision { x: p.0, y: p.1 },
+            Status::NotDrivable { x: p.0, y: p.1 },
+            Status::GoalMissed { x: p.0, y: p.1 },
+            Status::StepLimit,
+            Status::Timeout,
+            Status::NoPriorPath,
+            Status::InvalidStart,
+            Status::InvalidGoal,
+            Status::Unreachable,
+            Status::BlockedStart,
+            Status::Interrupted,
+        ];
+        let names: Vec<&str> = all.iter().map(Status::as_str).collect();
+        assert_eq!(names, STATUS_NAMES);
+        // The serde name is the same snake_case name.
+        for s in all {
+            let json = serde_json::to_value(s).unwrap();
+            assert_eq!(json["status"], s.as_str());
+        }
+    }
+}
