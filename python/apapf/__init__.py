@@ -162,7 +162,8 @@ class Scenario:
 
 
 def _tuple_or_none(v):
-    return None if v is None else tuple(float(x) for x in v)
+    # The binding checks the length and the numbers and names the argument.
+    return tuple(v) if isinstance(v, (list, tuple, np.ndarray)) else v
 
 
 def list_scenarios() -> list[tuple[str, str]]:
@@ -251,6 +252,9 @@ class PlanResult:
         tree: for the RRT family (``rrt``, ``rrt-star``, ``informed-rrt-star``), the latest
             search tree as an ``(E, 2, 2)`` float64 array of ``[parent, child]`` points
             (m); None for planners without a tree.
+        priors: for ``apa-apf``, the prior paths in its bank at the end (shortest first,
+            each an ``(M, 2)`` float64 polyline, the one-segment start -> goal seed
+            included): what it tried; None for other planners.
     """
 
     poses: np.ndarray
@@ -263,6 +267,7 @@ class PlanResult:
     progress: dict[str, float] = field(default_factory=dict)
     history: np.ndarray | None = None
     tree: np.ndarray | None = None
+    priors: list[np.ndarray] | None = None
 
     @property
     def reached(self) -> bool:
@@ -358,26 +363,15 @@ def _plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing
         progress=dict(raw.get("progress", {})),
         history=raw.get("history"),
         tree=raw.get("tree"),
+        priors=raw.get("priors"),
     )
 
 
-_METRIC_KEYS = (
-    "length",
-    "min_clearance",
-    "mean_clearance",
-    "smoothness",
-    "max_curvature",
-    "drivable",
-    "safety",
-    "cost",
-)
-
-
 def _evaluate_raw(scn: Scenario, poses: np.ndarray) -> tuple[dict[str, Any], float]:
-    if len(poses) == 0:
-        # Nothing to score: every metric is undefined.
-        return {k: None for k in _METRIC_KEYS}, 0.0
     raw = _core.evaluate(scn._inner, poses)
+    if len(poses) == 0:
+        # Nothing to score: every metric the core defines is undefined.
+        return {k: None for k in raw["metrics"]}, 0.0
     return dict(raw["metrics"]), float(raw["evaluate_s"])
 
 

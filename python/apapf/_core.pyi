@@ -3,6 +3,7 @@
 python/tests/test_stubs.py checks that every name here exists in the binary
 module and vice versa."""
 
+from collections.abc import Sequence
 from os import PathLike
 from typing import Any
 
@@ -47,7 +48,8 @@ def list_planners() -> list[tuple[str, str]]: ...
 def plan(scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1) -> dict[str, Any]:
     """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s,
     history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None),
-    tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None)."""
+    tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None),
+    priors (apa-apf: its bank's prior paths, each (M, 2) float64, shortest first; else None)."""
 
 def evaluate(scenario: Scenario, poses: npt.NDArray[np.float64]) -> dict[str, Any]:
     """Keys: metrics (dict), evaluate_s."""
@@ -180,6 +182,14 @@ def load_movingai_scen(path: str | PathLike[str]) -> list[dict[str, Any]]:
 def footprint_valid(scenario: Scenario, x: float, y: float, theta: float) -> bool: ...
 def footprints_valid(scenario: Scenario, poses: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]: ...
 def footprint_checks() -> int: ...
+def convex_parts(
+    outer: npt.NDArray[np.float64], holes: Sequence[npt.NDArray[np.float64]] | None = None
+) -> list[npt.NDArray[np.float64]]:
+    """Convex (P, 2) polygons (counter-clockwise) covering ``outer`` minus the ``holes``."""
+
+def grid_components(mask: npt.NDArray[np.bool_], connectivity: int = 8) -> npt.NDArray[np.int64]:
+    """(H, W) labels of the connected true cells (row-major first-cell order), -1 elsewhere."""
+
 def reset_footprint_checks() -> int: ...
 
 class FootprintChecker:

@@ -190,3 +190,16 @@ def test_docstring_examples_run():
     for module in (apapf, apapf._atomic):
         failures, tried = doctest.testmod(module, raise_on_error=False)
         assert tried > 0 and failures == 0, module.__name__
+
+
+def test_with_task_wrong_tuple_is_invalid_input_error():
+    """Regression: ``with_task(start=(x, y))`` raised a plain ValueError from the
+    binding's argument extraction instead of InvalidInputError naming the argument."""
+    scn = apapf.load_scenario("open")
+    with pytest.raises(apapf.InvalidInputError, match=r"start: expected \(x, y, theta\)"):
+        scn.with_task(start=(10.0, 50.0))
+    with pytest.raises(apapf.InvalidInputError, match=r"goal: expected \(x, y\)"):
+        scn.with_task(goal=(90.0, 60.0, 0.0))
+    with pytest.raises(apapf.InvalidInputError, match="start"):
+        scn.with_task(start=("a", 1.0, 2.0))
+    assert scn.with_task(start=[10, 50, 0], goal=np.array([90.0, 60.0])).start == (10.0, 50.0, 0.0)

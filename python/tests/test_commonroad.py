@@ -186,11 +186,42 @@ def test_missing_file_gives_a_clear_error(tmp_path):
         cr.load(tmp_path / "nope.xml")
 
 
-def test_convex_pieces_cover_a_polygon_with_a_hole():
-    from shapely.geometry import Polygon
+@needs_data
+def test_offroad_parts_cover_exactly_the_area_off_the_lanelets():
+    """The off-road obstacle (the bounds minus the lanelets, a polygon with the road
+    as a hole) is the core's convex decomposition: disjoint convex parts whose union
+    is the bounds minus the drivable area."""
+    import shapely
+    from commonroad.common.file_reader import CommonRoadFileReader
 
-    ring = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(3, 3), (7, 3), (7, 7), (3, 7)]])
-    pieces = [Polygon(p) for p in cr._convex_pieces(ring)]
-    assert sum(p.area for p in pieces) == pytest.approx(ring.area)
-    assert all(p.convex_hull.area == pytest.approx(p.area) for p in pieces)
-    assert len(pieces) < 16  # merged, not one part per triangle
+    path = _file("USA_Lanker-1_1_T-1.xml")
+    scn, _ = cr.load(path)
+    road = scn.obstacles[0]
+    parts = [shapely.Polygon(p["points"]) for p in road["parts"]]
+    assert all(p.is_valid and p.convex_hull.area == pytest.approx(p.area, rel=1e-9) for p in parts)
+    union = shapely.union_all(parts)
+    assert sum(p.area for p in parts) == pytest.approx(union.area, rel=1e-9)  # no overlaps
+    sc, _ = CommonRoadFileReader(str(path)).open()
+    lanelets = shapely.union_all([ln.polygon.shapely_object for ln in sc.lanelet_network.lanelets])
+    x0, y0, x1, y1 = scn.bounds
+    offroad = shapely.box(x0, y0, x1, y1).difference(lanelets)
+    # Equal up to the closed hairline gaps and dropped sliver holes of the drivable area.
+    assert union.symmetric_difference(offroad).area < 1e-3 * offroad.area
+
+
+@needs_data
+def test_check_of_a_one_state_trajectory_does_not_raise_index_error():
+    """Regression: commonroad-drivability-checker's feasibility check indexes a second
+    state; a one-state trajectory has no transition and is feasible."""
+    from commonroad.scenario.trajectory import Trajectory
+
+    path = _file("ZAM_Tutorial-1_2_T-1.xml")
+    scn, info = cr.load(path)
+    x, y, th = scn.start
+    poses = np.array([[x, y, th, 0.0], [x + 2.2, y, th, info["dt"]]])
+    two = cr.to_trajectory(poses, info["dt"], vehicle=scn.vehicle)
+    verdict = cr.check(path, Trajectory(two.initial_time_step, two.state_list[:1]))
+    assert verdict["feasible"] and verdict["details"]["infeasible_step"] is None
+    assert verdict["details"]["states"] == 1 and verdict["details"]["starts_at_initial_state"]
+    with pytest.raises(apapf.InvalidInputError, match="trajectory"):
+        cr.check(path, None)

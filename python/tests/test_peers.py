@@ -15,9 +15,9 @@ from conftest import collisions, is_png, run_cli
 
 import apapf
 from apapf import _core, batch, maps
-from apapf.peers import bench
+from apapf.peers import report, runner, suites
 
-DATA = bench.default_data_dir()
+DATA = suites.default_data_dir()
 needs_data = pytest.mark.skipif(
     not all((DATA / sub).is_dir() for sub in ("movingai", "rosmaps")),
     reason=f"real-data folder {DATA} not found (set APAPF_DATA)",
@@ -51,19 +51,21 @@ def test_footprints_valid_rejects_bad_arrays(trap):
         _core.footprints_valid(trap._inner, np.array([[1.0, math.inf, 0.0]]))
 
 
-def test_cusps_counts_direction_reversals():
-    forward = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]], dtype=float)
-    back_and_forth = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0, 0], [0.0, 0, 0], [1.0, 0, 0]], dtype=float)
-    assert bench.cusps(forward) == 0
-    assert bench.cusps(back_and_forth) == 2
+def test_cusps_are_the_evaluators_metric(open_scenario):
+    """The bench reports the core's ``cusps`` metric, not a count of its own."""
+    forward = np.array([[10, 50, 0], [11, 50, 0], [12, 50, 0], [13, 50, 0]], dtype=float)
+    back_and_forth = np.array([[10, 50, 0], [12, 50, 0], [11, 50, 0], [10, 50, 0], [12, 50, 0]], dtype=float)
+    assert apapf.evaluate(open_scenario, forward)["cusps"] == 0
+    assert apapf.evaluate(open_scenario, back_and_forth)["cusps"] == 2
+    assert not hasattr(runner, "cusps")
 
 
 def test_parse_planners():
-    assert bench.parse_planners("apa-apf,ompl-BITstar-dubins") == ["apa-apf", "ompl-BITstar-dubins"]
-    assert bench.parse_planners("ours") == list(bench.OUR_PLANNERS)
-    assert len(bench.parse_planners("all")) == len(bench.OUR_PLANNERS) + 8
+    assert runner.parse_planners("apa-apf,ompl-BITstar-dubins") == ["apa-apf", "ompl-BITstar-dubins"]
+    assert runner.parse_planners("ours") == list(runner.OUR_PLANNERS)
+    assert len(runner.parse_planners("all")) == len(runner.OUR_PLANNERS) + 8
     with pytest.raises(ValueError, match="unknown planner"):
-        bench.parse_planners("ompl-PRM-dubins")
+        runner.parse_planners("ompl-PRM-dubins")
 
 
 def _valid_collision_free(scn, poses):
@@ -88,10 +90,10 @@ def test_ompl_adapter_plans_pass_our_checks(trap, open_scenario):
     for scn in (open_scenario, trap):
         d = ompl_adapter.solve(scn, "RRTConnect", "dubins", time=1.0, seed=0)
         m = _valid_collision_free(scn, d.poses)
-        assert bench.cusps(d.poses) == 0 and m["drivable"], m["max_curvature"]
+        assert m["cusps"] == 0 and m["drivable"], m["max_curvature"]
     rs = ompl_adapter.solve(open_scenario, "RRTstar", "reeds-shepp", time=0.5, seed=0)
     m = _valid_collision_free(open_scenario, rs.poses)
-    if bench.cusps(rs.poses) == 0:  # our evaluator reads a reversal as a kink
+    if m["cusps"] == 0:
         assert m["drivable"], m["max_curvature"]
 
 
@@ -127,7 +129,7 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
     assert r.returncode == 0, r.stderr
     with open(out / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert tuple(rows[0].keys()) == bench.COLUMNS
+    assert tuple(rows[0].keys()) == runner.COLUMNS
     assert [row["planner"] for row in rows] == ["apa-apf", "ompl-RRTConnect-reeds-shepp"]
     for row in rows:
         assert row["task"] == "paper-city:seed=0" and float(row["wall_s"]) <= 0.5 + 0.5
@@ -136,7 +138,7 @@ def test_bench_peers_writes_results_and_an_ompl_log(tmp_path):
             # the 5 ms polling of the background planner (which added 5-10 ms).
             assert row["first_valid_s"] == row["first_solution_s"] and float(row["first_valid_s"]) <= 0.5
         # Nothing is recorded for fixed times past the 0.5 s budget.
-        assert all(row[f"{m}_at_{t}s"] == "" for t in ("1", "5") for m in bench.SNAPSHOT_METRICS)
+        assert all(row[f"{m}_at_{t}s"] == "" for t in ("1", "5") for m in runner.SNAPSHOT_METRICS)
         if row["cost_at_0.5s"]:
             assert row["length_at_0.5s"] and row["min_clearance_at_0.5s"] and row["smoothness_at_0.5s"]
         assert int(row["validity_checks"]) > 0
@@ -195,7 +197,7 @@ def test_bench_rejects_a_bad_suite_and_missing_data(tmp_path):
     r = run_cli("bench", "peers", "--suite", "nope", "--out", str(tmp_path / "o"))
     assert r.returncode != 0 and "--suite" in r.stderr and "invalid choice" in r.stderr
     with pytest.raises(ValueError, match="--suite: unknown suite 'nope'"):
-        bench.suite_tasks("nope", 2)
+        suites.suite_tasks("nope", 2)
     r = run_cli(
         "bench",
         "peers",
@@ -223,29 +225,29 @@ def test_spaced_buckets_and_fixed_sample():
     # First qualifying task of each bucket, in file order; a bucket with none gives nothing.
     assert [t["index"] for t in batch.fixed_sample(tasks, 3, lambda t: t["index"] != 1)] == [3, 2, 0]
     assert [t["index"] for t in batch.fixed_sample(tasks, 3, lambda t: t["bucket"] != 1)] == [1, 0]
-    assert bench.tasks_per_map(7, 3) == [3, 2, 2] and bench.tasks_per_map(1, 2) == [1, 0]
+    assert suites.tasks_per_map(7, 3) == [3, 2, 2] and suites.tasks_per_map(1, 2) == [1, 0]
 
 
 def test_paper_city_suite():
-    tasks = bench.suite_tasks("paper-city", 3)
+    tasks = suites.suite_tasks("paper-city", 3)
     assert [(t.id, t.seed, t.map) for t in tasks] == [(f"paper-city:seed={i}", i, "paper-city") for i in range(3)]
     assert tasks[2].scenario().to_dict() == apapf.load_scenario("paper-city:seed=2").to_dict()
 
 
 @needs_data
-@pytest.mark.parametrize("suite, maps_in_suite", [("movingai", bench.MOVINGAI_MAPS), ("ros", bench.ROS_MAPS)])
+@pytest.mark.parametrize("suite, maps_in_suite", [("movingai", suites.MOVINGAI_MAPS), ("ros", suites.ROS_MAPS)])
 def test_map_suite_rules_are_deterministic_and_counted(suite, maps_in_suite):
     runs = 7
-    tasks = bench.suite_tasks(suite, runs)
-    assert tasks == bench.suite_tasks(suite, runs)  # deterministic
+    tasks = suites.suite_tasks(suite, runs)
+    assert tasks == suites.suite_tasks(suite, runs)  # deterministic
     assert pickle.loads(pickle.dumps(tasks)) == tasks  # what the executors ship
     assert len(tasks) == runs and [t.seed for t in tasks] == list(range(runs))
     assert len({t.id for t in tasks}) == runs
     per_map = [sum(t.map == m for t in tasks) for m in maps_in_suite]
-    assert per_map == bench.tasks_per_map(runs, len(maps_in_suite))
+    assert per_map == suites.tasks_per_map(runs, len(maps_in_suite))
     assert [t.map for t in tasks] == sorted((t.map for t in tasks), key=maps_in_suite.index)  # map by map
     if suite == "ros":  # task k of a map does not depend on --runs
-        short = bench.suite_tasks(suite, 3)
+        short = suites.suite_tasks(suite, 3)
         assert [(t.map, t.index, t.start, t.goal) for t in short] == [
             (t.map, t.index, t.start, t.goal) for t in tasks if t.index == 0
         ]
@@ -255,8 +257,8 @@ def test_map_suite_rules_are_deterministic_and_counted(suite, maps_in_suite):
 def test_movingai_suite_is_the_real_maps_fixed_sample():
     """Up to 20 tasks per map it is test_real_maps.py's buildable sample: for each of
     n evenly spaced buckets, the first task (file order) whose scenario builds."""
-    tasks = bench.suite_tasks("movingai", 20)
-    for name in bench.MOVINGAI_MAPS:
+    tasks = suites.suite_tasks("movingai", 20)
+    for name in suites.MOVINGAI_MAPS:
         grid = maps.load_map(DATA / "movingai" / name, resolution=2.0)
         scen = maps.load_scen(DATA / "movingai" / f"{name}.scen")
         top = max(t["bucket"] for t in scen)
@@ -277,26 +279,26 @@ def test_movingai_suite_is_the_real_maps_fixed_sample():
 @needs_data
 @pytest.mark.parametrize("suite", ["movingai", "ros"])
 def test_map_suite_tasks_are_valid_scenarios(suite):
-    vehicle = bench.MOVINGAI_VEHICLE if suite == "movingai" else bench.ROS_VEHICLE
-    for t in bench.suite_tasks(suite, 6):
+    vehicle = suites.MOVINGAI_VEHICLE if suite == "movingai" else suites.ROS_VEHICLE
+    for t in suites.suite_tasks(suite, 6):
         scn = t.scenario()
         assert scn.vehicle["name"] == vehicle
         start = np.array([scn.start])
         assert _core.footprint_valid(scn._inner, *scn.start), t.id
         assert collisions(scn, start) == [], t.id  # shapely agrees
-        assert bench.goal_region_fits(scn), t.id
+        assert suites.goal_region_fits(scn), t.id
         if suite == "movingai":
             cell = maps.load_scen(t.scen)[t.index]
             assert cell["map"] == t.map
-            res = bench.MOVINGAI_RESOLUTION
+            res = suites.MOVINGAI_RESOLUTION
             x, y = cell["start"]
             assert scn.start[:2] == pytest.approx(((x + 0.5) * res, (cell["height"] - y - 0.5) * res))
         else:
             gx, gy = scn.goal["x"], scn.goal["y"]
             assert (gx, gy) == t.goal and scn.start == t.start
             # Room to turn at both ends: the footprint fits at every checked heading.
-            assert bench.heading_fits(scn, np.array([scn.start[:2], (gx, gy)])).all(), t.id
-            _, min_distance = bench.ros_endpoints(maps.load_map(t.path))
+            assert suites.heading_fits(scn, np.array([scn.start[:2], (gx, gy)])).all(), t.id
+            _, min_distance = suites.ros_endpoints(maps.load_map(t.path))
             assert math.hypot(gx - scn.start[0], gy - scn.start[1]) >= min_distance > 2.0
             # Same free-space component: a disc RRT (no margin) connects start and goal.
             assert _core.rrt_prior_path(scn._inner, 0, 0.0)["length"] is not None, t.id
@@ -338,18 +340,18 @@ def test_head_to_head_counts_wins_against_the_best_ompl_planner():
         _row("t5", rc, 1.0, 0.1),
         _row("t5", rs, 1.0, 0.1),  # apa-apf did not run: left out
     ]
-    summary = bench.summary_rows(rows, [a, rc, rs])
+    summary = report.summary_rows(rows, [a, rc, rs])
     # Both OMPL planners solved 4 of 6; RRTConnect's median first valid plan is lower (0.35 s vs 0.5 s).
-    assert bench.best_ompl_planner(summary)["planner"] == rc
-    h = bench.head_to_head(rows, summary)
+    assert report.best_ompl_planner(summary)["planner"] == rc
+    h = report.head_to_head(rows, summary)
     assert (h["planner"], h["tasks"], h["wins"], h["only_ours"], h["only_theirs"], h["neither"]) == (rc, 5, 2, 1, 1, 1)
     assert h["ours_median_first_valid_s"] == 0.03 and h["median_first_valid_s"] == pytest.approx(0.35)
     assert h["first_valid_ratio"] == pytest.approx(0.03 / 0.35)
-    text = bench.summary_markdown(summary, "x", 2.0, bench.suite_tasks("paper-city", 6), None, h)
+    text = report.summary_markdown(summary, "x", 2.0, suites.suite_tasks("paper-city", 6), None, h)
     assert f"**{rc}**" in text and "on **2 of 5 tasks** (40%)" in text and "= 0.0857 (target" in text
     rows = [r for r in rows if not (r["planner"] == rs and r["task"] == "t3")]  # RRT* now 3 of 5 solved
-    assert bench.best_ompl_planner(bench.summary_rows(rows, [a, rc, rs]))["planner"] == rc
-    assert bench.head_to_head(rows, bench.summary_rows(rows, [a])) is None
+    assert report.best_ompl_planner(report.summary_rows(rows, [a, rc, rs]))["planner"] == rc
+    assert report.head_to_head(rows, report.summary_rows(rows, [a])) is None
 
 
 @needs_data
@@ -375,14 +377,14 @@ def test_bench_peers_map_suite_writes_results_summary_and_a_loadable_log(tmp_pat
         timeout=120,
     )
     assert r.returncode == 0, r.stderr
-    tasks = bench.suite_tasks("movingai", 2)
+    tasks = suites.suite_tasks("movingai", 2)
     with open(out / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert tuple(rows[0].keys()) == bench.COLUMNS
+    assert tuple(rows[0].keys()) == runner.COLUMNS
     assert [(row["task"], row["map"], row["task_index"], row["planner"]) for row in rows] == [
         (t.id, t.map, str(t.index), p) for t in tasks for p in planners
     ]
-    assert {row["map"] for row in rows} == set(bench.MOVINGAI_MAPS)
+    assert {row["map"] for row in rows} == set(suites.MOVINGAI_MAPS)
     for row in rows:
         assert row["suite"] == "movingai" and float(row["wall_s"]) <= 0.25 + 0.5 and int(row["validity_checks"]) > 0
         if row["solved"] == "true":
@@ -420,8 +422,8 @@ def test_bench_peers_map_suite_writes_results_summary_and_a_loadable_log(tmp_pat
 
 @needs_data
 def test_ros_suite_runs_in_process(tmp_path):
-    tasks = bench.suite_tasks("ros", 1)
-    rows, total = bench.run_bench(tasks, 0.2, ["naive-apf"])
+    tasks = suites.suite_tasks("ros", 1)
+    rows, total = runner.run_bench(tasks, 0.2, ["naive-apf"])
     (row,) = rows
     assert row["task"] == "turtlebot3_world.yaml:task=0" and row["map"] == "turtlebot3_world.yaml"
     assert (row["start_x"], row["start_y"], row["start_theta"]) == tasks[0].start

@@ -33,6 +33,7 @@ use serde::Serialize;
 mod background;
 mod dynamic;
 mod experiments;
+mod geometry;
 mod maps;
 mod rrt;
 mod sim;
@@ -170,7 +171,14 @@ impl PyScenario {
 
     /// Same scenario with another start `(x, y, theta)` and/or goal `(x, y)`.
     #[pyo3(signature = (start=None, goal=None))]
-    fn with_task(&self, py: Python<'_>, start: Option<(f64, f64, f64)>, goal: Option<(f64, f64)>) -> PyResult<Self> {
+    fn with_task(
+        &self,
+        py: Python<'_>,
+        start: Option<&Bound<'_, PyAny>>,
+        goal: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let start = optional_tuple::<(f64, f64, f64)>("start", "(x, y, theta)", start)?;
+        let goal = optional_tuple::<(f64, f64)>("goal", "(x, y)", goal)?;
         let start = match start {
             Some((x, y, t)) => Some(Pose::new(finite("start.x", x)?, finite("start.y", y)?, finite("start.theta", t)?)),
             None => None,
@@ -218,6 +226,22 @@ impl PyScenario {
             self.inner.world.obstacles().len(),
             self.inner.vehicle.name
         )
+    }
+}
+
+/// Reads an optional tuple argument; a wrong length or type is an `InvalidInputError`
+/// naming the argument and the expected form.
+fn optional_tuple<'py, T: for<'a> FromPyObject<'a, 'py>>(
+    arg: &str,
+    form: &str,
+    obj: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Option<T>> {
+    match obj {
+        Some(o) if !o.is_none() => o.extract().map(Some).map_err(|_| {
+            let got = o.repr().map(|r| r.to_string()).unwrap_or_else(|_| type_name(o));
+            invalid(arg, format!("expected {form} of numbers, got {got}"))
+        }),
+        _ => Ok(None),
     }
 }
 
@@ -325,7 +349,9 @@ fn list_planners() -> Vec<(String, String)> {
 /// Returns `{"planner", "status", "status_location" (tuple or None), "poses" ((N, 4)
 /// float64 `[x, y, theta, t]`, empty when there is no plan), "progress" (dict),
 /// "solve_s", "history" ((K, 8) float64 in `HISTORY_COLUMNS` order for apa-apf,
-/// else None), "tree" ((E, 2, 2) float64 search-tree edges, None without a tree)}`.
+/// else None), "tree" ((E, 2, 2) float64 search-tree edges, None without a tree),
+/// "priors" (apa-apf: its bank's prior paths, shortest first, each (M, 2) float64;
+/// None for other planners)}`.
 #[pyfunction]
 #[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1))]
 fn plan<'py>(
@@ -344,7 +370,7 @@ fn plan<'py>(
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
-    let (status, best, progress, solve_s, planner_name, history, tree) = without_gil(py, move || {
+    let (status, best, progress, solve_s, planner_name, history, tree, priors) = without_gil(py, move || {
         // APA-APF is built directly (not through the registry's `dyn Planner`) so its
         // anytime curve (progress.csv, Fig. 11) can be read after the solve.
         let mut apa: Option<ApaApf> = None;
@@ -360,7 +386,9 @@ fn plan<'py>(
         let solve_s = started.elapsed().as_secs_f64();
         let (best, progress, planner_name, tree) = (p.best(), p.progress(), p.name().to_string(), p.tree_edges());
         let history = apa.as_ref().map(|a| history_rows(a.history()));
-        Ok((status, best, progress, solve_s, planner_name, history, tree))
+        let priors: Option<Vec<Vec<Vec2>>> =
+            apa.as_ref().map(|a| a.bank().paths().iter().map(|p| p.points.clone()).collect());
+        Ok((status, best, progress, solve_s, planner_name, history, tree, priors))
     })?;
     let rows = best.map(|b| b.rows()).unwrap_or_default();
     let d = PyDict::new(py);
@@ -374,6 +402,16 @@ fn plan<'py>(
         "tree",
         if tree.is_empty() { py.None().into_bound(py) } else { rrt::edges_to_array(py, &tree)?.into_any() },
     )?;
+    match priors {
+        Some(paths) => {
+            let list = PyList::empty(py);
+            for points in &paths {
+                list.append(rrt::points_to_array(py, points)?)?;
+            }
+            d.set_item("priors", list)?;
+        }
+        None => d.set_item("priors", py.None())?,
+    }
     match history {
         Some(h) => {
             let flat: Vec<f64> = h.iter().flatten().copied().collect();
@@ -524,5 +562,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     maps::register(m)?;
     validity::register(m)?;
     sim::register(m)?;
+    geometry::register(m)?;
     Ok(())
 }

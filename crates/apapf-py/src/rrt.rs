@@ -25,7 +25,7 @@ pub(crate) fn edges_to_array<'py>(py: Python<'py>, edges: &[[Vec2; 2]]) -> PyRes
 }
 
 /// `(M, 2)` float64 array of points.
-fn points_to_array<'py>(py: Python<'py>, points: &[Vec2]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn points_to_array<'py>(py: Python<'py>, points: &[Vec2]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = points.iter().flat_map(|p| [p.x, p.y]).collect();
     Ok(Array2::from_shape_vec((points.len(), 2), flat).map_err(shape_error)?.into_pyarray(py))
 }

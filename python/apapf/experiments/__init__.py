@@ -10,6 +10,10 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
+from ._runs import csv_text, out_dir, positive
+
+__all__ = ["MODULES", "csv_text", "load", "out_dir", "positive"]
+
 #: Module names (relative to this package) of the available experiments.
 MODULES: list[str] = ["fig7", "fig8", "fig9", "fig10", "fig11"]
 

@@ -9,7 +9,7 @@ mod pose;
 mod shape;
 
 pub use footprint::Footprint;
-pub use polygon::{polygon_area, validate_polygon, MAX_POLYGON_VERTICES};
+pub use polygon::{convex_parts_with_holes, polygon_area, validate_polygon, MAX_POLYGON_VERTICES};
 pub use pose::{angle_diff, wrap_angle, Pose};
 pub use shape::Shape;
 

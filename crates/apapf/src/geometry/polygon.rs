@@ -1,6 +1,8 @@
 //! Simple-polygon validation and convex decomposition (ear clipping, then
 //! parry's Hertel-Mehlhorn merge), so non-convex obstacles (a U-shaped wall, a
 //! building from an occupancy grid) can be queried as compounds of convex parts.
+//! Polygons with holes (the off-road area around a road network) are decomposed
+//! the same way after each hole is joined to the outer ring by a bridge edge.
 
 use super::Vec2;
 use crate::error::{Error, Result};
@@ -121,10 +123,11 @@ fn triangulate(points: &[Vec2]) -> Vec<[u32; 3]> {
                 continue; // reflex or collinear
             }
             let contains = idx.iter().any(|&j| {
-                if j == ia || j == ib || j == ic {
+                let p = points[j];
+                // A bridged ring visits a bridge's ends twice; those copies are corners, not inside.
+                if j == ia || j == ib || j == ic || p == a || p == b || p == c {
                     return false;
                 }
-                let p = points[j];
                 orient(a, b, p) >= 0.0 && orient(b, c, p) >= 0.0 && orient(c, a, p) >= 0.0
             });
             if contains {
@@ -167,6 +170,182 @@ pub(crate) fn convex_parts(points: &[Vec2]) -> Vec<Vec<Vec2>> {
     parry2d_f64::transformation::hertel_mehlhorn(points, &tris)
 }
 
+/// Splits a polygon with holes into convex pieces that cover it exactly.
+///
+/// # Arguments
+/// * `outer` - the outer ring, either orientation, a simple polygon.
+/// * `holes` - rings strictly inside `outer`, disjoint from each other, each simple.
+///
+/// # Returns
+/// Counter-clockwise convex polygons whose areas add up to the area of `outer`
+/// minus the holes. Each hole is first joined to the outer ring by a bridge to a
+/// vertex it can see (Eberly's ray cast to the right), the bridged ring is ear-clipped,
+/// and the triangles are merged while convex (Hertel-Mehlhorn: at most four times the
+/// fewest pieces).
+///
+/// # Errors
+/// [`Error::Invalid`] naming `outer` or `holes[i]` when a ring is not a simple
+/// polygon, a hole has a vertex outside the outer ring, or the rings overlap (the
+/// pieces would not cover the area).
+///
+/// # Example
+/// ```
+/// use apapf::geometry::{convex_parts_with_holes, polygon_area, vec2};
+/// let square = |c: f64, r: f64| vec![vec2(c - r, c - r), vec2(c + r, c - r), vec2(c + r, c + r), vec2(c - r, c + r)];
+/// let parts = convex_parts_with_holes(&square(5.0, 5.0), &[square(5.0, 2.0)]).unwrap();
+/// let area: f64 = parts.iter().map(|p| polygon_area(p)).sum();
+/// assert!((area - (100.0 - 16.0)).abs() < 1e-9);
+/// ```
+pub fn convex_parts_with_holes(outer: &[Vec2], holes: &[Vec<Vec2>]) -> Result<Vec<Vec<Vec2>>> {
+    let outer = validate_polygon(outer).map_err(|e| e.in_field("outer"))?;
+    if holes.is_empty() {
+        return Ok(convex_parts(&outer));
+    }
+    let mut rings = Vec::with_capacity(holes.len());
+    let mut expected = polygon_area(&outer);
+    for (i, hole) in holes.iter().enumerate() {
+        let mut ring = validate_polygon(hole).map_err(|e| e.in_field(&format!("holes[{i}]")))?;
+        if let Some(p) = ring.iter().find(|p| !inside(&outer, **p)) {
+            return Err(Error::argument(
+                format!("holes[{i}]"),
+                format!("vertex ({}, {}) is not inside the outer ring", p.x, p.y),
+            ));
+        }
+        expected -= polygon_area(&ring);
+        ring.reverse(); // holes run clockwise in the bridged ring
+        rings.push(ring);
+    }
+    let total = outer.len() + rings.iter().map(Vec::len).sum::<usize>();
+    if total > MAX_POLYGON_VERTICES {
+        return Err(Error::argument(
+            "holes",
+            format!("outer ring and holes have {total} vertices, more than the limit of {MAX_POLYGON_VERTICES}"),
+        ));
+    }
+    // Rightmost holes first, so each bridge runs to the outer ring or to a hole already joined.
+    let rightmost = |r: &[Vec2]| r.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
+    rings.sort_by(|a, b| rightmost(b).total_cmp(&rightmost(a)));
+    let mut ring = outer;
+    for (k, hole) in rings.iter().enumerate() {
+        ring = bridge(&ring, hole).ok_or_else(|| {
+            Error::argument(
+                "holes",
+                format!("a hole (the {k}th from the right) overlaps the outer ring or another hole"),
+            )
+        })?;
+    }
+    // Triangles on both sides of a bridge share its two vertices: one index per
+    // distinct point lets the merge cross bridges.
+    let mut unique: Vec<Vec2> = Vec::with_capacity(ring.len());
+    let mut index_of = std::collections::HashMap::new();
+    let mut remap = Vec::with_capacity(ring.len());
+    for p in &ring {
+        let key = (p.x.to_bits(), p.y.to_bits());
+        let i = *index_of.entry(key).or_insert_with(|| {
+            unique.push(*p);
+            unique.len() as u32 - 1
+        });
+        remap.push(i);
+    }
+    let tris: Vec<[u32; 3]> = triangulate(&ring)
+        .into_iter()
+        .map(|t| t.map(|i| remap[i as usize]))
+        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .collect();
+    let parts = parry2d_f64::transformation::hertel_mehlhorn(&unique, &tris);
+    let covered: f64 = parts.iter().map(|p| polygon_area(p)).sum();
+    let scale = unique.iter().map(|p| p.x.abs().max(p.y.abs())).fold(1.0, f64::max);
+    if (covered - expected).abs() > 1e-9 * scale * scale + 1e-6 * expected.abs() {
+        return Err(Error::argument(
+            "holes",
+            format!("the holes overlap each other or the outer ring (pieces cover {covered}, the area is {expected})"),
+        ));
+    }
+    Ok(parts)
+}
+
+/// Even-odd point-in-polygon test; points on the boundary count as outside.
+fn inside(ring: &[Vec2], p: Vec2) -> bool {
+    let n = ring.len();
+    let mut odd = false;
+    for i in 0..n {
+        let (a, b) = (ring[i], ring[(i + 1) % n]);
+        if orient(a, b, p) == 0.0 && segments_intersect(a, b, p, p) {
+            return false;
+        }
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            odd = !odd;
+        }
+    }
+    odd
+}
+
+/// Joins the clockwise `hole` into the counter-clockwise `ring` by a bridge from the
+/// hole's rightmost vertex `m` to a ring vertex `m` sees (Eberly, "Triangulation by
+/// Ear Clipping", section 3): the ring then runs ..., p, m, (around the hole), m, p, ...
+/// `None` when no ring edge lies to the right of `m` (the hole is not inside the ring).
+fn bridge(ring: &[Vec2], hole: &[Vec2]) -> Option<Vec<Vec2>> {
+    let im = (0..hole.len()).max_by(|&a, &b| hole[a].x.total_cmp(&hole[b].x).then(hole[b].y.total_cmp(&hole[a].y)))?;
+    let m = hole[im];
+    let n = ring.len();
+    // Nearest crossing of the ray y = m.y, x >= m.x with a ring edge going upwards
+    // (the ring is counter-clockwise with its interior on each edge's left, so the
+    // edges to the right of m that face it run from below to above).
+    let mut best: Option<(f64, usize)> = None;
+    for i in 0..n {
+        let (a, b) = (ring[i], ring[(i + 1) % n]);
+        if !(a.y <= m.y && b.y >= m.y) || a.y == b.y {
+            continue;
+        }
+        let x = a.x + (m.y - a.y) / (b.y - a.y) * (b.x - a.x);
+        if x >= m.x && best.is_none_or(|(bx, _)| x < bx) {
+            best = Some((x, i));
+        }
+    }
+    let (x, i) = best?;
+    let hit = Vec2::new(x, m.y);
+    let (a, b) = (ring[i], ring[(i + 1) % n]);
+    let mut ip = if a == hit {
+        i
+    } else if b == hit {
+        (i + 1) % n
+    } else if a.x >= b.x {
+        i
+    } else {
+        (i + 1) % n
+    };
+    if ring[ip] != hit {
+        // A reflex ring vertex inside the triangle (m, hit, p) would block the view of
+        // p: take the one at the smallest angle to the ray instead (ties: the nearest).
+        let p = ring[ip];
+        let (t0, t1, t2) = if orient(m, hit, p) > 0.0 { (m, hit, p) } else { (m, p, hit) };
+        let mut chosen: Option<(f64, f64, usize)> = None;
+        for j in 0..n {
+            let q = ring[j];
+            if j == ip || q.x < m.x {
+                continue;
+            }
+            let reflex = orient(ring[(j + n - 1) % n], q, ring[(j + 1) % n]) < 0.0;
+            let within = orient(t0, t1, q) >= 0.0 && orient(t1, t2, q) >= 0.0 && orient(t2, t0, q) >= 0.0;
+            if reflex && within {
+                let d = q - m;
+                let key = ((d.y / d.length()).abs(), d.length());
+                if chosen.is_none_or(|(s, l, _)| key.0 < s || (key.0 == s && key.1 < l)) {
+                    chosen = Some((key.0, key.1, j));
+                }
+            }
+        }
+        if let Some((_, _, j)) = chosen {
+            ip = j;
+        }
+    }
+    let mut out = Vec::with_capacity(n + hole.len() + 2);
+    out.extend_from_slice(&ring[..=ip]);
+    out.extend(hole[im..].iter().chain(&hole[..=im]));
+    out.extend_from_slice(&ring[ip..]);
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,6 +383,62 @@ mod tests {
         cw.reverse();
         let ccw = validate_polygon(&cw).unwrap();
         assert!(polygon_area(&ccw) > 0.0);
+    }
+
+    fn square(cx: f64, cy: f64, r: f64) -> Vec<Vec2> {
+        vec![vec2(cx - r, cy - r), vec2(cx + r, cy - r), vec2(cx + r, cy + r), vec2(cx - r, cy + r)]
+    }
+
+    fn assert_cover(parts: &[Vec<Vec2>], area: f64) {
+        let total: f64 = parts.iter().map(|q| polygon_area(q)).sum();
+        assert!((total - area).abs() < 1e-9, "{total} vs {area}");
+        for q in parts {
+            assert!(polygon_area(q) > 0.0 && is_convex(q), "{q:?}");
+        }
+    }
+
+    #[test]
+    fn convex_parts_with_holes_cover_a_square_ring() {
+        let parts = convex_parts_with_holes(&square(5.0, 5.0, 5.0), &[square(5.0, 5.0, 2.0)]).unwrap();
+        assert_cover(&parts, 100.0 - 16.0);
+        assert!(parts.len() <= 8, "merged, not one part per triangle: {}", parts.len());
+        // No piece covers the hole's centre.
+        let centre = vec2(5.0, 5.0);
+        assert!(parts.iter().all(|q| !inside(q, centre)));
+    }
+
+    #[test]
+    fn convex_parts_with_several_holes_and_a_u_shaped_hole() {
+        let mut u = u_shape();
+        for p in &mut u {
+            *p = vec2(p.x * 2.0 + 10.0, p.y * 2.0 + 2.0);
+        }
+        let holes = vec![square(3.0, 3.0, 1.0), square(3.0, 8.0, 1.0), u.clone(), square(17.0, 17.0, 1.5)];
+        let outer = square(10.0, 10.0, 10.0);
+        let area = 400.0 - 4.0 - 4.0 - polygon_area(&validate_polygon(&u).unwrap()) - 9.0;
+        assert_cover(&convex_parts_with_holes(&outer, &holes).unwrap(), area);
+        // Clockwise rings are accepted too.
+        let cw: Vec<Vec<Vec2>> = holes.iter().map(|h| h.iter().rev().copied().collect()).collect();
+        assert_cover(&convex_parts_with_holes(&outer, &cw).unwrap(), area);
+        // A hole left of another at the same height: its bridge runs to the first hole.
+        let row = vec![square(4.0, 10.0, 1.0), square(10.0, 10.0, 1.0), square(16.0, 10.0, 1.0)];
+        assert_cover(&convex_parts_with_holes(&outer, &row).unwrap(), 400.0 - 12.0);
+    }
+
+    #[test]
+    fn convex_parts_with_holes_reject_bad_rings() {
+        let outer = square(5.0, 5.0, 5.0);
+        let e = convex_parts_with_holes(&outer, &[square(9.0, 5.0, 2.0)]).unwrap_err().to_string();
+        assert!(e.contains("holes[0]") && e.contains("not inside"), "{e}");
+        let bowtie = vec![vec2(1.0, 1.0), vec2(3.0, 3.0), vec2(3.0, 1.0), vec2(1.0, 2.0)];
+        let e = convex_parts_with_holes(&outer, &[bowtie]).unwrap_err().to_string();
+        assert!(e.contains("holes[0]") && e.contains("self-intersecting"), "{e}");
+        let e = convex_parts_with_holes(&outer[..2], &[]).unwrap_err().to_string();
+        assert!(e.contains("outer"), "{e}");
+        let e = convex_parts_with_holes(&outer, &[square(4.0, 4.0, 2.0), square(6.0, 6.0, 2.0)]).unwrap_err();
+        assert!(e.to_string().contains("overlap"), "{e}");
+        // Without holes it is the simple-polygon decomposition.
+        assert_cover(&convex_parts_with_holes(&u_shape(), &[]).unwrap(), 7.0);
     }
 
     #[test]

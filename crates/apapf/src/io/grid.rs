@@ -400,6 +400,23 @@ pub fn grid_components(grid: &OccupancyGrid, conv: &GridConversion) -> Vec<GridC
     components
 }
 
+/// For each cell (row-major, row 0 at the bottom), the position in
+/// [`grid_components`]'s list of the component it belongs to; `None` for a free cell.
+///
+/// Components are numbered in the order they are first met, bottom row first, left
+/// to right (so labels follow the row-major order of each component's first cell).
+pub fn grid_component_labels(grid: &OccupancyGrid, conv: &GridConversion) -> Vec<Option<u32>> {
+    let mut labels = vec![None; grid.width * grid.height];
+    for (k, comp) in grid_components(grid, conv).iter().enumerate() {
+        for r in &comp.rects {
+            for row in r.row0..r.row1 {
+                labels[row * grid.width + r.col0..row * grid.width + r.col1].fill(Some(k as u32));
+            }
+        }
+    }
+    labels
+}
+
 /// Every component of blocked cells as one obstacle (see [`grid_components`]).
 pub fn grid_to_obstacles(grid: &OccupancyGrid, conv: &GridConversion) -> Vec<Obstacle> {
     grid_components(grid, conv).iter().map(|c| c.to_obstacle(grid)).collect()
@@ -488,6 +505,25 @@ mod tests {
         let block = comps.iter().find(|c| c.cells == 4 && c.rects.len() == 1).expect("2x2 block is one rect");
         assert_eq!(block.rects[0], CellRect { col0: 0, row0: 3, col1: 2, row1: 5 });
         assert_eq!(block.to_shape(&g), Shape::Rectangle { center: [2.0, 8.0], size: [4.0, 4.0], angle: 0.0 });
+    }
+
+    #[test]
+    fn component_labels_follow_the_first_cell_order() {
+        // Rows as in a map file (top first): the bottom row is met first.
+        let g = grid(&["#..#", "#.##", "..#.", "#..."], 1.0, Pose::new(0.0, 0.0, 0.0));
+        let four = GridConversion { connectivity: Connectivity::Four, ..Default::default() };
+        let labels = grid_component_labels(&g, &four);
+        let at = |col: usize, row: usize| labels[row * 4 + col];
+        assert_eq!(at(0, 0), Some(0), "bottom-left cell");
+        assert_eq!((at(2, 1), at(2, 2), at(3, 2), at(3, 3)), (Some(1), Some(1), Some(1), Some(1)));
+        assert_eq!((at(0, 2), at(0, 3)), (Some(2), Some(2)));
+        assert_eq!(at(1, 0), None);
+        assert_eq!(labels.iter().flatten().count(), g.count(Cell::Occupied));
+        // 8-connectivity joins the bottom-left cell with nothing else here, but joins
+        // the diagonal pair in a staircase.
+        let stairs = grid(&[".#", "#."], 1.0, Pose::new(0.0, 0.0, 0.0));
+        assert_eq!(grid_component_labels(&stairs, &GridConversion::default()), vec![Some(0), None, None, Some(0)]);
+        assert_eq!(grid_component_labels(&stairs, &four), vec![Some(0), None, None, Some(1)]);
     }
 
     #[test]

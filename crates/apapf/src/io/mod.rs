@@ -16,8 +16,8 @@ mod tree;
 
 pub use atomic::write_atomic;
 pub use grid::{
-    grid_components, grid_to_obstacles, grid_world, outside_grid_shapes, Cell, CellRect, Connectivity, GridComponent,
-    GridConversion, GridLimits, OccupancyGrid, UnknownCells, DEFAULT_MAX_GRID_CELLS,
+    grid_component_labels, grid_components, grid_to_obstacles, grid_world, outside_grid_shapes, Cell, CellRect,
+    Connectivity, GridComponent, GridConversion, GridLimits, OccupancyGrid, UnknownCells, DEFAULT_MAX_GRID_CELLS,
 };
 pub use movingai::{
     choose_start_heading, load_movingai_map, load_movingai_map_with_limits, load_movingai_scen,

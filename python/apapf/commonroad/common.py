@@ -1,0 +1,68 @@
+"""What the CommonRoad modules share: the optional dependencies, reading a scenario
+file, and the ego vehicle (CommonRoad vehicle type 2, BMW 320i)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from .. import InvalidInputError
+
+#: CommonRoad vehicle type of the ego vehicle (2: BMW 320i).
+VEHICLE_TYPE_ID = 2
+
+
+def require_extra() -> None:
+    try:
+        import commonroad  # noqa: F401
+        import shapely  # noqa: F401
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "apapf.commonroad needs the 'commonroad' extra: pip install 'apapf[commonroad]' (and shapely)"
+        ) from e
+
+
+def read_scenario(path: Path):
+    """The ``(scenario, planning problems)`` of a CommonRoad XML file; a missing or
+    unreadable file is an :class:`~apapf.InvalidInputError` naming it."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    if not path.is_file():
+        raise InvalidInputError(f"{path}: no such CommonRoad scenario file")
+    try:
+        return CommonRoadFileReader(str(path)).open()
+    except Exception as e:  # lxml syntax errors, missing elements (KeyError/AttributeError), bad numbers
+        reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise InvalidInputError(f"{path}: not a readable CommonRoad scenario: {type(e).__name__}: {reason}") from None
+
+
+def _friction_steer_limit(p, speed: float) -> float:
+    """Largest steering angle whose lateral acceleration ``v^2 tan(delta) / L`` stays
+    inside the friction circle ``a_max`` at constant speed (the drivability checker
+    rejects sharper KS transitions), with a 5 % margin."""
+    return 0.95 * math.atan((p.a + p.b) * p.longitudinal.a_max / max(speed, 1e-9) ** 2)
+
+
+def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
+    """The ego vehicle as an apapf vehicle dict: CommonRoad vehicle type 2 (BMW 320i)
+    from commonroad-vehicle-models. Wheelbase is ``a + b``; the rear axle sits ``b``
+    behind the centre, so the rear overhang is ``l / 2 - b``; the steering limit is the
+    smaller of the mechanical one and the friction-circle one at ``speed``."""
+    from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+
+    p = parameters_vehicle2()
+    return {
+        "name": "bmw-320i (CommonRoad vehicle type 2)",
+        "length": float(p.l),
+        "width": float(p.w),
+        "wheelbase": float(p.a + p.b),
+        "rear_overhang": float(p.l / 2 - p.b),
+        "max_steer": float(min(p.steering.max, -p.steering.min, _friction_steer_limit(p, speed))),
+        "max_steer_rate": float(min(p.steering.v_max, -p.steering.v_min)),
+        "speed": float(speed),
+        "dt": float(dt),
+    }
+
+
+# ---------------------------------------------------------------------------
