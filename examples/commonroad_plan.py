@@ -43,5 +43,5 @@ print(
     f"drivability checker: collision-free {verdict['collision_free']}, KS-feasible {verdict['feasible']}, "
     f"CommonRoad goal reached {d['goal_reached']} (dynamic hits: {d['dynamic_hits'] or 'none'})"
 )
-plotting.save_plan_png(scenario, result, out / "commonroad_plan.png")
+plotting.save_commonroad_png(scenario, result, info, out / "commonroad_plan.png")  # roads, traffic over time
 print(f"solution.xml and commonroad_plan.png in {out}/")

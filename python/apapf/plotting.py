@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -35,6 +36,24 @@ FOOTPRINT_COLOR = "#ff7f0e"
 START_COLOR = "#2ca02c"
 GOAL_COLOR = "#d62728"
 TREE_COLOR = "#9a9a9a"
+PRIOR_COLOR = "#8c564b"
+OFFROAD_COLOR = "#e3e8dc"
+ROAD_COLOR = "#a7abb0"
+
+#: Why a run stopped short of the goal, in words (statuses of :attr:`apapf.PlanResult.status`).
+STATUS_REASONS: dict[str, str] = {
+    "local_minimum": "the forces cancel here: no progress toward the goal",
+    "collision": "the rollout touched an obstacle here",
+    "step_limit": "the rollout used up its steps before the goal",
+    "timeout": "no valid plan within the time budget",
+    "no_prior_path": "the RRT found no prior path (for the directive force) in the budget",
+    "not_drivable": "the plan turns tighter than the vehicle can",
+    "unreachable": "the goal cannot be reached by this vehicle",
+    "blocked_start": "the vehicle cannot move from its start",
+    "interrupted": "stopped by the user; the best plan so far",
+    "invalid_start": "the start pose collides or leaves the bounds",
+    "invalid_goal": "the goal region lies in an obstacle or outside the bounds",
+}
 
 
 def shape_patches(shape: dict[str, Any]) -> list[Any]:
@@ -92,9 +111,7 @@ def draw_scenario(ax: Axes, scenario: Scenario, *, show_task: bool = True) -> No
     """Bounds, obstacles and (optionally) the start pose and goal tolerance circle."""
     x0, y0, x1, y1 = scenario.bounds
     ax.add_patch(Polygon([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], closed=True, fill=False, edgecolor="black", lw=1.0))
-    patches = [p for o in scenario.obstacles for p in shape_patches(o)]
-    if patches:
-        ax.add_collection(PatchCollection(patches, facecolor=OBSTACLE_COLOR, edgecolor="none", alpha=0.85))
+    draw_obstacles(ax, scenario.obstacles)
     if show_task:
         draw_task(ax, scenario)
     pad = 0.02 * max(x1 - x0, y1 - y0)
@@ -103,6 +120,14 @@ def draw_scenario(ax: Axes, scenario: Scenario, *, show_task: bool = True) -> No
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+
+
+def draw_obstacles(ax: Axes, obstacles: Iterable[dict[str, Any]], *, color: str = OBSTACLE_COLOR) -> None:
+    """Obstacles, opaque. The parts of a compound are outlined in their own colour, so
+    the cuts between convex parts (a decomposition, not geometry) leave no seams."""
+    patches = [p for o in obstacles for p in shape_patches(o)]
+    if patches:
+        ax.add_collection(PatchCollection(patches, facecolor=color, edgecolor=color, linewidth=0.6))
 
 
 def draw_task(ax: Axes, scenario: Scenario) -> None:
@@ -146,18 +171,86 @@ def draw_plan(
     ax.add_collection(PatchCollection(prints, facecolor="none", edgecolor=FOOTPRINT_COLOR, lw=0.8))
 
 
-def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
-    """Scenario, plan with footprints, start and goal; status and key metrics in the title."""
-    fig, ax = plt.subplots(figsize=(9.5, 8))
-    draw_scenario(ax, scenario)
+def _figure_size(width: float, height: float, *, legend: bool = True) -> tuple[float, float]:
+    """Inches for a map of ``width x height`` metres: 7.5 in of map width (plus the
+    legend column), the height to scale within 3.5..9 in."""
+    aspect = height / max(width, 1e-9)
+    return (7.5 + (2.0 if legend else 0.0), float(np.clip(7.5 * aspect + 1.4, 3.5, 9.0)))
+
+
+def _name_in_metres(name: str) -> str:
+    """The scenario name without a trailing ``(col,row)->(col,row)`` of grid cells
+    (MovingAI task names): the title gives the start and goal in metres instead."""
+    return re.sub(r"\s*\(\d+,\s*\d+\)\s*->\s*\(\d+,\s*\d+\)\s*$", "", name)
+
+
+def status_text(result: PlanResult) -> str:
+    """``reached`` or why not, with where in metres (``local minimum at (55.5, 30.0) m``)."""
+    words = result.status.replace("_", " ")
+    if result.status_location is not None:
+        x, y = result.status_location
+        words += f" at ({x:.1f}, {y:.1f}) m"
+    return words
+
+
+def plan_title(scenario: Scenario, result: PlanResult) -> str:
+    """Two lines: scenario, planner, seed, status and length; start and goal in metres."""
+    length = result.metrics.get("length")
+    extra = f", length {length:.1f} m" if isinstance(length, (int, float)) and len(result.poses) else ""
+    sx, sy, _ = scenario.start
+    g = scenario.goal
+    return (
+        f"{_name_in_metres(scenario.name)}: {result.planner}, seed {result.seed}: {status_text(result)}{extra}\n"
+        f"start ({sx:.1f}, {sy:.1f}) m, goal ({g['x']:.1f}, {g['y']:.1f}) m within {g['tolerance']:.1f} m"
+    )
+
+
+def draw_priors(ax: Axes, priors: Sequence[np.ndarray], *, label: str | None = "prior paths tried") -> None:
+    """Prior paths (polylines, e.g. APA-APF's bank) as thin dashed lines."""
+    for k, p in enumerate(priors):
+        p = np.asarray(p, dtype=float)
+        ax.plot(
+            p[:, 0], p[:, 1], "--", color=PRIOR_COLOR, lw=0.9, alpha=0.75, zorder=2, label=label if k == 0 else None
+        )
+
+
+def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: bool = True) -> None:
+    """The plan (unless ``poses`` is False: drawn by the caller); for a run that did not
+    reach its goal also what it tried (the search tree, the prior paths of the bank),
+    where it stopped and why."""
+    failed = result.status != "reached"
     if getattr(result, "tree", None) is not None:
         draw_tree(ax, result.tree)
-    draw_plan(ax, scenario, result.poses)
+    priors = getattr(result, "priors", None)
+    if failed and priors:
+        draw_priors(ax, priors, label=f"prior paths tried ({len(priors)})")
+    if poses:
+        draw_plan(ax, scenario, result.poses, label="best attempt" if failed else "plan")
     if result.status_location is not None:
-        ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, label=result.status.replace("_", " "))
-    length = result.metrics.get("length")
-    extra = f", length {length:.1f} m" if isinstance(length, (int, float)) else ""
-    ax.set_title(f"{scenario.name}: {result.planner}, seed {result.seed} — {result.status}{extra}")
+        ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, zorder=6, label=status_text(result))
+    reason = STATUS_REASONS.get(result.status)
+    if failed and reason:
+        ax.text(
+            0.01,
+            0.01,
+            f"{result.status.replace('_', ' ')}: {reason}",
+            transform=ax.transAxes,
+            fontsize=8,
+            va="bottom",
+            ha="left",
+            bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85, "edgecolor": "#999999"},
+            zorder=7,
+        )
+
+
+def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
+    """Scenario, plan with footprints, start and goal; status, length, start and goal
+    in metres in the title; a failed run also shows what it tried (:func:`draw_attempt`)."""
+    x0, y0, x1, y1 = scenario.bounds
+    fig, ax = plt.subplots(figsize=_figure_size(x1 - x0, y1 - y0))
+    draw_scenario(ax, scenario)
+    draw_attempt(ax, scenario, result)
+    ax.set_title(plan_title(scenario, result), fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     fig.tight_layout()
     return fig
@@ -226,7 +319,8 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) ->
     """Saves ``fig`` as PNG to ``path`` whole or not at all, then closes it."""
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=dpi)
+            # Tight bounds: legends placed beside the axes stay inside the picture.
+            fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight", pad_inches=0.15)
     finally:
         plt.close(fig)
 
@@ -255,10 +349,10 @@ def _draw_result_panel(ax: Axes, scenario: Scenario, title: str, result: PlanRes
     draw_scenario(ax, scenario)
     draw_plan(ax, scenario, result.poses, label=result.planner)
     if result.status_location is not None:
-        ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, label=result.status.replace("_", " "))
+        ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, label=status_text(result))
     length = result.metrics.get("length")
     extra = f", {length:.1f} m" if isinstance(length, (int, float)) else ""
-    ax.set_title(f"{title}\n{result.status.replace('_', ' ')}{extra}", fontsize=10)
+    ax.set_title(f"{title}\n{status_text(result)}{extra}", fontsize=10)
 
 
 def overview_figure(scenario: Scenario, panels: Sequence[tuple[str, PlanResult]]) -> Figure:
@@ -459,3 +553,109 @@ def save_directive_png(
     scenario: Scenario, samples: dict[str, np.ndarray], prior: np.ndarray, path: str | os.PathLike[str]
 ) -> None:
     save_figure(directive_figure(scenario, samples, prior), path)
+
+
+# --- CommonRoad scenarios: roads, traffic over time ---
+
+
+def planning_area(scenario: Scenario, result: PlanResult | None = None, *, margin: float = 15.0) -> tuple[float, ...]:
+    """``(x0, y0, x1, y1)``: the box around the start, the goal region and the plan,
+    grown by ``margin`` metres and kept inside the scenario's bounds."""
+    sx, sy, _ = scenario.start
+    g = scenario.goal
+    xs = [sx, g["x"] - g["tolerance"], g["x"] + g["tolerance"]]
+    ys = [sy, g["y"] - g["tolerance"], g["y"] + g["tolerance"]]
+    if result is not None and len(result.poses):
+        xs += [float(result.poses[:, 0].min()), float(result.poses[:, 0].max())]
+        ys += [float(result.poses[:, 1].min()), float(result.poses[:, 1].max())]
+    b = scenario.bounds
+    return (
+        max(b[0], min(xs) - margin),
+        max(b[1], min(ys) - margin),
+        min(b[2], max(xs) + margin),
+        min(b[3], max(ys) + margin),
+    )
+
+
+def draw_lanelets(ax: Axes, lanelets: Sequence[dict[str, Any]]) -> None:
+    """Lanelets as road: asphalt between the left and right borders, borders as white lines."""
+    patches, borders = [], []
+    for ln in lanelets:
+        left, right = np.asarray(ln["left"], dtype=float), np.asarray(ln["right"], dtype=float)
+        patches.append(Polygon(np.vstack([left, right[::-1]]), closed=True))
+        borders += [left, right]
+    ax.add_collection(PatchCollection(patches, facecolor=ROAD_COLOR, edgecolor=ROAD_COLOR, linewidth=0.5, zorder=0.5))
+    ax.add_collection(LineCollection(borders, colors="white", linewidths=0.8, zorder=0.6))
+
+
+def commonroad_figure(
+    scenario: Scenario,
+    result: PlanResult,
+    info: dict[str, Any],
+    *,
+    margin: float = 15.0,
+    snapshots: int = 8,
+) -> Figure:
+    """A plan on a CommonRoad scenario (from :func:`apapf.commonroad.load`), cropped to
+    the planning problem's area plus ``margin`` metres: lanelets drawn as roads on the
+    off-road ground, static obstacles, moving traffic at ``snapshots`` times over the
+    plan's duration coloured by time and fading as time goes on, and the ego
+    footprints in the same time colours, so meeting points are visible."""
+    x0, y0, x1, y1 = planning_area(scenario, result, margin=margin)
+    fig, ax = plt.subplots(figsize=_figure_size(x1 - x0, y1 - y0, legend=False))
+    ax.set_facecolor(OFFROAD_COLOR)
+    draw_lanelets(ax, info.get("lanelets", []))
+    ids = info.get("ids", {})
+    draw_obstacles(ax, [o for o in scenario.obstacles if ids.get(o["id"]) != "road"])
+    t0 = info.get("initial_time_step", 0) * info.get("dt", 0.1)
+    poses = result.poses
+    t_end = t0 + (float(poses[-1, 3]) if len(poses) and poses.shape[1] > 3 else 0.0)
+    t_end = max(t_end, t0 + info.get("dt", 0.1))
+    cmap = plt.get_cmap("viridis")
+    norm = matplotlib.colors.Normalize(t0, t_end)
+    times = np.linspace(t0, t_end, snapshots)
+    for k, d in enumerate(info.get("dynamic", [])):
+        states = d["states"]
+        state_times = np.array([st["time"] for st in states])
+        for j, t in enumerate(times):
+            i = int(np.argmin(np.abs(state_times - t)))
+            if abs(state_times[i] - t) > info.get("dt", 0.1):
+                continue  # not on the road at that time
+            fade = 0.85 - 0.65 * j / max(len(times) - 1, 1)
+            patches = shape_patches(states[i]["shape"])
+            label = "traffic (colour: time)" if k == 0 and j == 0 else None
+            ax.add_collection(
+                PatchCollection(patches, facecolor=cmap(norm(t)), edgecolor="black", lw=0.4, alpha=fade, zorder=3)
+            )
+            if label:
+                ax.plot([], [], "s", color=cmap(0.0), label=label)
+    if len(poses) and poses.shape[1] > 3:
+        v = scenario.vehicle
+        ax.plot(poses[:, 0], poses[:, 1], "-", color=PLAN_COLOR, lw=1.2, zorder=4)
+        for t in times:
+            i = int(np.argmin(np.abs(t0 + poses[:, 3] - t)))
+            ax.add_patch(
+                Polygon(
+                    footprint_corners(v, *poses[i, :3]), closed=True, fill=False, lw=1.3, ec=cmap(norm(t)), zorder=5
+                )
+            )
+        ax.plot([], [], "-", color=PLAN_COLOR, label="plan (footprints: colour = time)")
+    else:
+        draw_plan(ax, scenario, poses)
+    draw_attempt(ax, scenario, result, poses=False)
+    draw_task(ax, scenario)
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.6, label="time (s)")
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(plan_title(scenario, result), fontsize=10)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=8)
+    return fig
+
+
+def save_commonroad_png(
+    scenario: Scenario, result: PlanResult, info: dict[str, Any], path: str | os.PathLike[str]
+) -> None:
+    save_figure(commonroad_figure(scenario, result, info), path)

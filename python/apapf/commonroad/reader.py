@@ -184,7 +184,8 @@ def load(
         id or ``"road"``), ``counts`` (lanelets, static, dynamic, road_parts),
         ``dynamic`` (per dynamic obstacle: ``{"id", "commonroad_id", "type", "states":
         [{"time_step", "time", "shape"}]}``), ``events`` (the same as scenario-file
-        events; planners ignore them), ``document`` (the scenario-file dict with the
+        events; planners ignore them), ``lanelets`` (per lanelet: ``{"id", "left",
+        "right"}`` border polylines, for drawing), ``document`` (the scenario-file dict with the
         events, for :meth:`Scenario.from_dict` or a ``.json`` file), ``goal_source``
         (``"position"`` or ``"lane"`` when the goal has no position), ``initial_time_step``,
         ``initial_velocity``, ``load_s``.
@@ -292,6 +293,14 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
         },
         "dynamic": dynamic,
         "events": events,
+        "lanelets": [
+            {
+                "id": int(ln.lanelet_id),
+                "left": np.asarray(ln.left_vertices, dtype=float).tolist(),
+                "right": np.asarray(ln.right_vertices, dtype=float).tolist(),
+            }
+            for ln in scenario.lanelet_network.lanelets
+        ],
         "goal_source": goal_source,
         "document": doc,
     }
