@@ -429,3 +429,36 @@ def test_ros_suite_runs_in_process(tmp_path):
     assert (row["start_x"], row["start_y"], row["start_theta"]) == tasks[0].start
     assert (row["goal_x"], row["goal_y"]) == tasks[0].goal and row["validity_checks"] > 0
     assert 0 < total < 5
+
+
+def test_first_solution_in_scientific_notation_is_read_as_a_number(tmp_path):
+    """Regression: a 9.1e-05 s first plan must come back from the OMPL log as
+    9.1e-05 s. Numbers are written as plain digits (numpy's repr of a float64 is
+    ``np.float64(9.1e-05)``, which the log reader keeps as text) and read as numbers."""
+    pytest.importorskip("ompl")
+    from apapf.peers import plots
+
+    first = np.float64(9.1e-05)
+    row = {c: None for c in runner.COLUMNS}
+    row.update(
+        task="paper-city:seed=0",
+        planner="apa-apf",
+        library="apapf",
+        map="paper-city",
+        seed=0,
+        task_index=0,
+        solved=True,
+        status="reached",
+        first_valid_s=first,
+        first_solution_s=first,
+        wall_s=np.float64(0.5),
+        cost=np.float64(2.5),
+        validity_checks=np.int64(120),
+        _series=[(first, np.float64(2.5))],
+    )
+    log = tmp_path / "paper-city.log"
+    log.write_text(report.ompl_log_text([row], ["apa-apf"], "paper-city", 0.5, 1.0))
+    assert "np.float64" not in log.read_text()
+    data = plots.load_log(log)["planners"]["apa-apf"]
+    assert data["first_valid"] == [pytest.approx(9.1e-05, rel=1e-12)]
+    assert report.number_text(first) == "9.1e-05" and float(report.number_text(first)) == 9.1e-05

@@ -258,9 +258,16 @@ def _log_value(v: Any, kind: str, key: str) -> str:
         return str(_TASK_MAPS.index(v))
     if kind == "ENUM":
         return str(_STATUS.index(v)) if v in _STATUS else ("6" if v == "reached" else "4" if v == "timeout" else "0")
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else "inf"
-    return str(v)
+    return number_text(v) if isinstance(v, (float, np.floating, int, np.integer)) else str(v)
+
+
+def number_text(v: float | int) -> str:
+    """A number as the log's readers parse it: plain Python digits (``9.1e-05``, never
+    numpy's ``np.float64(9.1e-05)``), ``inf`` for a non-finite value."""
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return str(int(v))
+    f = float(v)
+    return repr(f) if math.isfinite(f) else "inf"
 
 
 def ompl_log_text(
@@ -317,7 +324,7 @@ def ompl_log_text(
                 if t in seen:  # (run, time) is the key of OMPL's progress table
                     continue
                 seen.add(t)
-                cells.append(f"{t!r},{c!r},;")
+                cells.append(f"{number_text(t)},{number_text(c)},;")
             lines.append("".join(cells))
         lines.append(".")
     return "\n".join(lines) + "\n"
