@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 import apapf
-from apapf import commonroad, plotting
+from apapf import commonroad, plotting_commonroad
 
 repo = Path(__file__).resolve().parents[1]
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "example-out")
@@ -43,5 +43,5 @@ print(
     f"drivability checker: collision-free {verdict['collision_free']}, KS-feasible {verdict['feasible']}, "
     f"CommonRoad goal reached {d['goal_reached']} (dynamic hits: {d['dynamic_hits'] or 'none'})"
 )
-plotting.save_commonroad_png(scenario, result, info, out / "commonroad_plan.png")  # roads, traffic over time
+plotting_commonroad.save_commonroad_png(scenario, result, info, out / "commonroad_plan.png")  # roads, traffic over time
 print(f"solution.xml and commonroad_plan.png in {out}/")

@@ -12,7 +12,7 @@ import pytest
 from matplotlib.collections import PatchCollection
 
 import apapf
-from apapf import PlanResult, plotting
+from apapf import PlanResult, plotting, plotting_commonroad
 
 REPO = Path(__file__).resolve().parents[2]
 CR = Path(os.environ.get("APAPF_DATA") or REPO.parent / "shared" / "data") / "commonroad" / "ZAM_Tutorial-1_2_T-1.xml"
@@ -20,7 +20,7 @@ CR = Path(os.environ.get("APAPF_DATA") or REPO.parent / "shared" / "data") / "co
 
 def _texts(fig) -> str:
     ax = fig.axes[0]
-    legend = ax.get_legend()
+    legend = ax.get_legend() or (fig.legends[0] if fig.legends else None)
     parts = [ax.get_title(), ax.get_xlabel(), ax.get_ylabel(), *(t.get_text() for t in ax.texts)]
     if legend is not None:
         parts += [t.get_text() for t in legend.get_texts()]
@@ -105,11 +105,11 @@ def test_commonroad_plot_is_cropped_with_roads_and_traffic_over_time(tmp_path):
 
     scn, info = commonroad.load(CR)
     result = apapf.plan(scn, "naive-apf", seed=0, time=1.0)
-    fig = plotting.commonroad_figure(scn, result, info, margin=10.0)
+    fig = plotting_commonroad.commonroad_figure(scn, result, info, margin=10.0)
     ax = fig.axes[0]
     x0, x1 = ax.get_xlim()
     b = scn.bounds
-    area = plotting.planning_area(scn, result, margin=10.0)
+    area = plotting_commonroad.planning_area(scn, result, margin=10.0)
     assert (x0, x1) == pytest.approx((area[0], area[2]))
     assert x1 - x0 < 0.8 * (b[2] - b[0]), "cropped, not the whole road network"
     collections = [c for c in ax.collections if isinstance(c, PatchCollection)]
@@ -119,5 +119,5 @@ def test_commonroad_plot_is_cropped_with_roads_and_traffic_over_time(tmp_path):
     assert len(traffic) >= 2 and len({round(c.get_alpha(), 3) for c in traffic}) >= 2, "fading over time"
     assert "time (s)" in [a.get_ylabel() for a in fig.axes]
     plotting.plt.close(fig)
-    plotting.save_commonroad_png(scn, result, info, tmp_path / "cr.png")
+    plotting_commonroad.save_commonroad_png(scn, result, info, tmp_path / "cr.png")
     assert (tmp_path / "cr.png").stat().st_size > 10_000
