@@ -209,6 +209,20 @@ def test_offroad_parts_cover_exactly_the_area_off_the_lanelets():
     assert union.symmetric_difference(offroad).area < 1e-3 * offroad.area
 
 
+def test_offroad_area_with_a_hole_touching_its_border_is_decomposed():
+    """shapely allows a hole touching the outer ring at a point, the core does not:
+    such an area is cut through the hole first, and the parts still cover it."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    from apapf.commonroad.reader import _polygon_parts
+
+    area = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(10, 5), (6, 3), (6, 7)]])
+    parts = [Polygon(p["points"]) for p in _polygon_parts(area)]
+    assert shapely.union_all(parts).symmetric_difference(area).area < 1e-9
+    assert sum(p.area for p in parts) == pytest.approx(area.area)
+
+
 @needs_data
 def test_check_of_a_one_state_trajectory_does_not_raise_index_error():
     """Regression: commonroad-drivability-checker's feasibility check indexes a second

@@ -87,10 +87,32 @@ def _polygon_parts(geom) -> list[dict[str, Any]]:
     for poly in getattr(geom, "geoms", [geom]):
         if poly.geom_type != "Polygon" or poly.is_empty:
             continue
-        outer = np.asarray(poly.exterior.coords[:-1], dtype=np.float64)
-        holes = [np.asarray(h.coords[:-1], dtype=np.float64) for h in poly.interiors]
-        parts += [{"type": "polygon", "points": p.tolist()} for p in _core.convex_parts(outer, holes)]
+        parts += [{"type": "polygon", "points": p.tolist()} for p in _convex_parts(poly)]
     return parts
+
+
+def _convex_parts(poly) -> list[np.ndarray]:
+    """Convex pieces of one shapely polygon. The core wants holes strictly inside the
+    outer ring; shapely also allows a hole touching it at a point, so such a polygon
+    is first cut by a vertical line through each hole (which leaves no hole whole)."""
+    outer = np.asarray(poly.exterior.coords[:-1], dtype=np.float64)
+    holes = [np.asarray(h.coords[:-1], dtype=np.float64) for h in poly.interiors]
+    try:
+        return _core.convex_parts(outer, holes)
+    except InvalidInputError as e:
+        if not holes:
+            raise ValueError(f"off-road area (the bounds minus the lanelets): {e}") from None
+    from shapely.geometry import LineString
+    from shapely.geometry import Polygon as SPolygon
+    from shapely.ops import split
+
+    pieces = [poly]
+    _, y0, _, y1 = poly.bounds
+    for h in poly.interiors:
+        x = SPolygon(h).representative_point().x
+        cut = LineString([(x, y0 - 1.0), (x, y1 + 1.0)])
+        pieces = [q for p in pieces for q in split(p, cut).geoms]
+    return [part for p in pieces if p.geom_type == "Polygon" and p.area > 0 for part in _convex_parts(p)]
 
 
 def _drivable_area(scenario) -> Any:
