@@ -221,7 +221,9 @@ def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: boo
         draw_tree(ax, result.tree)
     priors = getattr(result, "priors", None)
     if failed and priors:
-        draw_priors(ax, priors, label=f"prior paths tried ({len(priors)})")
+        # The bank is seeded with the straight start -> goal segment (naive APF).
+        label = f"prior paths tried ({len(priors)}" + (", the straight seed only)" if len(priors) == 1 else ")")
+        draw_priors(ax, priors, label=label)
     if poses:
         draw_plan(ax, scenario, result.poses, label="best attempt" if failed else "plan")
     if result.status_location is not None:

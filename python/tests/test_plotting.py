@@ -55,7 +55,7 @@ def test_failed_apa_apf_run_draws_its_prior_paths(trap):
     )
     fig = plotting.plan_figure(trap, failed)
     text = _texts(fig)
-    assert f"prior paths tried ({len(raw.priors)})" in text and "no valid plan within the time budget" in text
+    assert f"prior paths tried ({len(raw.priors)}" in text and "no valid plan within the time budget" in text
     dashed = [ln for ln in fig.axes[0].get_lines() if ln.get_linestyle() == "--"]
     assert len(dashed) == len(raw.priors)
     plotting.plt.close(fig)
