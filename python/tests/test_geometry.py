@@ -79,3 +79,31 @@ def test_grid_components_errors_name_the_argument():
         _core.grid_components(np.zeros(3, dtype=bool))
     with pytest.raises(InvalidInputError, match="connectivity"):
         _core.grid_components(np.zeros((2, 2), dtype=bool), connectivity=6)
+
+
+def _bfs_labels(mask: np.ndarray) -> np.ndarray:
+    """Independent oracle: 4-neighbour flood fill in row-major order of first cells."""
+    from collections import deque
+
+    labels = np.full(mask.shape, -1, dtype=np.int64)
+    label = 0
+    for i, j in zip(*np.nonzero(mask)):
+        if labels[i, j] >= 0:
+            continue
+        labels[i, j] = label
+        queue = deque([(i, j)])
+        while queue:
+            a, b = queue.popleft()
+            for u, v in ((a + 1, b), (a - 1, b), (a, b + 1), (a, b - 1)):
+                if 0 <= u < mask.shape[0] and 0 <= v < mask.shape[1] and mask[u, v] and labels[u, v] < 0:
+                    labels[u, v] = label
+                    queue.append((u, v))
+        label += 1
+    return labels
+
+
+@pytest.mark.parametrize("density", [0.3, 0.55, 0.7])
+def test_grid_components_match_a_flood_fill(density):
+    """The labels the benchmark's ROS task rule used to compute in Python."""
+    mask = np.random.default_rng(7).random((60, 80)) < density
+    assert np.array_equal(_core.grid_components(mask, connectivity=4), _bfs_labels(mask))
