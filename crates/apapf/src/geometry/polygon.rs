@@ -178,8 +178,8 @@ pub(crate) fn convex_parts(points: &[Vec2]) -> Vec<Vec<Vec2>> {
 ///
 /// # Returns
 /// Counter-clockwise convex polygons whose areas add up to the area of `outer`
-/// minus the holes. Each hole is first joined to the outer ring by a bridge to a
-/// vertex it can see (Eberly's ray cast to the right), the bridged ring is ear-clipped,
+/// minus the holes. Each hole, rightmost first, is joined to the outer ring by a
+/// bridge from its rightmost vertex to the nearest vertex it sees, the bridged ring is ear-clipped,
 /// and the triangles are merged while convex (Hertel-Mehlhorn: at most four times the
 /// fewest pieces).
 ///
@@ -222,12 +222,12 @@ pub fn convex_parts_with_holes(outer: &[Vec2], holes: &[Vec<Vec2>]) -> Result<Ve
             format!("outer ring and holes have {total} vertices, more than the limit of {MAX_POLYGON_VERTICES}"),
         ));
     }
-    // Rightmost holes first, so each bridge runs to the outer ring or to a hole already joined.
+    // Joined one at a time, rightmost first; the holes not joined yet block bridges.
     let rightmost = |r: &[Vec2]| r.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
     rings.sort_by(|a, b| rightmost(b).total_cmp(&rightmost(a)));
     let mut ring = outer;
     for (k, hole) in rings.iter().enumerate() {
-        ring = bridge(&ring, hole).ok_or_else(|| {
+        ring = bridge(&ring, hole, &rings[k + 1..]).ok_or_else(|| {
             Error::argument(
                 "holes",
                 format!("a hole (the {k}th from the right) overlaps the outer ring or another hole"),
@@ -280,66 +280,53 @@ fn inside(ring: &[Vec2], p: Vec2) -> bool {
     odd
 }
 
-/// Joins the clockwise `hole` into the counter-clockwise `ring` by a bridge from the
-/// hole's rightmost vertex `m` to a ring vertex `m` sees (Eberly, "Triangulation by
-/// Ear Clipping", section 3): the ring then runs ..., p, m, (around the hole), m, p, ...
-/// `None` when no ring edge lies to the right of `m` (the hole is not inside the ring).
-fn bridge(ring: &[Vec2], hole: &[Vec2]) -> Option<Vec<Vec2>> {
-    let im = (0..hole.len()).max_by(|&a, &b| hole[a].x.total_cmp(&hole[b].x).then(hole[b].y.total_cmp(&hole[a].y)))?;
-    let m = hole[im];
-    let n = ring.len();
-    // Nearest crossing of the ray y = m.y, x >= m.x with a ring edge going upwards
-    // (the ring is counter-clockwise with its interior on each edge's left, so the
-    // edges to the right of m that face it run from below to above).
-    let mut best: Option<(f64, usize)> = None;
-    for i in 0..n {
-        let (a, b) = (ring[i], ring[(i + 1) % n]);
-        if !(a.y <= m.y && b.y >= m.y) || a.y == b.y {
-            continue;
-        }
-        let x = a.x + (m.y - a.y) / (b.y - a.y) * (b.x - a.x);
-        if x >= m.x && best.is_none_or(|(bx, _)| x < bx) {
-            best = Some((x, i));
-        }
-    }
-    let (x, i) = best?;
-    let hit = Vec2::new(x, m.y);
-    let (a, b) = (ring[i], ring[(i + 1) % n]);
-    let mut ip = if a == hit {
-        i
-    } else if b == hit {
-        (i + 1) % n
-    } else if a.x >= b.x {
-        i
+/// True if the direction from `p` to `q` enters the polygon's interior at vertex `p`
+/// (neighbours `prev`, `next` along a ring with the interior on the left; O'Rourke,
+/// "Computational Geometry in C", InCone).
+fn in_cone(prev: Vec2, p: Vec2, next: Vec2, q: Vec2) -> bool {
+    if orient(p, next, prev) >= 0.0 {
+        orient(p, q, prev) > 0.0 && orient(q, p, next) > 0.0
     } else {
-        (i + 1) % n
-    };
-    if ring[ip] != hit {
-        // A reflex ring vertex inside the triangle (m, hit, p) would block the view of
-        // p: take the one at the smallest angle to the ray instead (ties: the nearest).
-        let p = ring[ip];
-        let (t0, t1, t2) = if orient(m, hit, p) > 0.0 { (m, hit, p) } else { (m, p, hit) };
-        let mut chosen: Option<(f64, f64, usize)> = None;
-        for j in 0..n {
-            let q = ring[j];
-            if j == ip || q.x < m.x {
-                continue;
-            }
-            let reflex = orient(ring[(j + n - 1) % n], q, ring[(j + 1) % n]) < 0.0;
-            let within = orient(t0, t1, q) >= 0.0 && orient(t1, t2, q) >= 0.0 && orient(t2, t0, q) >= 0.0;
-            if reflex && within {
-                let d = q - m;
-                let key = ((d.y / d.length()).abs(), d.length());
-                if chosen.is_none_or(|(s, l, _)| key.0 < s || (key.0 == s && key.1 < l)) {
-                    chosen = Some((key.0, key.1, j));
-                }
-            }
-        }
-        if let Some((_, _, j)) = chosen {
-            ip = j;
-        }
+        !(orient(p, q, next) >= 0.0 && orient(q, p, prev) >= 0.0)
     }
-    let mut out = Vec::with_capacity(n + hole.len() + 2);
+}
+
+/// True if the open segment `a`-`b` crosses or touches no edge of `rings`, edges at
+/// `a` or `b` aside.
+fn clear_segment(a: Vec2, b: Vec2, rings: &[&[Vec2]]) -> bool {
+    rings.iter().all(|r| {
+        (0..r.len()).all(|i| {
+            let (c, d) = (r[i], r[(i + 1) % r.len()]);
+            c == a || c == b || d == a || d == b || !segments_intersect(a, b, c, d)
+        })
+    })
+}
+
+/// Joins the clockwise `hole` into the counter-clockwise `ring` by a bridge from the
+/// hole's rightmost vertex `m` to the nearest ring vertex `p` that `m` sees (the
+/// segment crosses no edge of the ring, the hole or the `others` not joined yet, and
+/// enters the interior at both ends). The ring then runs ..., p, m, (around the hole),
+/// m, p, ... Holes joined before appear in `ring` with their bridges, their vertices
+/// visited twice; the test at `p` is made at the right visit. `None` when no vertex is
+/// visible (the hole is not inside the ring).
+fn bridge(ring: &[Vec2], hole: &[Vec2], others: &[Vec<Vec2>]) -> Option<Vec<Vec2>> {
+    let h = hole.len();
+    let im = (0..h).max_by(|&a, &b| hole[a].x.total_cmp(&hole[b].x).then(hole[b].y.total_cmp(&hole[a].y)))?;
+    let m = hole[im];
+    let (m_prev, m_next) = (hole[(im + h - 1) % h], hole[(im + 1) % h]);
+    let n = ring.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| (ring[a] - m).length().total_cmp(&(ring[b] - m).length()));
+    let mut blockers: Vec<&[Vec2]> = vec![ring, hole];
+    blockers.extend(others.iter().map(Vec::as_slice));
+    let ip = order.into_iter().find(|&j| {
+        let p = ring[j];
+        p != m
+            && in_cone(ring[(j + n - 1) % n], p, ring[(j + 1) % n], m)
+            && in_cone(m_prev, m, m_next, p)
+            && clear_segment(m, p, &blockers)
+    })?;
+    let mut out = Vec::with_capacity(n + h + 2);
     out.extend_from_slice(&ring[..=ip]);
     out.extend(hole[im..].iter().chain(&hole[..=im]));
     out.extend_from_slice(&ring[ip..]);
@@ -423,6 +410,39 @@ mod tests {
         // A hole left of another at the same height: its bridge runs to the first hole.
         let row = vec![square(4.0, 10.0, 1.0), square(10.0, 10.0, 1.0), square(16.0, 10.0, 1.0)];
         assert_cover(&convex_parts_with_holes(&outer, &row).unwrap(), 400.0 - 12.0);
+    }
+
+    proptest::proptest! {
+        /// Random disjoint holes (one jittered, rotated quadrilateral per cell of a 4 x 4
+        /// grid, some cells empty): the pieces are convex and cover exactly the area.
+        #[test]
+        fn convex_parts_with_random_holes_cover_the_area(
+            cells in proptest::collection::vec((proptest::bool::ANY, 0.2f64..0.8, 0.2f64..0.8, 0.5f64..1.5, 0.0f64..1.5), 16)
+        ) {
+            let mut holes = Vec::new();
+            for (k, &(used, fx, fy, r, turn)) in cells.iter().enumerate() {
+                if !used {
+                    continue;
+                }
+                let (cx, cy) = (5.0 * (k % 4) as f64 + 5.0 * fx, 5.0 * (k / 4) as f64 + 5.0 * fy);
+                let r = r.min(5.0 * fx.min(fy).min(1.0 - fx).min(1.0 - fy) * 0.9);
+                let hole: Vec<Vec2> = (0..4)
+                    .map(|i| {
+                        let a = turn + i as f64 * std::f64::consts::FRAC_PI_2;
+                        vec2(cx + r * a.cos(), cy + r * a.sin())
+                    })
+                    .collect();
+                holes.push(hole);
+            }
+            let outer = square(10.0, 10.0, 10.0);
+            let area = 400.0 - holes.iter().map(|h| polygon_area(h)).sum::<f64>();
+            let parts = convex_parts_with_holes(&outer, &holes).unwrap();
+            let total: f64 = parts.iter().map(|q| polygon_area(q)).sum();
+            proptest::prop_assert!((total - area).abs() < 1e-6, "{} vs {}", total, area);
+            for q in &parts {
+                proptest::prop_assert!(polygon_area(q) > 0.0 && is_convex(q));
+            }
+        }
     }
 
     #[test]
