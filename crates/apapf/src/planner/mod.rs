@@ -75,6 +75,11 @@ pub trait Planner: Send {
     fn update_sender(&self) -> Option<crate::world::WorldUpdateSender> {
         None
     }
+    /// The prior paths the planner holds now (APA-APF: its bank, shortest first), to
+    /// show what was tried; empty for planners without prior paths.
+    fn prior_paths(&self) -> Vec<Vec<Vec2>> {
+        Vec::new()
+    }
     /// The anytime curve so far (empty for planners that do not record one).
     fn history(&self) -> &[ProgressRecord] {
         &[]

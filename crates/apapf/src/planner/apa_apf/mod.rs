@@ -465,6 +465,10 @@ impl Planner for ApaApf {
         &self.history
     }
 
+    fn prior_paths(&self) -> Vec<Vec<Vec2>> {
+        self.bank.paths().iter().map(|p| p.points.clone()).collect()
+    }
+
     fn set_plan_listener(&mut self, listener: Option<super::PlanListener>) {
         self.plan_listener = listener;
     }
