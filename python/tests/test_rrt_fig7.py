@@ -217,6 +217,7 @@ def test_plan_figure_draws_the_tree_under_the_path(trap):
     ax = fig.axes[0]
     trees = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_label() == "search tree"]
     assert len(trees) == 1 and len(trees[0].get_segments()) == len(result.tree)
-    path_lines = [ln for ln in ax.lines if ln.get_label() == "plan"]
+    # "best attempt" when the path fails the car's checks (its status says which).
+    path_lines = [ln for ln in ax.lines if ln.get_label() in {"plan", "best attempt"}]
     assert path_lines and all(ln.get_zorder() > trees[0].get_zorder() for ln in path_lines)
     plotting.plt.close(fig)
