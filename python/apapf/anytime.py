@@ -17,29 +17,18 @@ Example:
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping
 from types import TracebackType
 from typing import Any
 
-from . import InvalidInputError, PlanResult, Scenario, _check_int, _core, _plan_result, load_scenario
+from . import _core
+from ._core import InvalidInputError
+from .arguments import check_budget, check_int, check_seconds
+from .inputs import load_scenario
+from .result import PlanResult, plan_result
+from .scenario import Scenario
 
 __all__ = ["AnytimePlanner"]
-
-
-def _check_seconds(name: str, value: Any, *, allow_zero: bool) -> float | None:
-    if value is None:
-        return None
-    if isinstance(value, bool):
-        raise InvalidInputError(f"{name}: must be a number of seconds or None, got {value!r}")
-    try:
-        seconds = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name}: must be a number of seconds or None, got {value!r}") from None
-    if not math.isfinite(seconds) or seconds < 0 or (seconds == 0 and not allow_zero):
-        bound = "non-negative" if allow_zero else "positive"
-        raise InvalidInputError(f"{name}: must be a {bound} number of seconds or None, got {value!r}")
-    return seconds
 
 
 class AnytimePlanner:
@@ -67,8 +56,8 @@ class AnytimePlanner:
         self.scenario = load_scenario(scenario)
         if not isinstance(planner, str):
             raise InvalidInputError(f"planner: must be a planner name, got {planner!r}")
-        self.seed = _check_int("seed", seed, 0)
-        threads = _check_int("threads", threads, 1)
+        self.seed = check_int("seed", seed, 0)
+        threads = check_int("threads", threads, 1)
         self._inner = _core.AnytimePlanner(self.scenario._inner, planner, self.seed, threads)
 
     @property
@@ -79,10 +68,11 @@ class AnytimePlanner:
         """Starts solving for ``time`` seconds (None: until :meth:`stop`); returns at once.
 
         Raises:
-            InvalidInputError: ``time`` is not a positive number or None.
+            InvalidInputError: ``time`` is not a positive number up to
+                :data:`apapf.MAX_TIME_S`, or None.
             RuntimeError: it is already running.
         """
-        self._inner.start(_check_seconds("time", time, allow_zero=False))
+        self._inner.start(None if time is None else check_budget("time", time))
 
     def best(self) -> PlanResult | None:
         """The best plan so far, scored by the shared evaluator; None before the first.
@@ -145,7 +135,7 @@ class AnytimePlanner:
 
     def wait(self, timeout: float | None = None) -> bool:
         """Waits up to ``timeout`` seconds (None: no limit) for the end; True if it ended."""
-        return self._inner.wait(_check_seconds("timeout", timeout, allow_zero=True))
+        return self._inner.wait(check_seconds("timeout", timeout, allow_zero=True))
 
     def join(self) -> PlanResult | None:
         """Waits for the end of the run and returns its best plan (None if there is none).
@@ -159,7 +149,7 @@ class AnytimePlanner:
         if raw is None:
             return None
         timing = {"solve_s": float(raw["solve_s"]), "evaluate_s": float(raw["evaluate_s"])}
-        return _plan_result(raw, self.seed, dict(raw["metrics"]), timing)
+        return plan_result(raw, self.seed, dict(raw["metrics"]), timing)
 
     def __enter__(self) -> AnytimePlanner:
         return self

@@ -1,7 +1,10 @@
-"""The ``apapf`` command line.
+"""The ``apapf`` command line (every command, option, status and exit code:
+docs/cli.md).
 
 Exit codes: 0 success, 2 planning failed (the status says why; plan.json and
-plan.png are still written), 1 bad input (one line on stderr, no traceback).
+plan.png are still written), 1 bad input (one line on stderr, no traceback),
+130 / 143 stopped by SIGINT / SIGTERM (the best result so far is written where
+the command can, with status ``interrupted``).
 """
 
 from __future__ import annotations
@@ -9,6 +12,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,15 +23,25 @@ from typing import NoReturn
 import apapf
 
 from ._atomic import write_text_atomic
-from .experiments._runs import out_dir as _out_dir
+from .cli_common import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    EXIT_PLANNING_FAILED,
+    INPUT_OPTIONS,
+    Interruption,
+    SignalInterrupt,
+    UsageError,
+    interruption_of,
+    nonneg_int,
+    out_dir,
+    positive_int,
+    scenario_from_args,
+    signal_exit_code,
+)
 
-EXIT_OK = 0
-EXIT_BAD_INPUT = 1
-EXIT_PLANNING_FAILED = 2
-
-
-class UsageError(Exception):
-    """A bad command line (reported like any other bad input)."""
+#: Options whose value may start with a minus sign (``--start -3,4,0``).
+_NUMBER_LIST_OPTIONS = ("--start", "--goal")
+_NEGATIVE_NUMBER = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -54,34 +70,44 @@ def _start(text: str) -> tuple[float, ...]:
 
 
 def _goal(text: str) -> tuple[float, ...]:
-    return _floats(text, 2, "x,y (metres)")
+    n = len(text.split(","))
+    return _floats(text, 3 if n == 3 else 2, "x,y or x,y,theta (metres, metres, radians)")
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
+def _budget(text: str) -> float:
+    """A time budget in seconds: positive and at most apapf.MAX_TIME_S."""
+    v = _positive_float(text)
+    if v > apapf.MAX_TIME_S:
+        raise argparse.ArgumentTypeError(f"at most {apapf.MAX_TIME_S:g} seconds (the documented maximum), got {text!r}")
     return v
 
 
-def _nonneg_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
-    return v
+def _positive(unit: str):
+    """An argparse type: a positive finite number of ``unit``."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"must be a positive number of {unit}, got {text!r}")
+        return v
+
+    return parse
 
 
-def _positive_int(text: str) -> int:
-    v = _nonneg_int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return v
+_positive_float = _positive("seconds")
+_positive_metres = _positive("metres")
+_positive_radians = _positive("radians")
+_metres_per_cell = _positive("metres per cell")
+
+
+SCENARIO_HELP = (
+    "built-in name (e.g. paper-city:seed=7), scenario file (.toml/.json), MovingAI map (.map), "
+    "ROS map (.yaml) or CommonRoad scenario (.xml)"
+)
+TIME_HELP = f"time budget in seconds (default 1, at most {apapf.MAX_TIME_S:g})"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -89,21 +115,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"apapf {apapf.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    s = sub.add_parser("scenarios", help="list built-in scenarios, or export one to a file")
-    s.add_argument("--export", nargs=2, metavar=("NAME", "FILE"), help="write scenario NAME to FILE (.toml or .json)")
+    s = sub.add_parser("scenarios", help="list built-in scenarios, or export any scenario to a file")
+    s.add_argument(
+        "--export",
+        nargs=2,
+        metavar=("SCENARIO", "FILE"),
+        help="write SCENARIO (any input kind, with the options below) to FILE (.toml or .json)",
+    )
+    _add_input_options(s)
 
     sub.add_parser("planners", help="list planners")
     sub.add_parser("vehicles", help="list vehicle presets")
 
     pl = sub.add_parser("plan", help="plan a path; writes DIR/plan.json and DIR/plan.png")
-    pl.add_argument("scenario", metavar="SCENARIO", help="built-in name (e.g. paper-city:seed=7) or scenario file")
-    pl.add_argument("--planner", default="naive-apf", help="planner name (see `apapf planners`; default naive-apf)")
-    pl.add_argument("--seed", type=_nonneg_int, default=0, help="random seed (default 0)")
-    pl.add_argument("--time", type=_positive_float, default=1.0, help="time budget in seconds (default 1)")
-    pl.add_argument("--threads", type=_positive_int, default=1, help="worker threads (default 1)")
-    pl.add_argument("--vehicle", help="vehicle preset replacing the scenario's (see `apapf vehicles`)")
-    pl.add_argument("--start", type=_start, help="start pose x,y,theta (m, m, rad)")
-    pl.add_argument("--goal", type=_goal, help="goal position x,y (m)")
+    pl.add_argument("scenario", metavar="SCENARIO", help=SCENARIO_HELP)
+    pl.add_argument("--planner", default="apa-apf", help="planner name (see `apapf planners`; default apa-apf)")
+    pl.add_argument("--seed", type=nonneg_int, default=0, help="random seed (default 0)")
+    pl.add_argument("--time", type=_budget, default=1.0, help=TIME_HELP)
+    pl.add_argument("--threads", type=positive_int, default=1, help="worker threads (default 1)")
     pl.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     pl.add_argument("--no-png", action="store_true", help="skip plan.png")
     pl.add_argument(
@@ -113,22 +142,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write DIR/plan.csv (x,y,theta,t) and/or DIR/path.json (nav_msgs/Path shape)",
     )
     pl.add_argument("--frame", default="map", help="frame_id of path.json (default map)")
-    _add_map_options(pl)
+    _add_input_options(pl)
 
     d = sub.add_parser("demo", help="naive APF vs RRT vs APA-APF on paper-city; figures, summary.md, index.html")
     d.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     d.add_argument(
         "--budget", type=_positive_float, default=10.0, help="APA-APF optimisation budget in seconds (default 10)"
     )
-    d.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of RRT and APA-APF (default 0)")
-    d.add_argument("--threads", type=_positive_int, default=2, help="APA-APF worker threads (default 2)")
+    d.add_argument("--seed", type=nonneg_int, default=0, help="random seed of RRT and APA-APF (default 0)")
+    d.add_argument("--threads", type=positive_int, default=2, help="APA-APF worker threads (default 2)")
 
     f = sub.add_parser("field", help="draw the attractive and repulsive force fields (paper Fig. 8a, 8b)")
-    f.add_argument("scenario", metavar="SCENARIO")
-    f.add_argument("--vehicle", help="vehicle preset replacing the scenario's")
-    f.add_argument("--start", type=_start, help="start pose x,y,theta")
-    f.add_argument("--goal", type=_goal, help="goal position x,y")
-    f.add_argument("--grid", type=_positive_int, default=30, help="samples per axis (default 30)")
+    f.add_argument("scenario", metavar="SCENARIO", help=SCENARIO_HELP)
+    f.add_argument("--grid", type=positive_int, default=30, help="samples per axis (default 30)")
     f.add_argument(
         "--prior",
         metavar="rrt|FILE",
@@ -136,30 +162,30 @@ def build_parser() -> argparse.ArgumentParser:
         "'rrt' plans one with RRT, FILE is a CSV (x,y per line, optional header) or "
         "JSON ([[x, y], ...]) of points",
     )
-    f.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the --prior rrt path (default 0)")
+    f.add_argument("--seed", type=nonneg_int, default=0, help="seed of the --prior rrt path (default 0)")
     f.add_argument("--out", required=True, metavar="DIR")
-    _add_map_options(f)
+    _add_input_options(f)
 
     _add_batch_parser(sub)
 
-    # --- sim (closed-loop driving simulation, issue 5) ---
     sm = sub.add_parser("sim", help="closed-loop driving simulation; writes DIR/sim.json and DIR/sim.gif")
     sm.add_argument(
         "scenario",
         metavar="SCENARIO",
-        help="scripted built-in (street-drive, city-drive[:seed=N]), a scenario file with [[events]], or any built-in",
+        help="scripted built-in (street-drive, city-drive[:seed=N]), a scenario file with [[events]] and [[hidden]], "
+        "or any other input (built-in, map, CommonRoad XML; no events)",
     )
     sm.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
-    sm.add_argument("--seed", type=_nonneg_int, default=0, help="planner seed (default 0)")
+    sm.add_argument("--seed", type=nonneg_int, default=0, help="planner seed (default 0)")
     budget = sm.add_mutually_exclusive_group()
     budget.add_argument(
         "--cycles-generations",
-        type=_positive_int,
+        type=positive_int,
         default=2,
         metavar="N",
         help="GA generations per cycle: deterministic (default 2)",
     )
-    budget.add_argument("--wall-clock", type=_positive_float, metavar="S", help="seconds of planning per cycle instead")
+    budget.add_argument("--wall-clock", type=_budget, metavar="S", help="seconds of planning per cycle instead")
     sm.add_argument(
         "--cycle", type=_positive_float, default=0.2, help="planning/control cycle in seconds (default 0.2)"
     )
@@ -175,8 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="let the sensor see through obstacles (default: they hide what is behind)",
     )
-    sm.add_argument("--population", type=_positive_int, default=40, help="GA population (default 40)")
-    sm.add_argument("--frames", type=_positive_int, default=120, help="animation frames at most (default 120)")
+    sm.add_argument("--population", type=positive_int, default=40, help="GA population (default 40)")
+    sm.add_argument("--frames", type=positive_int, default=120, help="animation frames at most (default 120)")
     sm.add_argument(
         "--no-timing",
         action="store_true",
@@ -184,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sm.add_argument("--no-animation", action="store_true", help="skip sim.gif")
     sm.add_argument("--mp4", action="store_true", help="also write sim.mp4 (when ffmpeg is on PATH)")
+    _add_input_options(sm)
 
     from apapf import experiments
 
@@ -224,26 +251,15 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return run(args)
 
 
-def _scenario(args: argparse.Namespace) -> apapf.Scenario:
-    from . import maps
-
-    if maps.is_map_path(args.scenario):
-        return _map_scenario(args)
-    _reject_map_options(args)
-    scn = apapf.load_scenario(args.scenario)
-    if getattr(args, "vehicle", None):
-        scn = scn.with_vehicle(args.vehicle)
-    if getattr(args, "start", None) or getattr(args, "goal", None):
-        scn = scn.with_task(start=args.start, goal=args.goal)
-    return scn
-
-
 def cmd_scenarios(args: argparse.Namespace) -> int:
     if args.export:
-        name, file = args.export
-        apapf.load_scenario(name).export(file)
+        spec, file = args.export
+        scenario_from_args(args, spec).export(file)
         print(f"wrote {file}")
         return EXIT_OK
+    given = [f"--{k.replace('_', '-')}" for k in INPUT_OPTIONS if getattr(args, k, None) is not None]
+    if given:
+        raise UsageError(f"{', '.join(given)}: only with --export SCENARIO FILE")
     for name, description in apapf.list_scenarios():
         print(f"{name:<14} {description}")
     return EXIT_OK
@@ -262,9 +278,14 @@ def cmd_vehicles(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    scn = _scenario(args)
-    out = _out_dir(args.out)
-    result = _plan_with_progress(scn, args)
+    interruption = interruption_of(args)
+    stop = interruption.graceful()
+    scn = scenario_from_args(args)
+    out = out_dir(args.out)
+    result = _plan_with_progress(scn, args, stop)
+    if interruption.signum is not None:
+        # Also when the signal came before the solve started: the plan is what exists.
+        result.status = "interrupted"
     doc = result.to_json_dict()
     doc["scenario"] = scn.name
     write_text_atomic(out / "plan.json", plan_json_text(doc))
@@ -274,6 +295,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from .export import write_exports
 
         write_exports(result, out, args.export, frame=args.frame)
+    if interruption.exit_code is not None:
+        # The figure takes longer than the 0.2 s a stopped command may take.
+        print(f"{scn.name}: {result.planner} interrupted, best plan so far in {out / 'plan.json'}")
+        return interruption.exit_code
     if not args.no_png:
         from . import plotting
 
@@ -290,10 +315,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
 
 
-def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace) -> apapf.PlanResult:
+def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace, stop: apapf.StopToken) -> apapf.PlanResult:
     """Runs the plan; for budgets of half a second or more on a terminal, shows a
-    time bar (the core releases the GIL, so it plans in a worker thread meanwhile)."""
-    kwargs = {"planner": args.planner, "seed": args.seed, "time": args.time, "threads": args.threads}
+    time bar (the core releases the GIL, so it plans in a worker thread meanwhile,
+    and signal handlers run in this one)."""
+    kwargs = {"planner": args.planner, "seed": args.seed, "time": args.time, "threads": args.threads, "stop": stop}
     try:
         from tqdm import tqdm
     except ImportError:  # the `progress` extra is not installed
@@ -340,7 +366,7 @@ def progress_csv_text(history) -> str:
 def cmd_demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
     results = run_demo(out, budget=args.budget, seed=args.seed, threads=args.threads, progress=sys.stderr.isatty())
     for key, run in results["runs"].items():
         length = run["length"]
@@ -362,10 +388,10 @@ def plan_json_text(doc: dict) -> str:
 
 
 def cmd_field(args: argparse.Namespace) -> int:
-    scn = _scenario(args)
+    scn = scenario_from_args(args)
     # Read the prior path before writing anything, so a bad one leaves no half output.
     prior = _prior_path(scn, args.prior, args.seed) if args.prior else None
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
     samples = apapf.sample_field(scn, nx=args.grid, ny=args.grid)
     from . import plotting
 
@@ -473,14 +499,29 @@ def _export_formats(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(str(e).removeprefix("export: ")) from None
 
 
-def _positive_metres(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected metres per cell, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number of metres per cell, got {text!r}")
-    return v
+def _add_input_options(p: argparse.ArgumentParser) -> None:
+    """The options that change a scenario (cli_common.INPUT_OPTIONS), for every
+    command that reads one."""
+    g = p.add_argument_group("task and vehicle (replace the scenario's)")
+    g.add_argument(
+        "--vehicle",
+        metavar="NAME|FILE",
+        help="vehicle preset (see `apapf vehicles`) or a .toml/.json file with a vehicle table as in scenario files",
+    )
+    g.add_argument(
+        "--start", type=_start, metavar="X,Y,THETA", help="start pose (m, m, rad); negative values work: --start -3,4,0"
+    )
+    g.add_argument(
+        "--goal", type=_goal, metavar="X,Y[,THETA]", help="goal position (m); with THETA also the goal heading (rad)"
+    )
+    g.add_argument("--goal-tolerance", type=_positive_metres, metavar="M", help="goal radius in metres")
+    g.add_argument(
+        "--heading-tolerance",
+        type=_positive_radians,
+        metavar="RAD",
+        help="allowed heading error at the goal in radians (default pi/4)",
+    )
+    _add_map_options(p)
 
 
 def _add_map_options(p: argparse.ArgumentParser) -> None:
@@ -489,38 +530,14 @@ def _add_map_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("maps (SCENARIO is a MovingAI .map or a ROS map .yaml; see docs/maps.md)")
     g.add_argument(
         "--resolution",
-        type=_positive_metres,
+        type=_metres_per_cell,
         metavar="M",
         help=f"MovingAI metres per cell (default {DEFAULT_RESOLUTION:g})",
     )
     g.add_argument("--scen", metavar="FILE", help="MovingAI .scen file of the task (with --task)")
-    g.add_argument("--task", type=_nonneg_int, metavar="K", help="task number in --scen, 0-based in file order")
+    g.add_argument("--task", type=nonneg_int, metavar="K", help="task number in --scen, 0-based in file order")
     g.add_argument(
         "--unknown", choices=("blocked", "free"), help="ROS maps: unknown cells are blocked (default) or free"
-    )
-
-
-_MAP_OPTIONS = ("resolution", "scen", "task", "unknown")
-
-
-def _reject_map_options(args: argparse.Namespace) -> None:
-    given = [f"--{k}" for k in _MAP_OPTIONS if getattr(args, k, None) is not None]
-    if given:
-        raise UsageError(f"{', '.join(given)}: only for map scenarios (.map, .yaml), not {args.scenario!r}")
-
-
-def _map_scenario(args: argparse.Namespace) -> apapf.Scenario:
-    """The scenario of a map SCENARIO: a .scen task, or --start/--goal; the vehicle
-    goes in before the task is built (the start heading depends on it)."""
-    return apapf.load_scenario(
-        args.scenario,
-        resolution=args.resolution,
-        scen=args.scen,
-        task=args.task,
-        start=args.start,
-        goal=args.goal,
-        vehicle=args.vehicle,
-        unknown=args.unknown,
     )
 
 
@@ -529,13 +546,13 @@ def _add_batch_parser(sub) -> None:
     b.add_argument("map", metavar="MAP", help="MovingAI .map file")
     b.add_argument("--scen", required=True, metavar="FILE", help="MovingAI .scen file")
     b.add_argument("--buckets", metavar="A-B", help="inclusive bucket range (default: all)")
-    b.add_argument("--limit", type=_positive_int, metavar="N", help="at most N tasks (the first N in file order)")
+    b.add_argument("--limit", type=positive_int, metavar="N", help="at most N tasks (the first N in file order)")
     b.add_argument("--planner", default="apa-apf", help="planner name (default apa-apf)")
     b.add_argument("--time", type=_positive_float, default=1.0, help="time budget per task in seconds (default 1)")
-    b.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of every task (default 0)")
-    b.add_argument("--resolution", type=_positive_metres, metavar="M", help="metres per cell (default 2)")
+    b.add_argument("--seed", type=nonneg_int, default=0, help="random seed of every task (default 0)")
+    b.add_argument("--resolution", type=_metres_per_cell, metavar="M", help="metres per cell (default 2)")
     b.add_argument("--vehicle", help="vehicle preset (default paper-car)")
-    b.add_argument("--jobs", type=_positive_int, default=1, help="worker processes (default 1)")
+    b.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     b.add_argument(
         "--executor",
         default="local",
@@ -559,7 +576,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     tasks = batch.select_tasks(maps.load_scen(args.scen), buckets, args.limit)
     if not tasks:
         raise UsageError(f"--buckets {args.buckets}: no task of {args.scen} is in that range")
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
     on_done, close = batch.progress_callback(len(tasks), f"{Path(args.map).stem} {args.planner}")
     try:
         rows = batch.run_batch(
@@ -589,26 +606,64 @@ def _one_line(message: object) -> str:
     return " ".join(str(message).split())
 
 
+def number_lists_joined(argv: Sequence[str]) -> list[str]:
+    """``argv`` with ``--start -3,4,0`` turned into ``--start=-3,4,0``: argparse
+    would take a value starting with a minus sign for an option."""
+    out: list[str] = []
+    pending = False
+    for arg in argv:
+        if pending and _NEGATIVE_NUMBER.match(arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+        pending = arg in _NUMBER_LIST_OPTIONS
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``apapf`` console script; returns the exit code."""
     parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help(sys.stderr)
+    with Interruption() as interruption:
+        try:
+            args = parser.parse_args(number_lists_joined(sys.argv[1:] if argv is None else argv))
+            if args.command is None:
+                parser.print_help(sys.stderr)
+                return EXIT_BAD_INPUT
+            args.interruption = interruption
+            return COMMANDS[args.command](args)
+        except (UsageError, apapf.InvalidInputError, ValueError, OSError) as e:
+            if interruption.exit_code is not None:
+                # An error caused by the stop (e.g. a worker pool torn down) is not bad input.
+                print(f"apapf: interrupted by {_signal_name(interruption.signum)}", file=sys.stderr)
+                return interruption.exit_code
+            if isinstance(e, OSError) and e.filename is not None and e.strerror:
+                message = f"{e.filename}: {e.strerror}"
+            else:
+                message = str(e)
+            print(f"apapf: error: {_one_line(message)}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        return COMMANDS[args.command](args)
-    except (UsageError, apapf.InvalidInputError, ValueError, OSError) as e:
-        if isinstance(e, OSError) and e.filename is not None and e.strerror:
-            message = f"{e.filename}: {e.strerror}"
-        else:
-            message = str(e)
-        print(f"apapf: error: {_one_line(message)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("apapf: interrupted", file=sys.stderr)
-        return 130
+        except KeyboardInterrupt as e:
+            signum = e.signum if isinstance(e, SignalInterrupt) else interruption.signum or signal.SIGINT
+            print(f"apapf: interrupted by {_signal_name(signum)}", file=sys.stderr)
+            return signal_exit_code(signum)
+
+
+def _signal_name(signum: int | None) -> str:
+    return signal.Signals(signum).name if signum is not None else "a signal"
+
+
+def console_main() -> NoReturn:
+    """The ``apapf`` console script: :func:`main`, then exit with its code. After
+    SIGINT / SIGTERM, once every output is written and the streams are flushed, the
+    process ends at once: tearing down the interpreter (numpy, the loaded modules)
+    can take longer than the 0.2 s a stopped command has."""
+    code = main()
+    if code in (signal_exit_code(signal.SIGINT), signal_exit_code(signal.SIGTERM)):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console_main()

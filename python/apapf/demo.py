@@ -22,6 +22,8 @@ from typing import Any
 import apapf
 
 from ._atomic import write_text_atomic
+from .arguments import check_budget
+from .result import json_safe
 
 SCENARIO = "paper-city:seed=0"
 DEFAULT_BUDGET_S = 10.0
@@ -82,7 +84,7 @@ def _run_record(result: apapf.PlanResult, budget_s: float) -> dict[str, Any]:
     first = result.progress.get("time to first solution")
     if first is not None:
         rec["first_valid_plan_s"] = first if math.isfinite(first) else None
-    return apapf._json_safe(rec)
+    return json_safe(rec)
 
 
 @contextmanager
@@ -130,7 +132,7 @@ def run_demo(
     """
     from . import plotting
 
-    budget = apapf._check_number("budget", budget, positive=True)
+    budget = check_budget("budget", budget)
     out = Path(out)
     scn = apapf.load_scenario(SCENARIO)
     results: dict[str, Any] = {"scenario": scn.name, "seed": seed, "threads": threads, "runs": {}}
@@ -162,7 +164,7 @@ def run_demo(
         stage("convergence")
         history = plans["apa_apf"].history
         results["history_columns"] = list(apapf.HISTORY_COLUMNS)
-        results["history"] = apapf._json_safe(history.tolist()) if history is not None else None
+        results["history"] = json_safe(history.tolist()) if history is not None else None
         if history is not None:
             plotting.save_figure(plotting.convergence_figure(history, apapf.HISTORY_COLUMNS), out / "convergence.png")
         stage("simulated drive")
@@ -185,7 +187,7 @@ def _drive(out: Path, seed: int) -> dict[str, Any]:
     sim.save_animation(log, scn, out / "drive.gif", max_frames=40)
     sim.write_sim_json(log, out / "sim.json")
     replans = [{k: r.get(k) for k in ("time", "cause", "latency_ms", "valid", "method")} for r in log["replans"]]
-    return apapf._json_safe(
+    return json_safe(
         {
             "scenario": log["scenario"],
             "status": log["status"],

@@ -22,6 +22,7 @@ from typing import Any
 
 from . import _core
 from ._core import InvalidInputError
+from .scenario import Scenario
 
 #: Metres per cell of a MovingAI map when none is given (the core's default).
 DEFAULT_RESOLUTION: float = float(_core.DEFAULT_MOVINGAI_RESOLUTION)
@@ -95,8 +96,6 @@ class GridMap:
             InvalidInputError: the task is for another map size, its start or goal
                 cell is blocked, or the vehicle fits at the start at no heading.
         """
-        from . import Scenario
-
         if self.kind != "movingai":
             raise InvalidInputError(f"{self.path}: .scen tasks apply to MovingAI .map files, not ROS maps")
         return Scenario(self._inner.task_scenario(dict(task), vehicle or self.default_vehicle))
@@ -105,8 +104,6 @@ class GridMap:
         """An :class:`apapf.Scenario` from a start pose ``(x, y, theta)`` and goal
         ``(x, y)`` in the map frame (metres, radians); ``tolerance`` defaults to
         ``max(2 cells, vehicle length / 2)``."""
-        from . import Scenario
-
         start = _numbers("start", start, 3, "(x, y, theta)")
         goal = _numbers("goal", goal, 2, "(x, y)")
         return Scenario(self._inner.scenario(start, goal, vehicle or self.default_vehicle, tolerance))

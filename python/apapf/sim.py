@@ -26,8 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from . import Scenario, _core, load_scenario
+from . import _core
 from ._atomic import write_text_atomic
+from ._core import StopToken
+from .cli_common import EXIT_OK, EXIT_PLANNING_FAILED, interruption_of, out_dir, scenario_from_args
+from .inputs import input_kind, load_scenario
+from .scenario import Scenario
 
 #: Keys every sim.json has.
 SIM_JSON_KEYS = (
@@ -74,6 +78,8 @@ def simulate(
     stuck_cycles: int = 25,
     population: int = 40,
     record_timing: bool = True,
+    script: str | os.PathLike[str] | None = None,
+    stop: StopToken | None = None,
 ) -> dict[str, Any]:
     """Runs the simulation and returns the log (the sim.json document) as a dict.
 
@@ -87,6 +93,11 @@ def simulate(
             generations mode give identical logs.
         sensor_occlusion: whether obstacles hide what is behind them from the
             sensor (rays every 0.25 degrees); ``False`` sees through buildings.
+        script: with a :class:`apapf.Scenario`, a spec (scripted built-in or scenario
+            file) whose events and hidden obstacles the run uses.
+        stop: a :class:`apapf.StopToken`; setting it ends the run at once with status
+            ``interrupted`` (the log up to then is returned). Ctrl-C without a token
+            raises KeyboardInterrupt within milliseconds.
 
     Raises:
         InvalidInputError: bad scenario or parameter.
@@ -108,6 +119,8 @@ def simulate(
         stuck_cycles=stuck_cycles,
         population=population,
         record_timing=record_timing,
+        script=None if script is None else os.fspath(script),
+        stop=stop,
     )
     return json.loads(text)
 
@@ -311,16 +324,22 @@ def save_final_png(log: dict[str, Any], scenario: Scenario, path: str | os.PathL
 
 def run_sim_command(args: Any) -> int:
     """``apapf sim``: simulate, write DIR/sim.json and the animation; exit 0 when the
-    goal is reached, 2 otherwise (the status says why)."""
+    goal is reached, 2 otherwise (the status says why), 130 / 143 after SIGINT /
+    SIGTERM (sim.json up to then, status ``interrupted``, no animation)."""
     import sys
 
-    from .cli import EXIT_OK, EXIT_PLANNING_FAILED, _out_dir
-
+    interruption = interruption_of(args)
+    stop = interruption.graceful()
     spec = args.scenario
-    scn = scenario_of(spec)
-    out = _out_dir(args.out)
+    scn = scenario_from_args(args)
+    # Scripted built-ins and scenario files keep their events and hidden obstacles
+    # under a replaced task or vehicle; other inputs have none.
+    script = spec if input_kind(spec) in ("builtin", "file") else None
+    out = out_dir(args.out)
     log = simulate(
-        spec,
+        scn,
+        script=script,
+        stop=stop,
         seed=args.seed,
         cycle_s=args.cycle,
         generations=args.cycles_generations,
@@ -332,8 +351,14 @@ def run_sim_command(args: Any) -> int:
         population=args.population,
         record_timing=not args.no_timing,
     )
+    if interruption.signum is not None:
+        log["status"] = "interrupted"
     write_sim_json(log, out / "sim.json")
     written = [out / "sim.json"]
+    if interruption.exit_code is not None:
+        # Drawing the animation takes far longer than a stopped command may.
+        print(f"{log['scenario']}: interrupted at t = {log['time_s']:.1f} s; wrote {out / 'sim.json'}")
+        return interruption.exit_code
     if not args.no_animation:
         written.append(save_animation(log, scn, out / "sim.gif", max_frames=args.frames, progress=sys.stderr.isatty()))
         save_final_png(log, scn, out / "sim.png")

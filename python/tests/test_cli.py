@@ -57,7 +57,7 @@ def test_plan_open_writes_schema_and_png(tmp_path):
 
 def test_plan_failure_exits_2_and_still_writes(tmp_path, trap):
     out = tmp_path / "trap"
-    proc = run_cli("plan", "trap", "--out", str(out))
+    proc = run_cli("plan", "trap", "--planner", "naive-apf", "--out", str(out))
     assert proc.returncode == 2, (proc.stdout, proc.stderr)
     doc = json.loads((out / "plan.json").read_text())
     assert doc["status"] != "reached"
@@ -125,8 +125,8 @@ def test_export_then_plan_from_file(tmp_path):
     proc = run_cli("scenarios", "--export", "trap", str(f))
     assert proc.returncode == 0, proc.stderr
     assert f.exists() and "[bounds]" in f.read_text()
-    a = run_cli("plan", str(f), "--out", str(tmp_path / "a"))
-    b = run_cli("plan", "trap", "--out", str(tmp_path / "b"))
+    a = run_cli("plan", str(f), "--planner", "naive-apf", "--out", str(tmp_path / "a"))
+    b = run_cli("plan", "trap", "--planner", "naive-apf", "--out", str(tmp_path / "b"))
     pa = json.loads((tmp_path / "a" / "plan.json").read_text())["poses"]
     pb = json.loads((tmp_path / "b" / "plan.json").read_text())["poses"]
     assert a.returncode == b.returncode

@@ -176,8 +176,7 @@ impl PyAnytimePlanner {
     #[pyo3(signature = (time=None))]
     fn start(&self, py: Python<'_>, time: Option<f64>) -> PyResult<()> {
         let budget = match time {
-            Some(t) if t.is_finite() && t > 0.0 => Termination::time_secs(t),
-            Some(t) => return Err(invalid("time", format!("must be a positive number of seconds or None, got {t}"))),
+            Some(t) => Termination::time_secs(crate::budget_secs("time", t)?),
             // Any-of nothing never holds: only stop() ends the run.
             None => Termination::AnyOf(Vec::new()),
         };

@@ -7,7 +7,7 @@ use apapf::planner::replanning::{obstacle_on_plan_trials, ReplanTrialConfig};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{invalid, without_gil, PyScenario};
+use crate::{invalid, PyScenario};
 
 /// Runs the Fig. 10 protocol; one dict per (trial, method): `trial`, `method`
 /// (`apa-apf` / `rrt`), `latency_ms`, `valid`, `how`, `obstacle` (x, y, theta).
@@ -44,7 +44,7 @@ fn replanning_trials<'py>(
         },
         ..ReplanTrialConfig::default()
     };
-    let rows = without_gil(py, move || obstacle_on_plan_trials(&s, &config))?;
+    let rows = crate::stop::interruptible(py, None, move || obstacle_on_plan_trials(&s, &config))?;
     let out = PyList::empty(py);
     for r in rows {
         let d = PyDict::new(py);

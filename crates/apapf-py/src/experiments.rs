@@ -18,7 +18,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{finite, invalid, rows_to_array, to_python, without_gil, PyScenario};
+use crate::{finite, invalid, rows_to_array, to_python, PyScenario};
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sample_anytime, m)?)?;
@@ -95,7 +95,7 @@ fn sample_anytime<'py>(
     check_margin(planner, margin)?;
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
-    let samples = without_gil(py, move || {
+    let samples = crate::stop::interruptible(py, None, move || {
         let mut p = create_planner(&name, &scn, seed, threads, margin)?;
         core_sample_anytime(p.as_mut(), &times)
     })?;
@@ -133,7 +133,7 @@ fn time_to_first_solution<'py>(
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
-    let (status, solve_s, best, progress) = without_gil(py, move || {
+    let (status, solve_s, best, progress) = crate::stop::interruptible(py, None, move || {
         let mut p = create_planner(&name, &scn, seed, threads, margin)?;
         let started = Instant::now();
         let status = p.solve(&Termination::FirstSolution.or(Termination::Time(Duration::from_secs_f64(max_time))));
@@ -162,7 +162,7 @@ fn rrt_prior_path<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let margin = finite("margin", margin)?;
     let scn = Arc::clone(&scenario.inner);
-    let it = without_gil(py, move || {
+    let it = crate::stop::interruptible(py, None, move || {
         let mut source = EllipticRrtSource::for_scenario(&scn, RrtConfig { margin, ..RrtConfig::default() }, seed)?;
         source.next_path(&scn.world, scn.task.start.position(), scn.task.goal.position());
         source.last_iteration().cloned().ok_or_else(|| {
@@ -205,7 +205,7 @@ fn apa_apf_result<'py>(
         return Err(invalid("time", format!("must be a positive number of seconds, got {time}")));
     }
     let scn = Arc::clone(&scenario.inner);
-    let (status, best, progress) = without_gil(py, move || {
+    let (status, best, progress) = crate::stop::interruptible(py, None, move || {
         let config = ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) };
         let rrt = config.rrt.clone();
         let mut apa = ApaApf::new(&scn, seed, config)?;

@@ -20,7 +20,7 @@ use apapf::optimize::evaluate as core_evaluate;
 use apapf::planner::apa_apf::{ApaApf, ApaApfConfig, ProgressRecord};
 use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
 use apapf::planner::{Planner, Termination};
-use apapf::scenario::{builtin, Scenario};
+use apapf::scenario::{builtin, GoalRegion, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
@@ -36,6 +36,7 @@ mod experiments;
 mod maps;
 mod rrt;
 mod sim;
+mod stop;
 mod validity;
 
 create_exception!(
@@ -58,15 +59,33 @@ pub(crate) fn to_py_err(e: apapf::Error) -> PyErr {
 pub(crate) fn without_gil<T: Send, F: FnOnce() -> apapf::Result<T> + Send>(py: Python<'_>, f: F) -> PyResult<T> {
     match py.detach(|| catch_unwind(AssertUnwindSafe(f))) {
         Ok(r) => r.map_err(to_py_err),
-        Err(panic) => {
-            let msg = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "panic".into());
-            Err(PyRuntimeError::new_err(format!("internal error (a bug in apapf): {msg}")))
-        }
+        Err(panic) => Err(panic_error(panic)),
     }
+}
+
+/// The `RuntimeError` for a panic payload caught at the boundary.
+pub(crate) fn panic_error(panic: Box<dyn std::any::Any + Send>) -> PyErr {
+    let msg = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "panic".into());
+    PyRuntimeError::new_err(format!("internal error (a bug in apapf): {msg}"))
+}
+
+/// The largest time budget any call accepts (s), about 11.6 days: far beyond any
+/// planning run, and far from where clock arithmetic overflows.
+pub(crate) const MAX_TIME_S: f64 = 1e6;
+
+/// A time budget in seconds: positive, finite and at most [`MAX_TIME_S`].
+pub(crate) fn budget_secs(field: &str, v: f64) -> PyResult<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(invalid(field, format!("must be a positive number of seconds, got {v}")));
+    }
+    if v > MAX_TIME_S {
+        return Err(invalid(field, format!("at most {MAX_TIME_S:e} seconds, got {v:e}")));
+    }
+    Ok(v)
 }
 
 pub(crate) fn invalid(field: &str, reason: impl std::fmt::Display) -> PyErr {
@@ -168,9 +187,19 @@ impl PyScenario {
         to_python(py, &self.inner.task.goal)
     }
 
-    /// Same scenario with another start `(x, y, theta)` and/or goal `(x, y)`.
-    #[pyo3(signature = (start=None, goal=None))]
-    fn with_task(&self, py: Python<'_>, start: Option<(f64, f64, f64)>, goal: Option<(f64, f64)>) -> PyResult<Self> {
+    /// Same scenario with another start `(x, y, theta)` and/or goal `(x, y)`; the goal
+    /// region keeps its other fields unless `heading` (rad), `tolerance` (m) or
+    /// `heading_tolerance` (rad) replace them.
+    #[pyo3(signature = (start=None, goal=None, heading=None, tolerance=None, heading_tolerance=None))]
+    fn with_task(
+        &self,
+        py: Python<'_>,
+        start: Option<(f64, f64, f64)>,
+        goal: Option<(f64, f64)>,
+        heading: Option<f64>,
+        tolerance: Option<f64>,
+        heading_tolerance: Option<f64>,
+    ) -> PyResult<Self> {
         let start = match start {
             Some((x, y, t)) => Some(Pose::new(finite("start.x", x)?, finite("start.y", y)?, finite("start.theta", t)?)),
             None => None,
@@ -179,15 +208,32 @@ impl PyScenario {
             Some((x, y)) => Some(Vec2::new(finite("goal.x", x)?, finite("goal.y", y)?)),
             None => None,
         };
+        let heading = heading.map(|h| finite("goal.heading", h)).transpose()?;
+        let tolerance = tolerance.map(|t| finite("goal.tolerance", t)).transpose()?;
+        let heading_tolerance = heading_tolerance.map(|t| finite("goal.heading_tolerance", t)).transpose()?;
         let inner = Arc::clone(&self.inner);
-        without_gil(py, move || inner.with_task(start, goal)).map(Self::wrap)
+        without_gil(py, move || {
+            let moved = inner.with_task(start, goal)?;
+            if heading.is_none() && tolerance.is_none() && heading_tolerance.is_none() {
+                return Ok(moved);
+            }
+            let old = &moved.task.goal;
+            let region = GoalRegion {
+                heading: heading.or(old.heading),
+                tolerance: tolerance.unwrap_or(old.tolerance),
+                heading_tolerance: heading_tolerance.unwrap_or(old.heading_tolerance),
+                ..old.clone()
+            };
+            moved.with_goal(region)
+        })
+        .map(Self::wrap)
     }
 
-    /// Same scenario with the vehicle preset `name` (see `list_vehicles()`).
-    fn with_vehicle(&self, py: Python<'_>, name: &str) -> PyResult<Self> {
-        let v = Vehicle::preset(name).map_err(to_py_err)?;
+    /// Same scenario with the vehicle `spec`: a preset name (see `list_vehicles()`) or
+    /// a `.toml` / `.json` file with a vehicle table as in scenario files.
+    fn with_vehicle(&self, py: Python<'_>, spec: String) -> PyResult<Self> {
         let inner = Arc::clone(&self.inner);
-        without_gil(py, move || inner.with_vehicle(v)).map(Self::wrap)
+        without_gil(py, move || inner.with_vehicle(io::load_vehicle(&spec)?)).map(Self::wrap)
     }
 
     /// The scenario as a TOML scenario file.
@@ -272,6 +318,13 @@ fn vehicle_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny
     to_python(py, &v)
 }
 
+/// The parameters of vehicle `spec` (a preset name or a vehicle file) as a dict.
+#[pyfunction]
+fn load_vehicle<'py>(py: Python<'py>, spec: String) -> PyResult<Bound<'py, PyAny>> {
+    let v = without_gil(py, move || io::load_vehicle(&spec))?;
+    to_python(py, &v)
+}
+
 /// Reads `poses` as a finite float64 array of shape (N, 3) `[x, y, theta]` or
 /// (N, 4) `[x, y, theta, t]`; errors name the argument.
 pub(crate) fn extract_poses(arg: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Pose>, Option<Vec<f64>>)> {
@@ -320,14 +373,16 @@ fn list_planners() -> Vec<(String, String)> {
     PLANNERS.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect()
 }
 
-/// Runs planner `planner` on `scenario` for at most `time` seconds.
+/// Runs planner `planner` on `scenario` for at most `time` seconds, or until `stop`
+/// (a `StopToken`) is set or a signal handler raises (Ctrl-C: KeyboardInterrupt,
+/// raised once the planner has returned, within milliseconds).
 ///
 /// Returns `{"planner", "status", "status_location" (tuple or None), "poses" ((N, 4)
 /// float64 `[x, y, theta, t]`, empty when there is no plan), "progress" (dict),
 /// "solve_s", "history" ((K, 8) float64 in `HISTORY_COLUMNS` order for apa-apf,
 /// else None), "tree" ((E, 2, 2) float64 search-tree edges, None without a tree)}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1))]
+#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1, stop=None))]
 fn plan<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
@@ -335,33 +390,39 @@ fn plan<'py>(
     seed: u64,
     time: f64,
     threads: usize,
+    stop: Option<PyRef<'py, stop::PyStopToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if !(time.is_finite() && time > 0.0) {
-        return Err(invalid("time", format!("must be a positive number of seconds, got {time}")));
-    }
+    let time = budget_secs("time", time)?;
     if threads == 0 {
         return Err(invalid("threads", "must be at least 1"));
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
-    let (status, best, progress, solve_s, planner_name, history, tree) = without_gil(py, move || {
-        // APA-APF is built directly (not through the registry's `dyn Planner`) so its
-        // anytime curve (progress.csv, Fig. 11) can be read after the solve.
-        let mut apa: Option<ApaApf> = None;
-        let mut boxed: Option<Box<dyn Planner>> = None;
-        let p: &mut dyn Planner = if name == "apa-apf" {
-            apa.insert(ApaApf::new(&scn, seed, ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) })?)
-        } else {
-            let options = PlannerOptions { seed, threads };
-            boxed.insert(registry::create(&name, &scn, &options)?).as_mut()
-        };
-        let started = Instant::now();
-        let status = p.solve(&Termination::time_secs(time));
-        let solve_s = started.elapsed().as_secs_f64();
-        let (best, progress, planner_name, tree) = (p.best(), p.progress(), p.name().to_string(), p.tree_edges());
-        let history = apa.as_ref().map(|a| history_rows(a.history()));
-        Ok((status, best, progress, solve_s, planner_name, history, tree))
-    })?;
+    let flag = stop::flag_of(stop).unwrap_or_default();
+    let termination = Termination::time_secs(time).or(Termination::Flag(flag.clone()));
+    let (status, best, progress, solve_s, planner_name, history, tree) =
+        stop::interruptible(py, Some(&flag), move || {
+            // APA-APF is built directly (not through the registry's `dyn Planner`) so its
+            // anytime curve (progress.csv, Fig. 11) can be read after the solve.
+            let mut apa: Option<ApaApf> = None;
+            let mut boxed: Option<Box<dyn Planner>> = None;
+            let p: &mut dyn Planner = if name == "apa-apf" {
+                apa.insert(ApaApf::new(
+                    &scn,
+                    seed,
+                    ApaApfConfig { threads, ..ApaApfConfig::for_vehicle(&scn.vehicle) },
+                )?)
+            } else {
+                let options = PlannerOptions { seed, threads };
+                boxed.insert(registry::create(&name, &scn, &options)?).as_mut()
+            };
+            let started = Instant::now();
+            let status = p.solve(&termination);
+            let solve_s = started.elapsed().as_secs_f64();
+            let (best, progress, planner_name, tree) = (p.best(), p.progress(), p.name().to_string(), p.tree_edges());
+            let history = apa.as_ref().map(|a| history_rows(a.history()));
+            Ok((status, best, progress, solve_s, planner_name, history, tree))
+        })?;
     let rows = best.map(|b| b.rows()).unwrap_or_default();
     let d = PyDict::new(py);
     d.set_item("planner", planner_name)?;
@@ -504,9 +565,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InvalidInputError", m.py().get_type::<InvalidInputError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("HISTORY_COLUMNS", HISTORY_COLUMNS.to_vec())?;
+    m.add("MAX_TIME_S", MAX_TIME_S)?;
+    // Load numpy's C API now: loaded lazily on first use, a pending KeyboardInterrupt
+    // would make that import fail and the numpy crate panic.
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(list_vehicles, m)?)?;
     m.add_function(wrap_pyfunction!(vehicle_preset, m)?)?;
+    m.add_function(wrap_pyfunction!(load_vehicle, m)?)?;
     m.add_function(wrap_pyfunction!(list_planners, m)?)?;
     m.add_function(wrap_pyfunction!(list_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(is_builtin, m)?)?;
@@ -524,5 +590,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     maps::register(m)?;
     validity::register(m)?;
     sim::register(m)?;
+    stop::register(m)?;
     Ok(())
 }

@@ -9,12 +9,11 @@ use std::time::Instant;
 use apapf::geometry::Pose;
 use apapf::io::{self, GridConversion, OccupancyGrid, ScenTask, UnknownCells};
 use apapf::scenario::{GoalRegion, Scenario, Task};
-use apapf::vehicle::Vehicle;
 use apapf::world::World;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{finite, invalid, to_py_err, without_gil, PyScenario};
+use crate::{finite, invalid, without_gil, PyScenario};
 
 /// A map loaded once: its occupancy grid and the world built from it (one obstacle per
 /// connected component of blocked cells).
@@ -206,7 +205,8 @@ impl PyGridMap {
         name: Option<String>,
     ) -> PyResult<PyScenario> {
         let task = task_from_dict(task)?;
-        let vehicle = Vehicle::preset(vehicle).map_err(to_py_err)?;
+        let vehicle = vehicle.to_string();
+        let vehicle = without_gil(py, move || io::load_vehicle(&vehicle))?;
         let name = name.unwrap_or_else(|| {
             format!(
                 "{} bucket {} ({},{})->({},{})",
@@ -242,7 +242,8 @@ impl PyGridMap {
         {
             finite(field, v)?;
         }
-        let vehicle = Vehicle::preset(vehicle).map_err(to_py_err)?;
+        let vehicle = vehicle.to_string();
+        let vehicle = without_gil(py, move || io::load_vehicle(&vehicle))?;
         let tolerance = match tolerance {
             Some(t) if !(t.is_finite() && t > 0.0) => {
                 return Err(invalid("tolerance", format!("must be a positive number, got {t}")))

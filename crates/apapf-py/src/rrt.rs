@@ -12,7 +12,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{finite, invalid, without_gil, PyScenario};
+use crate::{finite, invalid, PyScenario};
 
 fn shape_error(e: impl std::fmt::Display) -> PyErr {
     PyRuntimeError::new_err(format!("internal error (a bug in apapf): {e}"))
@@ -80,7 +80,7 @@ fn elliptic_rrt_iterations<'py>(
     };
     let margin = finite("margin", margin)?;
     let scn = Arc::clone(&scenario.inner);
-    let records = without_gil(py, move || {
+    let records = crate::stop::interruptible(py, None, move || {
         let config = RrtConfig { elliptic_limit, limit_length, margin, ..RrtConfig::default() };
         // The built-in prior-path source: one elliptic-limit iteration per call, seeded once.
         let mut source = EllipticRrtSource::for_scenario(&scn, config, seed)?;

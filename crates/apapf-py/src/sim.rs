@@ -13,7 +13,8 @@ use apapf::sim::{
 use apapf::world::Obstacle;
 use pyo3::prelude::*;
 
-use crate::{finite, invalid, without_gil, PyScenario};
+use crate::stop::{flag_of, interruptible, PyStopToken};
+use crate::{budget_secs, finite, invalid, PyScenario};
 
 /// Scenario, events and hidden obstacles named by `spec`: a scripted built-in
 /// (`street-drive`, `city-drive[:seed=N]`), a `.toml` / `.json` scenario file (its
@@ -34,11 +35,13 @@ fn resolve(spec: &str) -> apapf::Result<(Scenario, Vec<Event>, Vec<Obstacle>)> {
 /// Runs the closed-loop simulation; returns the SimLog as JSON text (sim.json).
 ///
 /// `scenario` is a spec (scripted built-in, scenario file with `[[events]]`, other
-/// built-in) or a `Scenario` (no events). Budget: `generations` per cycle
-/// (deterministic), or `wall_clock` seconds per cycle when given.
+/// built-in) or a `Scenario`; a `Scenario` runs with the events and hidden obstacles
+/// of the spec `script` when given (none otherwise). Budget: `generations` per cycle
+/// (deterministic), or `wall_clock` seconds per cycle when given. Setting `stop` (a
+/// `StopToken`) ends the run with status `interrupted`.
 #[pyfunction]
 #[pyo3(signature = (scenario, seed=0, cycle_s=0.2, generations=2, wall_clock=None, sensor_range=25.0, sensor_fov=2.1, sensor_occlusion=true,
-                    max_time=300.0, stuck_cycles=25, population=40, record_timing=true, plan_spacing=2.0))]
+                    max_time=300.0, stuck_cycles=25, population=40, record_timing=true, plan_spacing=2.0, script=None, stop=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -55,6 +58,8 @@ fn simulate(
     population: usize,
     record_timing: bool,
     plan_spacing: f64,
+    script: Option<String>,
+    stop: Option<PyRef<'_, PyStopToken>>,
 ) -> PyResult<String> {
     enum Source {
         Spec(String),
@@ -71,7 +76,7 @@ fn simulate(
         ));
     };
     let budget = match wall_clock {
-        Some(s) => PlanningBudget::WallClock(finite("wall_clock", s)?),
+        Some(s) => PlanningBudget::WallClock(budget_secs("wall_clock", s)?),
         None => PlanningBudget::Generations(generations),
     };
     if population < 3 {
@@ -93,11 +98,17 @@ fn simulate(
         plan_every_cycles: 1,
         plan_point_spacing_m: finite("plan_spacing", plan_spacing)?,
         record_timing,
+        stop: Some(flag_of(stop).unwrap_or_default()),
     };
-    without_gil(py, move || {
-        let (scn, events, hidden) = match source {
-            Source::Spec(s) => resolve(&s)?,
-            Source::Given(s) => ((*s).clone(), Vec::new(), Vec::new()),
+    let flag = config.stop.clone();
+    interruptible(py, flag.as_ref(), move || {
+        let (scn, events, hidden) = match (source, script) {
+            (Source::Spec(s), _) => resolve(&s)?,
+            (Source::Given(s), Some(spec)) => {
+                let (_, events, hidden) = resolve(&spec)?;
+                ((*s).clone(), events, hidden)
+            }
+            (Source::Given(s), None) => ((*s).clone(), Vec::new(), Vec::new()),
         };
         // Lengths of the planner (prior-path margin, field, roll-out) follow the
         // scenario's vehicle; the population is the caller's.

@@ -187,3 +187,13 @@ fn hidden_obstacles_from_a_scenario_file_are_sensed_and_avoided() {
         assert!(e.starts_with(message), "{e}");
     }
 }
+
+#[test]
+fn a_set_stop_flag_ends_the_run_as_interrupted() {
+    let flag = apapf::planner::StopFlag::new();
+    flag.stop();
+    let s = street_drive().unwrap().scenario;
+    let log = simulate(&s, &[], &[], &SimConfig { stop: Some(flag), ..config() }, 0).unwrap();
+    assert_eq!(log.status, SimStatus::Interrupted);
+    assert_eq!(log.cycles, 0, "no cycle is planned after the request");
+}

@@ -8,10 +8,11 @@ import io
 import math
 import sys
 from collections.abc import Iterable, Iterator, Sequence
-from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
+
+from ..cli_common import out_dir as out_dir  # the experiments and the peer bench write through it
 
 T = TypeVar("T")
 
@@ -57,17 +58,6 @@ def polyline_poses(points: np.ndarray, start_theta: float) -> np.ndarray:
     heading = np.arctan2(d[:, 1], d[:, 0])
     theta = np.concatenate([[start_theta], heading[1:], [heading[-1]]]) if len(pts) > 1 else np.array([start_theta])
     return np.column_stack([pts, theta])
-
-
-def out_dir(path: str) -> Path:
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise OSError(f"--out {path}: cannot create the folder: {e.strerror or e}") from None
-    if not out.is_dir():
-        raise OSError(f"--out {path}: not a folder")
-    return out
 
 
 def seed_list(text: str) -> list[int]:

@@ -28,7 +28,6 @@ import numpy as np
 import apapf
 from apapf import _core
 
-from .. import plotting_experiments as px
 from .._atomic import write_text_atomic
 from ._runs import csv_text, out_dir
 
@@ -96,6 +95,8 @@ def run(args: argparse.Namespace) -> int:
         population=args.population,
     )
     write_text_atomic(out / "fig10.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
+    from .. import plotting_experiments as px
+
     px.save_fig10(rows, out / "fig10.png")
     md = summary_md(rows, scn.name, args.trials)
     write_text_atomic(out / "fig10.md", md)

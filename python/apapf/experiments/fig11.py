@@ -32,7 +32,6 @@ import numpy as np
 import apapf
 from apapf import _core
 
-from .. import plotting_experiments as px
 from .._atomic import write_text_atomic
 from ._runs import csv_text, out_dir, positive, progress, seed_list
 
@@ -145,6 +144,8 @@ def run(args: argparse.Namespace) -> int:
         if len(naive_failed) == len(seeds)
         else {}
     )
+    from .. import plotting_experiments as px
+
     px.save_fig11(rows, out / "fig11.png", failed)
     fc = final_costs(rows)
     wins = 0

@@ -34,7 +34,7 @@ import numpy as np
 import apapf
 from apapf import _core
 from apapf._atomic import write_text_atomic
-from apapf.cli import _nonneg_int, _positive_int
+from apapf.cli_common import nonneg_int, positive_int
 from apapf.experiments import _runs
 
 NAME = "fig7"
@@ -54,8 +54,8 @@ def _nonneg_float(text: str) -> float:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--runs", type=_positive_int, default=50, help="independent runs (default 50)")
-    parser.add_argument("--iterations", type=_positive_int, default=10, help="RRT iterations per run (default 10)")
+    parser.add_argument("--runs", type=positive_int, default=50, help="independent runs (default 50)")
+    parser.add_argument("--iterations", type=positive_int, default=10, help="RRT iterations per run (default 10)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     parser.add_argument(
         "--scenario",
@@ -63,7 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="SCENARIO",
         help="built-in name or scenario file (default paper-city)",
     )
-    parser.add_argument("--seed", type=_nonneg_int, default=0, help="seed the run seeds are derived from (default 0)")
+    parser.add_argument("--seed", type=nonneg_int, default=0, help="seed the run seeds are derived from (default 0)")
     parser.add_argument(
         "--limit-length",
         choices=("raw", "simplified"),
@@ -76,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--random-tasks",
-        type=_nonneg_int,
+        type=nonneg_int,
         default=0,
         metavar="N",
         help="also run iterations 1-2 of every run on N seeded random tasks of the same map "

@@ -22,7 +22,6 @@ from typing import Any
 import apapf
 from apapf import _core
 
-from .. import plotting_experiments as px
 from .._atomic import write_text_atomic
 from ._runs import csv_text, out_dir, polyline_poses, positive, progress
 
@@ -90,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
     res = compute(args.seed, args.time, args.grid, args.threads)
     table = rows(res)
     write_text_atomic(out / "fig8.csv", csv_text(CSV_HEADER, table))
+    from .. import plotting_experiments as px
+
     px.save_fig8(res, out / "fig8.png", {p: out / f"fig8{p}.png" for p in PANELS})
     naive, apa = res["naive"], res["apa"]
     print(

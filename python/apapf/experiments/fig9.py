@@ -29,7 +29,6 @@ import numpy as np
 import apapf
 from apapf import _core
 
-from .. import plotting_experiments as px
 from .._atomic import write_text_atomic
 from ._runs import csv_text, out_dir, positive, progress
 
@@ -104,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
     out = out_dir(args.out)
     rows = compute(args.scenario, args.seeds, args.distances, args.max_time, args.rrt_margin)
     write_text_atomic(out / "fig9.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
+    from .. import plotting_experiments as px
+
     px.save_fig9(rows, out / "fig9.png")
     missing = sum(r["rrt_ms"] is None or r["apa_apf_ms"] is None for r in rows)
     for d in sorted({r["distance_m"] for r in rows}):

@@ -29,8 +29,8 @@ pub use rosmap::{
     classify_pixel, load_ros_map, load_ros_map_with_limits, parse_ros_map_yaml, ros_map_grid, MapMode, RosMapMetadata,
 };
 pub use scenario_file::{
-    load_scenario_file, load_scenario_file_with_events, parse_scenario_file_str, parse_scenario_str,
-    parse_world_update_str, save_scenario_file, save_scenario_file_with_events, scenario_file_to_json,
-    scenario_file_to_toml, scenario_to_json, scenario_to_toml, Event, EventAction, MoveTarget, ScenarioFile,
-    ScenarioFormat,
+    load_scenario_file, load_scenario_file_with_events, load_vehicle, parse_scenario_file_str, parse_scenario_str,
+    parse_vehicle_str, parse_world_update_str, save_scenario_file, save_scenario_file_with_events,
+    scenario_file_to_json, scenario_file_to_toml, scenario_to_json, scenario_to_toml, Event, EventAction, MoveTarget,
+    ScenarioFile, ScenarioFormat,
 };

@@ -706,6 +706,40 @@ pub fn load_scenario_file(path: &Path) -> Result<Scenario> {
     load_scenario_file_with_events(path).map(|f| f.scenario)
 }
 
+/// Parses a vehicle table as in scenario files (`preset` and / or every parameter):
+/// the document's `[vehicle]` table when it has one (so a scenario file serves
+/// too), else the whole document.
+///
+/// # Errors
+/// [`Error::Invalid`] `origin: vehicle.field: reason` for syntax errors, unknown or
+/// missing fields, an unknown preset or an invalid parameter.
+pub fn parse_vehicle_str(text: &str, format: ScenarioFormat, origin: &str) -> Result<Vehicle> {
+    let node = parse_tree(text, format, origin)?;
+    let table = match &node {
+        Node::Map(fields) => fields.iter().find(|(k, _)| k == "vehicle").map(|(_, v)| v).unwrap_or(&node),
+        _ => &node,
+    };
+    let doc: VehicleDoc =
+        from_node(table).map_err(|e| Error::invalid(origin, e.field(), e.reason).in_field("vehicle"))?;
+    vehicle_from_doc(Some(doc)).map_err(|e| e.in_field("vehicle").in_source(origin))
+}
+
+/// A vehicle by preset name (`paper-car`, ...) or from a `.toml` / `.json` file
+/// holding a vehicle table (see [`parse_vehicle_str`]).
+///
+/// # Errors
+/// An unknown preset, an unreadable file, or an invalid vehicle table.
+pub fn load_vehicle(spec: &str) -> Result<Vehicle> {
+    let path = Path::new(spec);
+    let is_file = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml") || e.eq_ignore_ascii_case("json"));
+    if !is_file {
+        return Vehicle::preset(spec);
+    }
+    let format = ScenarioFormat::from_path(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_vehicle_str(&text, format, spec)
+}
+
 fn vehicle_doc(v: &Vehicle) -> Option<VehicleDoc> {
     if let Ok(p) = Vehicle::preset(&v.name) {
         if p == *v {
@@ -900,5 +934,22 @@ radius = 3
         let e =
             parse_scenario_str("name = \"x\"\nbounds = {\n", ScenarioFormat::Toml, "syn.toml").unwrap_err().to_string();
         assert!(e.starts_with("syn.toml: TOML syntax error at line 2"), "{e}");
+    }
+
+    #[test]
+    fn a_vehicle_table_alone_or_inside_a_scenario_file() {
+        let alone =
+            parse_vehicle_str("preset = \"paper-car\"\nspeed = 3.0\n", ScenarioFormat::Toml, "car.toml").unwrap();
+        assert_eq!(alone.speed, 3.0);
+        assert_eq!(alone.name, "paper-car (modified)");
+        let nested =
+            parse_vehicle_str("[vehicle]\npreset = \"small-robot\"\n", ScenarioFormat::Toml, "s.toml").unwrap();
+        assert_eq!(nested, Vehicle::preset("small-robot").unwrap());
+        let bad = parse_vehicle_str("preset = \"paper-car\"\nspeed = -1.0\n", ScenarioFormat::Toml, "car.toml");
+        let message = bad.unwrap_err().to_string();
+        assert!(message.contains("car.toml") && message.contains("vehicle"), "{message}");
+        let unknown = parse_vehicle_str("wheels = 4\n", ScenarioFormat::Toml, "car.toml").unwrap_err().to_string();
+        assert!(unknown.contains("wheels"), "{unknown}");
+        assert_eq!(load_vehicle("paper-car").unwrap(), Vehicle::paper_car());
     }
 }

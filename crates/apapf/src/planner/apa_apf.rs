@@ -814,7 +814,7 @@ impl Planner for ApaApf {
                     break;
                 }
             }
-            let deadline = ts.time_left().map(|left| Instant::now() + left);
+            let deadline = ts.time_left().and_then(|left| Instant::now().checked_add(left));
             match self.evolve(started, deadline, &flags) {
                 Evolved::Done => {}
                 Evolved::Interrupted => continue,

@@ -146,6 +146,15 @@ impl Scenario {
         Ok(s)
     }
 
+    /// Same scenario with another goal region (CLI `--goal x,y,theta`,
+    /// `--goal-tolerance`, `--heading-tolerance`); revalidated.
+    pub fn with_goal(&self, goal: GoalRegion) -> Result<Self> {
+        let mut s = self.clone();
+        s.task.goal = goal;
+        s.validate()?;
+        Ok(s)
+    }
+
     /// Same scenario with another vehicle; revalidated.
     pub fn with_vehicle(&self, vehicle: Vehicle) -> Result<Self> {
         let mut s = self.clone();

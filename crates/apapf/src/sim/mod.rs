@@ -43,6 +43,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::optimize::ga::GaConfig;
 use crate::planner::apa_apf::ApaApfConfig;
 use crate::planner::rrt::RrtConfig;
+use crate::planner::StopFlag;
 use crate::vehicle::Vehicle;
 use crate::world::Obstacle;
 use serde::{Deserialize, Serialize};
@@ -80,6 +81,9 @@ pub struct SimConfig {
     /// Record wall-clock latencies. With `false` every `latency_ms` is `null`, so two
     /// runs in [`PlanningBudget::Generations`] mode give byte-identical JSON.
     pub record_timing: bool,
+    /// Set from another thread (or a signal handler) to end the run at once with
+    /// status `interrupted`; the log up to then is returned.
+    pub stop: Option<StopFlag>,
 }
 
 impl Default for SimConfig {
@@ -94,6 +98,7 @@ impl Default for SimConfig {
             plan_every_cycles: 1,
             plan_point_spacing_m: 2.0,
             record_timing: true,
+            stop: None,
         }
     }
 }
@@ -158,6 +163,8 @@ pub enum SimStatus {
     /// The vehicle touched an obstacle the planner did not know (the sensor saw it
     /// too late) or one that appeared on top of it.
     Collision,
+    /// [`SimConfig::stop`] was set.
+    Interrupted,
 }
 
 impl SimStatus {
@@ -167,6 +174,7 @@ impl SimStatus {
             SimStatus::Stopped => "stopped",
             SimStatus::Timeout => "timeout",
             SimStatus::Collision => "collision",
+            SimStatus::Interrupted => "interrupted",
         }
     }
 }

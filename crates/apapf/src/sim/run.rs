@@ -110,6 +110,12 @@ pub fn simulate(
         PlanningBudget::Generations(n) => Termination::Iterations(n),
         PlanningBudget::WallClock(s) => Termination::time_secs(s),
     };
+    // A stop request also ends the cycle's planning, so the run ends within one GA step.
+    let budget = match &config.stop {
+        Some(flag) => budget.or(Termination::Flag(flag.clone())),
+        None => budget,
+    };
+    let stopped = || config.stop.as_ref().is_some_and(|f| f.is_set());
     let (status, reason) = 'run: loop {
         // 1. Scripted events (true world first; the planner when it may know).
         while next_event < events.len() && events[next_event].time <= t + TIME_EPS {
@@ -165,6 +171,9 @@ pub fn simulate(
         if scenario.task.goal.contains(&pose) {
             break 'run (SimStatus::Reached, format!("goal reached at t = {t:.2} s"));
         }
+        if stopped() {
+            break 'run (SimStatus::Interrupted, format!("stopped on request at t = {t:.2} s"));
+        }
         if t >= config.max_time_s - TIME_EPS {
             break 'run (
                 SimStatus::Timeout,
@@ -177,6 +186,9 @@ pub fn simulate(
         }
         // 4. Plan for the cycle budget.
         let planned = planner.solve(&budget);
+        if stopped() {
+            break 'run (SimStatus::Interrupted, format!("stopped on request at t = {t:.2} s"));
+        }
         log.cycles += 1;
         let plan = planner.best();
         if let Some(p) = &plan {

@@ -1,0 +1,55 @@
+"""Checks of the arguments the Python API takes, shared by its modules: each
+raises :class:`apapf.InvalidInputError` naming the argument and the reason."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ._core import MAX_TIME_S, InvalidInputError
+
+__all__ = ["MAX_TIME_S", "check_budget", "check_int", "check_number", "check_seconds"]
+
+
+def check_number(name: str, value: Any, *, positive: bool = False) -> float:
+    """``value`` as a finite float (``positive``: and > 0)."""
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: must be a number, got {value!r}") from None
+    if not math.isfinite(f) or (positive and f <= 0):
+        raise InvalidInputError(f"{name}: must be a {'positive' if positive else 'finite'} number, got {value!r}")
+    return f
+
+
+def check_int(name: str, value: Any, minimum: int) -> int:
+    """``value`` as an int >= ``minimum`` (bools are refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < minimum:
+        raise InvalidInputError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_budget(name: str, value: Any) -> float:
+    """A time budget: a positive number of seconds, at most :data:`MAX_TIME_S`."""
+    seconds = check_number(name, value, positive=True)
+    if seconds > MAX_TIME_S:
+        raise InvalidInputError(f"{name}: at most {MAX_TIME_S:g} seconds, got {value!r}")
+    return seconds
+
+
+def check_seconds(name: str, value: Any, *, allow_zero: bool) -> float | None:
+    """None, or a non-negative (``allow_zero``) / positive number of seconds."""
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise InvalidInputError(f"{name}: must be a number of seconds or None, got {value!r}")
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: must be a number of seconds or None, got {value!r}") from None
+    if not math.isfinite(seconds) or seconds < 0 or (seconds == 0 and not allow_zero):
+        bound = "non-negative" if allow_zero else "positive"
+        raise InvalidInputError(f"{name}: must be a {bound} number of seconds or None, got {value!r}")
+    return seconds
