@@ -1,6 +1,7 @@
-"""Batch runs (issue 6, item 6): one planner over every task of a MovingAI ``.scen``
-bucket range, in local worker processes or on a Dask cluster (:mod:`apapf.executor`),
-with a results CSV and a summary table.
+"""Batch runs: one planner over every task of a MovingAI ``.scen`` bucket range
+(:func:`run_batch`), or over a list of scenarios of any kind (:func:`run_scenarios`),
+in local worker processes or on a Dask cluster (:mod:`apapf.executor`), with a
+results CSV and a summary table.
 
 Each worker process loads the map once (:func:`apapf.maps.load_map` caches it) and
 then builds one scenario per task on it. A task whose scenario cannot be built (the vehicle
@@ -41,6 +42,7 @@ RESULT_COLUMNS = (
     "drivable",
     "valid",
     "note",
+    "scenario",
 )
 
 
@@ -100,14 +102,36 @@ def run_task(map_path: str, resolution: float | None, opts: dict[str, Any], task
 
     from . import maps
 
-    row: dict[str, Any] = {k: None for k in RESULT_COLUMNS}
-    row.update(task=task["index"], bucket=task["bucket"], note="")
+    row = _empty_row(task["index"], task["bucket"])
     grid = maps.load_map(map_path, resolution=resolution)
     try:
         scn = grid.task_scenario(task, opts.get("vehicle"))
     except apapf.InvalidInputError as e:
         row.update(status="no_scenario", valid=False, note=str(e).split(": ", 1)[-1])
         return row
+    return _plan_row(scn, opts, row)
+
+
+def run_scenario(opts: dict[str, Any], item: dict[str, Any]) -> dict[str, Any]:
+    """Plans one scenario shipped as scenario-file JSON (``{"index", "name", "json"}``,
+    see :func:`run_scenarios`); returns its results row. Runs in a worker."""
+    from ._core import parse_scenario
+    from .scenario import Scenario
+
+    scn = Scenario(parse_scenario(item["json"], "json", item["name"]))
+    return _plan_row(scn, opts, _empty_row(item["index"], None))
+
+
+def _empty_row(task: int, bucket: int | None) -> dict[str, Any]:
+    row: dict[str, Any] = {k: None for k in RESULT_COLUMNS}
+    row.update(task=task, bucket=bucket, note="")
+    return row
+
+
+def _plan_row(scn, opts: dict[str, Any], row: dict[str, Any]) -> dict[str, Any]:
+    """``row`` filled with the plan of ``scn`` and its scores."""
+    import apapf
+
     result = apapf.plan(scn, planner=opts["planner"], seed=opts["seed"], time=opts["time"], threads=1)
     m = result.metrics
     clearance = m.get("min_clearance")
@@ -121,9 +145,17 @@ def run_task(map_path: str, resolution: float | None, opts: dict[str, Any], task
         min_clearance=clearance,
         drivable=m.get("drivable"),
         valid=valid,
+        scenario=scn.name,
     )
     if opts.get("keep_poses"):
         row["poses"] = result.poses
+    return row
+
+
+def interrupted_row(task: int, bucket: int | None, scenario: str | None = None) -> dict[str, Any]:
+    """The results row of a task a stop request kept from finishing."""
+    row = _empty_row(task, bucket)
+    row.update(status="interrupted", valid=False, note="stopped by a signal before it finished", scenario=scenario)
     return row
 
 
@@ -162,6 +194,31 @@ def run_batch(
     options = {"planner": planner, "time": float(time), "seed": int(seed), "vehicle": vehicle, "keep_poses": keep_poses}
     with make_executor(executor, jobs) as map_runs:
         return map_runs(functools.partial(run_task, map_path, resolution, options), tasks, on_done)
+
+
+def run_scenarios(
+    scenarios: list[Any],
+    *,
+    planner: str = "apa-apf",
+    time: float = 1.0,
+    seed: int = 0,
+    jobs: int = 1,
+    executor: str = "local",
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Plans each of ``scenarios`` (:class:`apapf.Scenario`, built by the caller from
+    any input: a built-in, a scenario file, a map task, CommonRoad) like
+    :func:`run_batch`; row ``task`` is the scenario's index in the list. Each
+    scenario travels to its worker as scenario-file JSON."""
+    from .executor import make_executor, parse_executor
+
+    parse_executor(executor)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InvalidInputError(f"jobs: must be an integer >= 1, got {jobs!r}")
+    options = {"planner": planner, "time": float(time), "seed": int(seed)}
+    items = [{"index": i, "name": s.name, "json": s.to_json()} for i, s in enumerate(scenarios)]
+    with make_executor(executor, jobs) as map_runs:
+        return map_runs(functools.partial(run_scenario, options), items, on_done)
 
 
 def _cell(v: Any) -> str:
@@ -224,10 +281,10 @@ def summary_table(rows: list[dict[str, Any]]) -> str:
     groups: dict[int, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(r["bucket"], []).append(r)
-    for bucket, group in sorted(groups.items()) + [("all", rows)]:
+    for bucket, group in sorted(groups.items(), key=lambda g: (g[0] is None, g[0] or 0)) + [("all", rows)]:
         s = summarize(group)
         lines.append(
-            f"{bucket!s:>8} {s['tasks']:>5} {s['built']:>5} {s['valid']:>5} {_fmt(s['success_rate'], '8.1%')} "
+            f"{('-' if bucket is None else bucket)!s:>8} {s['tasks']:>5} {s['built']:>5} {s['valid']:>5} {_fmt(s['success_rate'], '8.1%')} "
             f"{_fmt(s['median_first_solution_s'], '8.3f')} {_fmt(s['median_length'], '9.1f')} {_fmt(s['median_cost'], '7.3f')}"
         )
     total = summarize(rows)

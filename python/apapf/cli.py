@@ -542,60 +542,95 @@ def _add_map_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_batch_parser(sub) -> None:
-    b = sub.add_parser("batch", help="plan every task of a MovingAI .scen bucket range; results.csv + summary")
-    b.add_argument("map", metavar="MAP", help="MovingAI .map file")
-    b.add_argument("--scen", required=True, metavar="FILE", help="MovingAI .scen file")
-    b.add_argument("--buckets", metavar="A-B", help="inclusive bucket range (default: all)")
-    b.add_argument("--limit", type=positive_int, metavar="N", help="at most N tasks (the first N in file order)")
+    b = sub.add_parser(
+        "batch",
+        help="plan every task of a MovingAI .scen bucket range, or each of several scenarios; results.csv + summary",
+    )
+    b.add_argument(
+        "scenarios",
+        nargs="+",
+        metavar="SCENARIO",
+        help="a MovingAI .map with --scen (every task of the file), or scenarios of any kind, one task each",
+    )
+    b.add_argument("--buckets", metavar="A-B", help="with --scen: inclusive bucket range (default: all)")
+    b.add_argument(
+        "--limit", type=positive_int, metavar="N", help="with --scen: at most N tasks (the first N in file order)"
+    )
     b.add_argument("--planner", default="apa-apf", help="planner name (default apa-apf)")
-    b.add_argument("--time", type=_positive_float, default=1.0, help="time budget per task in seconds (default 1)")
+    b.add_argument("--time", type=_budget, default=1.0, help="time budget per task in seconds (default 1)")
     b.add_argument("--seed", type=nonneg_int, default=0, help="random seed of every task (default 0)")
-    b.add_argument("--resolution", type=_metres_per_cell, metavar="M", help="metres per cell (default 2)")
-    b.add_argument("--vehicle", help="vehicle preset (default paper-car)")
     b.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     b.add_argument(
         "--executor",
         default="local",
         metavar="local|tcp://HOST:PORT",
         help="where tasks run: local worker processes (default) or a Dask scheduler address "
-        "(needs the `dask` extra; every worker must read MAP)",
+        "(needs the `dask` extra; with --scen every worker must read MAP)",
     )
     b.add_argument("--out", required=True, metavar="DIR", help="output folder for results.csv")
+    _add_input_options(b)
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
     from . import batch, maps
 
-    if maps.map_kind(args.map) != "movingai":
-        raise UsageError(f"batch: MAP must be a MovingAI .map file, got {args.map!r}")
     if args.planner not in {name for name, _ in apapf.list_planners()}:
         raise UsageError(f"--planner: unknown planner {args.planner!r} (see `apapf planners`)")
     if args.vehicle is not None:
-        apapf._core.vehicle_preset(args.vehicle)  # an unknown name fails here, not in every task
-    buckets = maps.parse_buckets(args.buckets) if args.buckets else None
-    tasks = batch.select_tasks(maps.load_scen(args.scen), buckets, args.limit)
-    if not tasks:
-        raise UsageError(f"--buckets {args.buckets}: no task of {args.scen} is in that range")
+        apapf._core.load_vehicle(args.vehicle)  # an unknown preset or bad file fails here, not in every task
+    common = {"planner": args.planner, "time": args.time, "seed": args.seed, "jobs": args.jobs}
+    common["executor"] = args.executor
+    if args.scen is not None and args.task is None:
+        if len(args.scenarios) != 1 or maps.map_kind(args.scenarios[0]) != "movingai":
+            raise UsageError(f"--scen: the tasks of a .scen file run on one MovingAI .map, got {args.scenarios}")
+        given = [f"--{k}" for k in ("start", "goal", "goal_tolerance", "heading_tolerance") if getattr(args, k)]
+        if given:
+            raise UsageError(f"{', '.join(given)}: the .scen tasks give start and goal; leave them out")
+        (map_path,) = args.scenarios
+        buckets = maps.parse_buckets(args.buckets) if args.buckets else None
+        tasks = batch.select_tasks(maps.load_scen(args.scen), buckets, args.limit)
+        if not tasks:
+            raise UsageError(f"--buckets {args.buckets}: no task of {args.scen} is in that range")
+        desc = f"{Path(map_path).stem} {args.planner}"
+        keys = [(t["index"], t["bucket"], None) for t in tasks]
+
+        def run(on_done):
+            return batch.run_batch(
+                map_path, tasks, resolution=args.resolution, vehicle=args.vehicle, on_done=on_done, **common
+            )
+    else:
+        if args.buckets is not None or args.limit is not None:
+            raise UsageError("--buckets, --limit: only with --scen FILE (the tasks of a MovingAI .scen file)")
+        scenarios = [scenario_from_args(args, spec) for spec in args.scenarios]
+        desc = f"{len(scenarios)} scenarios {args.planner}"
+        keys = [(i, None, s.name) for i, s in enumerate(scenarios)]
+
+        def run(on_done):
+            return batch.run_scenarios(scenarios, on_done=on_done, **common)
+
     out = out_dir(args.out)
-    on_done, close = batch.progress_callback(len(tasks), f"{Path(args.map).stem} {args.planner}")
+    finished: dict[int, dict] = {}
+    show, close = batch.progress_callback(len(keys), desc)
+
+    def on_done(row: dict) -> None:
+        finished[row["task"]] = row
+        show(row)
+
+    interruption = interruption_of(args)
     try:
-        rows = batch.run_batch(
-            args.map,
-            tasks,
-            planner=args.planner,
-            time=args.time,
-            seed=args.seed,
-            resolution=args.resolution,
-            vehicle=args.vehicle,
-            jobs=args.jobs,
-            executor=args.executor,
-            on_done=on_done,
-        )
+        rows = run(on_done)
+    except SignalInterrupt:
+        # Write what finished; the rest is marked, so results.csv still lists every task.
+        rows = [finished.get(task) or batch.interrupted_row(task, bucket, name) for task, bucket, name in keys]
     finally:
         close()
     path = batch.write_results(rows, out)
     print(batch.summary_table(rows))
     print(f"wrote {path}")
+    if interruption.exit_code is not None:
+        done = f"{len(finished)} of {len(keys)} tasks finished"
+        print(f"apapf: interrupted by {_signal_name(interruption.signum)}: {done}", file=sys.stderr)
+        return interruption.exit_code
     return EXIT_OK
 
 

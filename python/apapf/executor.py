@@ -9,6 +9,12 @@ that returns ``[fn(item) for item in items]`` in submission order (deterministic
 outputs whatever order runs finish in) and calls ``on_done(result)`` as each run
 completes (progress bars). ``fn`` must be picklable (a module-level function or a
 ``functools.partial`` of one); files it reads must be readable on every worker.
+
+Stopping: when ``map_runs`` raises (SIGINT / SIGTERM in the command line raise
+there), runs not started are cancelled and the local workers are terminated at
+once, instead of the pool waiting for the runs in progress; the runs reported to
+``on_done`` before are what finished. Local workers ignore SIGINT, so Ctrl-C at a
+terminal (sent to the whole process group) reaches only the parent, which decides.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import concurrent.futures
 import contextlib
 import multiprocessing
 import re
+import signal
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
@@ -58,11 +65,17 @@ def make_executor(spec: str = "local", jobs: int = 1, *, inline_single: bool = F
         if inline_single and jobs == 1:
             yield _map_inline
             return
-        pool = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
-        with pool:
+        pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=jobs, mp_context=multiprocessing.get_context("spawn"), initializer=ignore_sigint
+        )
+        try:
             yield lambda fn, items, on_done=None: _map_futures(
                 [pool.submit(fn, item) for item in items], concurrent.futures.as_completed, on_done
             )
+        except BaseException:
+            _abandon(pool)
+            raise
+        pool.shutdown(wait=True)
         return
     try:
         import distributed
@@ -81,9 +94,34 @@ def make_executor(spec: str = "local", jobs: int = 1, *, inline_single: bool = F
         def map_runs(fn: Callable[[Any], Any], items: Iterable[Any], on_done=None) -> list[Any]:
             # pure=False: identical items (same task twice) are separate runs, not one cached result.
             futures = [client.submit(fn, item, pure=False) for item in items]
-            return _map_futures(futures, distributed.as_completed, on_done)
+            try:
+                return _map_futures(futures, distributed.as_completed, on_done)
+            except BaseException:
+                client.cancel(futures)
+                raise
 
         yield map_runs
+
+
+def ignore_sigint() -> None:
+    """Worker-process initializer: SIGINT is the parent's to handle (see the module doc)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _abandon(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """Cancels the runs not started and terminates the workers at once."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    # Before 3.14 the pool has no public way to end runs in progress; its process
+    # table is gone after shutdown, so it is read first.
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(1.0)
 
 
 def _map_inline(fn: Callable[[Any], Any], items: Iterable[Any], on_done=None) -> list[Any]:

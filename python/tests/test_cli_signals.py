@@ -1,0 +1,148 @@
+"""SIGINT and SIGTERM, sent to real processes: commands stop promptly, write the best
+result so far with status ``interrupted`` and exit 130 / 143 without a traceback;
+the Python API raises KeyboardInterrupt promptly, and a StopToken stops a solve.
+
+Bounds on the time to exit are loose (a loaded 2-core machine); the target of
+0.2 s is checked by measurement (docs/cli.md), not here.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from test_maps_cli import street  # noqa: F401  (fixture)
+
+import apapf
+import apapf.sim
+
+#: Seconds a stopped process may take to exit in these tests.
+EXIT_BOUND_S = 2.0
+#: Seconds to let a command start (import, load the scenario) before the signal.
+STARTUP_S = 4.0
+
+
+def start(*args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+
+
+def stop_after(proc: subprocess.Popen, sig: int, delay: float = STARTUP_S) -> tuple[float, str, str]:
+    """Sends ``sig`` after ``delay`` s; returns (seconds from the signal to the exit, stdout, stderr)."""
+    time.sleep(delay)
+    assert proc.poll() is None, ("ended before the signal", proc.communicate())
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    return time.monotonic() - sent, out, err
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_plan_writes_the_best_plan_so_far(tmp_path, sig, code):
+    out = tmp_path / "plan"
+    proc = start("-m", "apapf", "plan", "trap", "--planner", "apa-apf", "--time", "60", "--out", str(out))
+    took, stdout, stderr = stop_after(proc, sig)
+    assert proc.returncode == code, (stdout, stderr)
+    assert took < EXIT_BOUND_S, took
+    assert "Traceback" not in stderr and "Panic" not in stderr, stderr
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["status"] == "interrupted"
+    assert len(doc["poses"]) > 10, "APA-APF has a plan on trap within milliseconds"
+    assert doc["metrics"]["length"] > 0
+    assert (out / "progress.csv").exists()
+
+
+def test_sim_writes_the_log_so_far(tmp_path):
+    out = tmp_path / "sim"
+    proc = start("-m", "apapf", "sim", "street-drive", "--wall-clock", "0.2", "--out", str(out))
+    took, stdout, stderr = stop_after(proc, signal.SIGTERM)
+    assert proc.returncode == 143, (stdout, stderr)
+    assert took < EXIT_BOUND_S, took
+    log = json.loads((out / "sim.json").read_text())
+    assert log["status"] == "interrupted" and log["cycles"] >= 1
+    assert not (out / "sim.gif").exists(), "no animation after a stop"
+
+
+def test_batch_writes_what_finished(street, tmp_path):  # noqa: F811
+    m, scen = street
+    out = tmp_path / "batch"
+    # Four tasks of 30 s on one worker: the first is still running at the signal.
+    proc = start("-m", "apapf", "batch", str(m), "--scen", str(scen), "--time", "30", "--out", str(out))
+    took, stdout, stderr = stop_after(proc, signal.SIGINT)
+    assert proc.returncode == 130, (stdout, stderr)
+    assert took < EXIT_BOUND_S, took
+    assert "Traceback" not in stderr, stderr
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["task"] for r in rows] == ["0", "1", "2", "3"], "every task is listed"
+    assert {r["status"] for r in rows} <= {"interrupted", "no_scenario"}
+    assert "interrupted" in stderr
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("experiment", "fig11", "--seeds", "0,1", "--time", "20"),
+        ("bench", "peers", "--suite", "paper-city", "--planners", "apa-apf", "--runs", "3", "--time", "20"),
+    ],
+    ids=["experiment", "bench"],
+)
+def test_other_commands_stop_at_once(tmp_path, args):
+    proc = start("-m", "apapf", *args, "--out", str(tmp_path / "o"))
+    took, stdout, stderr = stop_after(proc, signal.SIGINT)
+    assert proc.returncode == 130, (stdout, stderr)
+    assert took < EXIT_BOUND_S, took
+    assert stderr.strip().splitlines()[-1] == "apapf: interrupted by SIGINT", stderr
+    assert "Traceback" not in stderr
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "apapf.plan('paper-city', planner='apa-apf', time=60)",
+        "p = apapf.AnytimePlanner('paper-city'); p.start(time=60); p.join()",
+        "import apapf.sim; apapf.sim.simulate('street-drive', wall_clock=0.2)",
+    ],
+    ids=["plan", "anytime", "simulate"],
+)
+def test_python_raises_keyboard_interrupt_promptly(code):
+    proc = start("-c", f"import apapf\n{code}")
+    took, _, stderr = stop_after(proc, signal.SIGINT)
+    assert took < EXIT_BOUND_S, took
+    assert proc.returncode != 0
+    assert stderr.strip().splitlines()[-1] == "KeyboardInterrupt", stderr
+    assert "PanicException" not in stderr
+
+
+def test_stop_token_ends_a_solve_with_the_best_plan(trap):
+    token = apapf.StopToken()
+    threading.Timer(0.5, token.stop).start()
+    started = time.monotonic()
+    result = apapf.plan(trap, planner="apa-apf", time=60, stop=token)
+    assert time.monotonic() - started < 0.5 + EXIT_BOUND_S
+    assert result.status == "interrupted" and len(result.poses) > 10
+    assert token.is_set
+    token.reset()
+    assert not token.is_set
+    assert apapf.plan(trap, planner="naive-apf", stop=token).status != "interrupted"
+    with pytest.raises(apapf.InvalidInputError, match="stop"):
+        apapf.plan(trap, stop=True)
+
+
+def test_stop_token_ends_a_simulation():
+    token = apapf.StopToken()
+    token.stop()
+    log = apapf.sim.simulate("street-drive", stop=token)
+    assert log["status"] == "interrupted" and log["cycles"] == 0
