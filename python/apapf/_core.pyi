@@ -11,6 +11,14 @@ import numpy.typing as npt
 
 __version__: str
 HISTORY_COLUMNS: list[str]
+MAX_TIME_S: float
+
+class StopToken:
+    def __init__(self) -> None: ...
+    def stop(self) -> None: ...
+    def reset(self) -> None: ...
+    @property
+    def is_set(self) -> bool: ...
 
 class InvalidInputError(ValueError):
     """Invalid input: the message names the file or argument, the field and the reason."""
@@ -29,9 +37,14 @@ class Scenario:
     @property
     def goal(self) -> dict[str, Any]: ...
     def with_task(
-        self, start: tuple[float, float, float] | None = None, goal: tuple[float, float] | None = None
+        self,
+        start: tuple[float, float, float] | None = None,
+        goal: tuple[float, float] | None = None,
+        heading: float | None = None,
+        tolerance: float | None = None,
+        heading_tolerance: float | None = None,
     ) -> Scenario: ...
-    def with_vehicle(self, name: str) -> Scenario: ...
+    def with_vehicle(self, spec: str) -> Scenario: ...
     def to_toml(self) -> str: ...
     def to_json(self) -> str: ...
     def save(self, path: str | PathLike[str]) -> None: ...
@@ -43,8 +56,16 @@ def load_scenario_file(path: str | PathLike[str]) -> Scenario: ...
 def parse_scenario(text: str, format: str, origin: str = "<string>") -> Scenario: ...
 def list_vehicles() -> list[tuple[str, str]]: ...
 def vehicle_preset(name: str) -> dict[str, Any]: ...
+def load_vehicle(spec: str) -> dict[str, Any]: ...
 def list_planners() -> list[tuple[str, str]]: ...
-def plan(scenario: Scenario, planner: str, seed: int = 0, time: float = 1.0, threads: int = 1) -> dict[str, Any]:
+def plan(
+    scenario: Scenario,
+    planner: str,
+    seed: int = 0,
+    time: float = 1.0,
+    threads: int = 1,
+    stop: StopToken | None = None,
+) -> dict[str, Any]:
     """Keys: planner, status, status_location, poses ((N, 4) float64), progress, solve_s,
     history ((K, 8) float64 in HISTORY_COLUMNS order for apa-apf, else None),
     tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None)."""
@@ -204,6 +225,8 @@ def simulate(
     population: int = 40,
     record_timing: bool = True,
     plan_spacing: float = 2.0,
+    script: str | None = None,
+    stop: StopToken | None = None,
 ) -> str:
     """The SimLog (sim.json) as JSON text."""
 

@@ -18,10 +18,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::stop::SIGNAL_POLL;
 use crate::{invalid, rows_to_array, to_python, without_gil, PyScenario};
-
-/// How long a wait runs without the GIL before checking for Ctrl-C.
-const SIGNAL_CHECK: Duration = Duration::from_millis(100);
 
 /// What the Python object owns; locked only for moves and clones, never while
 /// solving or waiting.
@@ -63,14 +61,14 @@ impl PyAnytimePlanner {
         self.lock().handle.clone()
     }
 
-    /// Waits (GIL released, Ctrl-C checked every 100 ms) until the run ends or
+    /// Waits (GIL released, Ctrl-C checked every 10 ms) until the run ends or
     /// `timeout` passes; true if it ended.
     fn wait_for_end(&self, py: Python<'_>, timeout: Option<Duration>) -> PyResult<bool> {
         let Some(handle) = self.handle() else { return Ok(true) };
         let deadline = timeout.map(|t| Instant::now() + t);
         loop {
             let chunk =
-                deadline.map_or(SIGNAL_CHECK, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_CHECK));
+                deadline.map_or(SIGNAL_POLL, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_POLL));
             let h = handle.clone();
             if without_gil(py, move || Ok(h.wait(chunk)))? {
                 return Ok(true);

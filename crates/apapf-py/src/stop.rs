@@ -14,7 +14,7 @@ use crate::{panic_error, to_py_err};
 
 /// How often a thread waiting for the core runs Python's signal handlers. Short
 /// against the 0.2 s a command has to stop after SIGINT / SIGTERM.
-const SIGNAL_POLL: Duration = Duration::from_millis(10);
+pub(crate) const SIGNAL_POLL: Duration = Duration::from_millis(10);
 
 /// A stop request for a running `plan` or `simulate`: `stop()` (from any thread or
 /// a signal handler) makes the core return its best result so far within
