@@ -66,6 +66,10 @@ def test_api_budgets_are_capped(trap):
         apapf.AnytimePlanner(trap).start(time=1e19)
     with pytest.raises(apapf.InvalidInputError, match="wall_clock"):
         apapf.sim.simulate("street-drive", wall_clock=1e19)
+    # A wait longer than the clock can represent is a wait without a limit, not a panic.
+    with apapf.AnytimePlanner(trap) as planner:
+        planner.start(time=0.2)
+        assert planner.wait(1e19) is True
 
 
 def test_a_budget_is_kept(trap):

@@ -65,10 +65,10 @@ impl PyAnytimePlanner {
     /// `timeout` passes; true if it ended.
     fn wait_for_end(&self, py: Python<'_>, timeout: Option<Duration>) -> PyResult<bool> {
         let Some(handle) = self.handle() else { return Ok(true) };
-        let deadline = timeout.map(|t| Instant::now() + t);
+        // A timeout beyond what the clock can represent is no timeout.
+        let deadline = timeout.and_then(|t| Instant::now().checked_add(t));
         loop {
-            let chunk =
-                deadline.map_or(SIGNAL_POLL, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_POLL));
+            let chunk = deadline.map_or(SIGNAL_POLL, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_POLL));
             let h = handle.clone();
             if without_gil(py, move || Ok(h.wait(chunk)))? {
                 return Ok(true);
@@ -292,7 +292,7 @@ impl PyAnytimePlanner {
     #[pyo3(signature = (timeout=None))]
     fn wait(&self, py: Python<'_>, timeout: Option<f64>) -> PyResult<bool> {
         let timeout = match timeout {
-            Some(t) if t.is_finite() && t >= 0.0 => Some(Duration::from_secs_f64(t)),
+            Some(t) if t.is_finite() && t >= 0.0 => Duration::try_from_secs_f64(t).ok(),
             Some(t) => {
                 return Err(invalid("timeout", format!("must be a non-negative number of seconds or None, got {t}")))
             }
