@@ -32,7 +32,9 @@ def check_int(name: str, value: Any, minimum: int) -> int:
 
 
 def check_budget(name: str, value: Any) -> float:
-    """A time budget: a positive number of seconds, at most :data:`MAX_TIME_S`."""
+    """A time budget: a positive number of seconds (not a bool), at most :data:`MAX_TIME_S`."""
+    if isinstance(value, bool):
+        raise InvalidInputError(f"{name}: must be a number of seconds, got {value!r}")
     seconds = check_number(name, value, positive=True)
     if seconds > MAX_TIME_S:
         raise InvalidInputError(f"{name}: at most {MAX_TIME_S:g} seconds, got {value!r}")
