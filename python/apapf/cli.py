@@ -299,6 +299,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         # The figure takes longer than the 0.2 s a stopped command may take.
         print(f"{scn.name}: {result.planner} interrupted, best plan so far in {out / 'plan.json'}")
         return interruption.exit_code
+    interruption.immediate()
     if not args.no_png:
         from . import plotting
 

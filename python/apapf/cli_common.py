@@ -89,6 +89,13 @@ class Interruption:
         self._graceful = True
         return self.token
 
+    def immediate(self) -> None:
+        """From now on a signal raises at once (for slow work after the results are
+        written, e.g. figures); raises at once if one came already."""
+        self._graceful = False
+        if self.signum is not None:
+            raise SignalInterrupt(self.signum)
+
     @property
     def exit_code(self) -> int | None:
         """130 / 143 after SIGINT / SIGTERM, None without a signal."""

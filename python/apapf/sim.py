@@ -359,6 +359,7 @@ def run_sim_command(args: Any) -> int:
         # Drawing the animation takes far longer than a stopped command may.
         print(f"{log['scenario']}: interrupted at t = {log['time_s']:.1f} s; wrote {out / 'sim.json'}")
         return interruption.exit_code
+    interruption.immediate()
     if not args.no_animation:
         written.append(save_animation(log, scn, out / "sim.gif", max_frames=args.frames, progress=sys.stderr.isatty()))
         save_final_png(log, scn, out / "sim.png")

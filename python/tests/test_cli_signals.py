@@ -75,6 +75,18 @@ def test_sim_writes_the_log_so_far(tmp_path):
     assert not (out / "sim.gif").exists(), "no animation after a stop"
 
 
+def test_a_signal_during_the_animation_stops_it(tmp_path):
+    # The 10 s drive is simulated in about a second; drawing it takes several.
+    out = tmp_path / "sim"
+    proc = start("-m", "apapf", "sim", "street-drive", "--max-time", "10", "--out", str(out))
+    took, stdout, stderr = stop_after(proc, signal.SIGINT)
+    assert proc.returncode == 130, (stdout, stderr)
+    assert took < EXIT_BOUND_S, took
+    assert json.loads((out / "sim.json").read_text())["trajectory"]
+    assert not (out / "sim.gif").exists()
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [], "no temporary file left"
+
+
 def test_batch_writes_what_finished(street, tmp_path):  # noqa: F811
     m, scen = street
     out = tmp_path / "batch"
