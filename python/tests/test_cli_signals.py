@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from test_maps_cli import street  # noqa: F401  (fixture)
@@ -64,27 +65,27 @@ def test_plan_writes_the_best_plan_so_far(tmp_path, sig, code):
     assert (out / "progress.csv").exists()
 
 
-def test_sim_writes_the_log_so_far(tmp_path):
-    out = tmp_path / "sim"
-    proc = start("-m", "apapf", "sim", "street-drive", "--wall-clock", "0.2", "--out", str(out))
-    took, stdout, stderr = stop_after(proc, signal.SIGTERM)
-    assert proc.returncode == 143, (stdout, stderr)
+def stopped_sim(out: Path, sig: int, code: int, *args: str) -> dict:
+    """Runs ``apapf sim street-drive ARGS``, stops it with ``sig``; its sim.json after
+    checking the exit ``code``, the time to exit and that no animation was written."""
+    proc = start("-m", "apapf", "sim", "street-drive", *args, "--out", str(out))
+    took, stdout, stderr = stop_after(proc, sig)
+    assert proc.returncode == code, (stdout, stderr)
     assert took < EXIT_BOUND_S, took
-    log = json.loads((out / "sim.json").read_text())
-    assert log["status"] == "interrupted" and log["cycles"] >= 1
     assert not (out / "sim.gif").exists(), "no animation after a stop"
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [], "no temporary file left"
+    return json.loads((out / "sim.json").read_text())
+
+
+def test_sim_writes_the_log_so_far(tmp_path):
+    log = stopped_sim(tmp_path / "sim", signal.SIGTERM, 143, "--wall-clock", "0.2")
+    assert log["status"] == "interrupted" and log["cycles"] >= 1
 
 
 def test_a_signal_during_the_animation_stops_it(tmp_path):
     # The 10 s drive is simulated in about a second; drawing it takes several.
-    out = tmp_path / "sim"
-    proc = start("-m", "apapf", "sim", "street-drive", "--max-time", "10", "--out", str(out))
-    took, stdout, stderr = stop_after(proc, signal.SIGINT)
-    assert proc.returncode == 130, (stdout, stderr)
-    assert took < EXIT_BOUND_S, took
-    assert json.loads((out / "sim.json").read_text())["trajectory"]
-    assert not (out / "sim.gif").exists()
-    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [], "no temporary file left"
+    log = stopped_sim(tmp_path / "sim", signal.SIGINT, 130, "--max-time", "10")
+    assert log["trajectory"]
 
 
 def test_batch_writes_what_finished(street, tmp_path):  # noqa: F811
