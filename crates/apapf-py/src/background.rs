@@ -18,10 +18,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::stop::SIGNAL_POLL;
 use crate::{invalid, rows_to_array, to_python, without_gil, PyScenario};
-
-/// How long a wait runs without the GIL before checking for Ctrl-C.
-const SIGNAL_CHECK: Duration = Duration::from_millis(100);
 
 /// What the Python object owns; locked only for moves and clones, never while
 /// solving or waiting.
@@ -63,14 +61,14 @@ impl PyAnytimePlanner {
         self.lock().handle.clone()
     }
 
-    /// Waits (GIL released, Ctrl-C checked every 100 ms) until the run ends or
+    /// Waits (GIL released, Ctrl-C checked every 10 ms) until the run ends or
     /// `timeout` passes; true if it ended.
     fn wait_for_end(&self, py: Python<'_>, timeout: Option<Duration>) -> PyResult<bool> {
         let Some(handle) = self.handle() else { return Ok(true) };
-        let deadline = timeout.map(|t| Instant::now() + t);
+        // A timeout beyond what the clock can represent is no timeout.
+        let deadline = timeout.and_then(|t| Instant::now().checked_add(t));
         loop {
-            let chunk =
-                deadline.map_or(SIGNAL_CHECK, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_CHECK));
+            let chunk = deadline.map_or(SIGNAL_POLL, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_POLL));
             let h = handle.clone();
             if without_gil(py, move || Ok(h.wait(chunk)))? {
                 return Ok(true);
@@ -176,8 +174,7 @@ impl PyAnytimePlanner {
     #[pyo3(signature = (time=None))]
     fn start(&self, py: Python<'_>, time: Option<f64>) -> PyResult<()> {
         let budget = match time {
-            Some(t) if t.is_finite() && t > 0.0 => Termination::time_secs(t),
-            Some(t) => return Err(invalid("time", format!("must be a positive number of seconds or None, got {t}"))),
+            Some(t) => Termination::time_secs(crate::budget_secs("time", t)?),
             // Any-of nothing never holds: only stop() ends the run.
             None => Termination::AnyOf(Vec::new()),
         };
@@ -295,7 +292,7 @@ impl PyAnytimePlanner {
     #[pyo3(signature = (timeout=None))]
     fn wait(&self, py: Python<'_>, timeout: Option<f64>) -> PyResult<bool> {
         let timeout = match timeout {
-            Some(t) if t.is_finite() && t >= 0.0 => Some(Duration::from_secs_f64(t)),
+            Some(t) if t.is_finite() && t >= 0.0 => Duration::try_from_secs_f64(t).ok(),
             Some(t) => {
                 return Err(invalid("timeout", format!("must be a non-negative number of seconds or None, got {t}")))
             }

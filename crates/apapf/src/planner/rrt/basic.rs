@@ -617,6 +617,9 @@ impl Planner for RrtPlanner {
                 self.history.push(*it);
             }
         }
+        if state.flags().iter().any(|f| f.is_set()) {
+            return Status::Interrupted;
+        }
         self.setup.status(self.name(), self.rrt.best_path(), Status::Timeout)
     }
 

@@ -335,6 +335,9 @@ impl StarPlanner {
                 self.setup.report_cost(&mut state, self.label(), self.search.best_path());
             }
         }
+        if state.flags().iter().any(|f| f.is_set()) {
+            return Status::Interrupted;
+        }
         let without = if self.search.is_full(&self.config) { Status::NoPriorPath } else { Status::Timeout };
         self.setup.status(self.label(), self.search.best_path(), without)
     }
