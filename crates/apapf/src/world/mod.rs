@@ -3,10 +3,13 @@
 //! share. A parry BVH over obstacle AABBs keeps query cost independent of the number
 //! of far-away obstacles.
 
+pub mod clearance;
+mod distance_transform;
 mod model;
 mod obstacle;
 mod update;
 
+pub use clearance::{ClearanceMap, ClearanceUpdate};
 pub use model::{Bounds, Proximity, World};
 pub use obstacle::{Obstacle, ObstacleId};
 pub use update::{MoveTarget, WorldUpdate};

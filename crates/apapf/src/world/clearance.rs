@@ -1,0 +1,596 @@
+//! Clearance map: a conservative distance (m) from each cell centre to the nearest
+//! obstacle or bound edge, on a grid sized to the vehicle. It serves route search,
+//! the `unreachable` diagnosis and fast clearance bounds.
+//!
+//! **Rasterisation.** A cell is blocked when an obstacle meets its open square (see
+//! [`ClearanceMap`] for how each shape is tested). The nearest obstacle point `q`
+//! of any point lies in the closed square of a blocked cell, since every obstacle
+//! is the closure of its interior. Each cell stores the exact distance from its
+//! centre to the nearest blocked square ([`super::distance_transform`]), the exact
+//! distance to the bounds, or `max_distance`, whichever is least. Hence, for the
+//! centre `c` of every cell, with `v` the stored value and `s` the cell size:
+//!
+//! `min(true clearance(c), max_distance) >= v >= min(true clearance(c), max_distance) - s * sqrt(2)`
+//!
+//! (the right side because the blocked square holds an obstacle point at most its
+//! diagonal away). The left side holds up to `1e-7 s` from snapping grid-aligned
+//! rectangle edges onto cell edges, and values are rounded down to `f32`. For worlds
+//! made from occupancy grids the cell divides the grid's pitch, the blocked cells
+//! are exactly the occupied ones and `v` is the true clearance.
+//!
+//! **Local update.** [`ClearanceMap::update`] compares the world's obstacles with
+//! those the map was built from and re-rasterises only the changed ones. Because
+//! values are capped at `max_distance`, only cells within `max_distance` of a changed
+//! cell can change, and their nearest blocked cell lies within `max_distance` more:
+//! the transform runs on that window and gives bit for bit the full rebuild's values.
+
+use super::distance_transform::squared_distances;
+use super::{Bounds, ObstacleId, World};
+use crate::error::{require_positive, Error, Result};
+use crate::geometry::{vec2, Shape, Vec2};
+use crate::vehicle::Vehicle;
+use parry2d_f64::math::Pose as PPose;
+use parry2d_f64::query;
+use parry2d_f64::shape::Cuboid;
+use std::collections::BTreeMap;
+
+/// Largest number of cells a map built by [`ClearanceMap::cell_size_for`] holds:
+/// 2^22 (e.g. 2048 x 2048). At 6 bytes a cell (an `f32` value and a `u16` coverage
+/// count) plus 4 transient bytes a cell while the transform runs, about 42 MB; a
+/// 1024 x 1024 map at 2 m/cell (2048 m square) gets 1 m cells.
+pub const MAX_CLEARANCE_CELLS: usize = 1 << 22;
+
+/// Cells per vehicle width the map aims for: a car fitting a door with 1/8 of its
+/// width to spare is told apart from one that does not.
+pub const CELLS_PER_VEHICLE_WIDTH: f64 = 8.0;
+
+/// Relative tolerance with which grid-aligned rectangle edges snap onto cell edges.
+const SNAP: f64 = 1e-7;
+
+/// What [`ClearanceMap::update`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct ClearanceUpdate {
+    /// Obstacles added, removed or changed since the map last saw the world.
+    pub changed_obstacles: usize,
+    /// Cells whose value was recomputed (0 when nothing changed).
+    pub recomputed_cells: usize,
+    /// True when the window covered so much of the map that it was rebuilt whole.
+    pub full_rebuild: bool,
+}
+
+/// Conservative clearance on a square grid over the world's bounds (row-major, row
+/// 0 at the bottom, cell `(col, row)` centred at `origin + ((col + 1/2) s, (row + 1/2) s)`).
+/// See the module docs for the bound it guarantees.
+///
+/// Shapes are rasterised as follows: axis-aligned rectangles (the parts occupancy
+/// grids become) by exact index ranges, circles by the exact square-disc distance,
+/// any other shape by parry's intersection test against the closed cell square
+/// (which blocks a superset, so the bound still holds).
+#[derive(Clone, Debug)]
+pub struct ClearanceMap {
+    bounds: Bounds,
+    origin: Vec2,
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    max_distance: f64,
+    /// Number of obstacles meeting each cell.
+    coverage: Vec<u16>,
+    values: Vec<f32>,
+    /// The obstacles the map was built from, to find what an update changed.
+    shapes: BTreeMap<ObstacleId, Shape>,
+}
+
+/// The largest `f32` not above `v`, so stored clearances never round up.
+fn f32_down(v: f64) -> f32 {
+    let f = v as f32;
+    if f64::from(f) <= v || f.is_nan() {
+        f
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() - 1)
+    } else if f == 0.0 {
+        -f32::from_bits(1)
+    } else {
+        f32::from_bits(f.to_bits() + 1)
+    }
+}
+
+/// Cell range `[lo, hi)` along one axis whose open intervals meet `[a, b]`.
+fn open_range(a: f64, b: f64, origin: f64, cell: f64, n: usize) -> (usize, usize) {
+    let snap = |t: f64| if (t - t.round()).abs() < SNAP { t.round() } else { t };
+    let lo = snap((a - origin) / cell).floor();
+    let hi = snap((b - origin) / cell).ceil();
+    let clamp = |t: f64| if t.is_nan() { 0 } else { t.clamp(0.0, n as f64) as usize };
+    (clamp(lo), clamp(hi))
+}
+
+/// The pitch of the grid a world was made from: the smallest side of its
+/// rectangles, if every obstacle part is an axis-aligned rectangle whose edges (and
+/// the bounds) lie on multiples of it.
+fn grid_pitch(world: &World) -> Option<f64> {
+    let mut rects = Vec::new();
+    fn collect(shape: &Shape, rects: &mut Vec<([f64; 2], [f64; 2])>) -> bool {
+        match shape {
+            Shape::Rectangle { center, size, angle } if *angle == 0.0 => {
+                rects.push((*center, *size));
+                true
+            }
+            Shape::Compound { parts } => parts.iter().all(|p| collect(p, rects)),
+            _ => false,
+        }
+    }
+    if !world.obstacles().iter().all(|o| collect(&o.shape, &mut rects)) {
+        return None;
+    }
+    let pitch = rects.iter().map(|(_, s)| s[0].min(s[1])).reduce(f64::min)?;
+    let b = world.bounds();
+    let on = |v: f64| {
+        let t = v / pitch;
+        (t - t.round()).abs() < 1e-6
+    };
+    let aligned = on(b.width())
+        && on(b.height())
+        && rects.iter().all(|(c, s)| {
+            on(c[0] - 0.5 * s[0] - b.min[0])
+                && on(c[0] + 0.5 * s[0] - b.min[0])
+                && on(c[1] - 0.5 * s[1] - b.min[1])
+                && on(c[1] + 0.5 * s[1] - b.min[1])
+        });
+    aligned.then_some(pitch)
+}
+
+impl ClearanceMap {
+    /// The cell size the map uses for `vehicle` in `world`.
+    ///
+    /// Rule: `vehicle.width / 8` ([`CELLS_PER_VEHICLE_WIDTH`]), raised until the bounds
+    /// need at most [`MAX_CLEARANCE_CELLS`] cells; then, for a world made from an
+    /// occupancy grid of pitch `p`, lowered to `p / k` for the least whole `k` that
+    /// keeps within the budget, so the cells tile the grid's cells exactly.
+    pub fn cell_size_for(world: &World, vehicle: &Vehicle) -> f64 {
+        let b = world.bounds();
+        let target = vehicle.width / CELLS_PER_VEHICLE_WIDTH;
+        let fits = |cell: f64| ((b.width() / cell).ceil() * (b.height() / cell).ceil()) <= MAX_CLEARANCE_CELLS as f64;
+        let mut budget = (b.width() * b.height() / MAX_CLEARANCE_CELLS as f64).sqrt();
+        while !fits(budget) {
+            budget *= 1.0 + 1e-6;
+        }
+        let cell = target.max(budget);
+        if let Some(p) = grid_pitch(world) {
+            let k = (p / cell).ceil().max(1.0);
+            for k in [k, k - 1.0] {
+                if k >= 1.0 && fits(p / k) {
+                    return p / k;
+                }
+            }
+        }
+        cell
+    }
+
+    /// Values are capped here for `vehicle`: twice its width plus turning radius,
+    /// more than any route search or corner easing asks for.
+    pub fn max_distance_for(vehicle: &Vehicle) -> f64 {
+        2.0 * (vehicle.width + vehicle.min_turning_radius())
+    }
+
+    /// The map for `vehicle` ([`Self::cell_size_for`], [`Self::max_distance_for`]).
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn for_vehicle(world: &World, vehicle: &Vehicle) -> Result<Self> {
+        Self::new(world, Self::cell_size_for(world, vehicle), Self::max_distance_for(vehicle))
+    }
+
+    /// Builds the map of `world` with square cells of `cell` metres and values
+    /// capped at `max_distance`.
+    ///
+    /// # Errors
+    /// When `cell` or `max_distance` is not a positive finite number, the grid would
+    /// have more than `4 * MAX_CLEARANCE_CELLS` cells, or more than 65535 obstacles
+    /// overlap one cell.
+    pub fn new(world: &World, cell: f64, max_distance: f64) -> Result<Self> {
+        require_positive("cell", cell)?;
+        require_positive("max_distance", max_distance)?;
+        let bounds = *world.bounds();
+        let cols = (bounds.width() / cell).ceil().max(1.0);
+        let rows = (bounds.height() / cell).ceil().max(1.0);
+        if cols * rows > 4.0 * MAX_CLEARANCE_CELLS as f64 {
+            return Err(Error::argument(
+                "cell",
+                format!(
+                    "a {} m clearance map of this {} x {} m world has {cols} x {rows} cells, more than {}",
+                    crate::error::Num(cell),
+                    crate::error::Num(bounds.width()),
+                    crate::error::Num(bounds.height()),
+                    4 * MAX_CLEARANCE_CELLS
+                ),
+            ));
+        }
+        let (cols, rows) = (cols as usize, rows as usize);
+        let mut map = ClearanceMap {
+            bounds,
+            origin: vec2(bounds.min[0], bounds.min[1]),
+            cell,
+            cols,
+            rows,
+            max_distance,
+            coverage: vec![0; cols * rows],
+            values: vec![0.0; cols * rows],
+            shapes: BTreeMap::new(),
+        };
+        for o in world.obstacles() {
+            map.rasterise(&o.shape, true)?;
+            map.shapes.insert(o.id, o.shape.clone());
+        }
+        map.recompute([0, 0, cols, rows]);
+        Ok(map)
+    }
+
+    /// Brings the map up to date with `world` (same bounds): re-rasterises the
+    /// obstacles added, removed or changed since the map last saw it and recomputes
+    /// the window they affect (module docs). A world with other bounds is rebuilt.
+    ///
+    /// # Errors
+    /// As [`Self::new`]; the map is then rebuilt from scratch or left as it was.
+    pub fn update(&mut self, world: &World) -> Result<ClearanceUpdate> {
+        if *world.bounds() != self.bounds {
+            *self = Self::new(world, self.cell, self.max_distance)?;
+            let cells = self.values.len();
+            return Ok(ClearanceUpdate {
+                changed_obstacles: world.obstacles().len(),
+                recomputed_cells: cells,
+                full_rebuild: true,
+            });
+        }
+        let mut now: BTreeMap<ObstacleId, &Shape> = world.obstacles().iter().map(|o| (o.id, &o.shape)).collect();
+        let mut removed = Vec::new();
+        for (id, shape) in &self.shapes {
+            match now.get(id) {
+                Some(s) if *s == shape => {
+                    now.remove(id);
+                }
+                _ => removed.push(*id),
+            }
+        }
+        let added: Vec<(ObstacleId, Shape)> = now.into_iter().map(|(id, s)| (id, s.clone())).collect();
+        let changed = removed.len() + added.len();
+        if changed == 0 {
+            return Ok(ClearanceUpdate::default());
+        }
+        let mut dirty = [usize::MAX, usize::MAX, 0, 0];
+        for id in removed {
+            let shape = self.shapes.remove(&id).expect("listed from the map's own shapes");
+            let r = self.rasterise(&shape, false)?;
+            merge(&mut dirty, r);
+        }
+        for (id, shape) in added {
+            let r = self.rasterise(&shape, true)?;
+            merge(&mut dirty, r);
+            self.shapes.insert(id, shape);
+        }
+        if dirty[0] >= dirty[2] || dirty[1] >= dirty[3] {
+            return Ok(ClearanceUpdate { changed_obstacles: changed, ..Default::default() });
+        }
+        let reach = (self.max_distance / self.cell).ceil() as usize + 1;
+        let window = [
+            dirty[0].saturating_sub(reach),
+            dirty[1].saturating_sub(reach),
+            (dirty[2] + reach).min(self.cols),
+            (dirty[3] + reach).min(self.rows),
+        ];
+        let area = (window[2] - window[0]) * (window[3] - window[1]);
+        let full = 2 * area > self.values.len();
+        let recomputed = if full { self.recompute([0, 0, self.cols, self.rows]) } else { self.recompute(window) };
+        Ok(ClearanceUpdate { changed_obstacles: changed, recomputed_cells: recomputed, full_rebuild: full })
+    }
+
+    /// Recomputes the values of the cells in `window` (`[col0, row0, col1, row1)`)
+    /// from the blocked cells within `max_distance` of it; returns the cell count.
+    fn recompute(&mut self, window: [usize; 4]) -> usize {
+        let reach = (self.max_distance / self.cell).ceil() as usize + 1;
+        let src = [
+            window[0].saturating_sub(reach),
+            window[1].saturating_sub(reach),
+            (window[2] + reach).min(self.cols),
+            (window[3] + reach).min(self.rows),
+        ];
+        let (w, h) = (src[2] - src[0], src[3] - src[1]);
+        let cols = self.cols;
+        let coverage = &self.coverage;
+        let values = &mut self.values;
+        let (cell, origin, bounds, cap) = (self.cell, self.origin, self.bounds, self.max_distance);
+        squared_distances(
+            w,
+            h,
+            |c, r| coverage[(src[1] + r) * cols + src[0] + c] > 0,
+            |r, row| {
+                let gr = src[1] + r;
+                if gr < window[1] || gr >= window[3] {
+                    return;
+                }
+                let y = origin.y + (gr as f64 + 0.5) * cell;
+                for gc in window[0]..window[2] {
+                    let x = origin.x + (gc as f64 + 0.5) * cell;
+                    let d = row[gc - src[0]].sqrt() * cell;
+                    let v = d.min(bounds.inner_distance(vec2(x, y))).min(cap);
+                    values[gr * cols + gc] = f32_down(v);
+                }
+            },
+        );
+        (window[2] - window[0]) * (window[3] - window[1])
+    }
+
+    /// Adds (`add`) or removes one obstacle's cover; returns the cell range touched.
+    fn rasterise(&mut self, shape: &Shape, add: bool) -> Result<[usize; 4]> {
+        let mut touched = [usize::MAX, usize::MAX, 0, 0];
+        let mut cells = Vec::new();
+        self.covered_cells(shape, &mut cells)?;
+        for &i in &cells {
+            let c = &mut self.coverage[i];
+            *c = if add {
+                c.checked_add(1).ok_or_else(|| {
+                    Error::argument("obstacles", "more than 65535 obstacles overlap one clearance-map cell")
+                })?
+            } else {
+                c.checked_sub(1).ok_or_else(|| Error::Internal("clearance map coverage below zero".into()))?
+            };
+            let (col, row) = (i % self.cols, i / self.cols);
+            merge(&mut touched, [col, row, col + 1, row + 1]);
+        }
+        Ok(touched)
+    }
+
+    /// Indices of the cells `shape` blocks (each once per part that meets it).
+    fn covered_cells(&self, shape: &Shape, out: &mut Vec<usize>) -> Result<()> {
+        let s = self.cell;
+        let range = |lo: Vec2, hi: Vec2| {
+            let (c0, c1) = open_range(lo.x, hi.x, self.origin.x, s, self.cols);
+            let (r0, r1) = open_range(lo.y, hi.y, self.origin.y, s, self.rows);
+            (c0, c1, r0, r1)
+        };
+        match shape {
+            Shape::Compound { parts } => {
+                for p in parts {
+                    self.covered_cells(p, out)?;
+                }
+            }
+            Shape::Rectangle { center, size, angle } if angle.sin().abs() < 1e-12 || angle.cos().abs() < 1e-12 => {
+                let half =
+                    if angle.sin().abs() < 1e-12 { vec2(size[0], size[1]) } else { vec2(size[1], size[0]) } * 0.5;
+                let c = vec2(center[0], center[1]);
+                let (c0, c1, r0, r1) = range(c - half, c + half);
+                for r in r0..r1 {
+                    out.extend((c0..c1).map(|col| r * self.cols + col));
+                }
+            }
+            Shape::Circle { center, radius } => {
+                let c = vec2(center[0], center[1]);
+                let (c0, c1, r0, r1) = range(c - Vec2::splat(*radius), c + Vec2::splat(*radius));
+                let reach = radius + SNAP * s;
+                for r in r0..r1 {
+                    for col in c0..c1 {
+                        let lo = self.origin + vec2(col as f64 * s, r as f64 * s);
+                        let nearest = c.clamp(lo, lo + Vec2::splat(s));
+                        if (nearest - c).length() < reach {
+                            out.push(r * self.cols + col);
+                        }
+                    }
+                }
+            }
+            other => {
+                let (pose, parry) = other.to_parry()?;
+                let aabb = parry.compute_aabb(&pose);
+                let (c0, c1, r0, r1) = range(aabb.mins, aabb.maxs);
+                let square = Cuboid::new(Vec2::splat(0.5 * s));
+                for r in r0..r1 {
+                    for col in c0..c1 {
+                        let centre = self.cell_center(col, r);
+                        let hit = query::intersection_test(&PPose::new(centre, 0.0), &square, &pose, parry.as_ref())
+                            .map(|r| r.intersecting)
+                            .unwrap_or(true);
+                        if hit {
+                            out.push(r * self.cols + col);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Cell size (m).
+    pub fn cell(&self) -> f64 {
+        self.cell
+    }
+
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The cap on stored values (m).
+    pub fn max_distance(&self) -> f64 {
+        self.max_distance
+    }
+
+    pub fn bounds(&self) -> &Bounds {
+        &self.bounds
+    }
+
+    /// Row-major values (m), row 0 at the bottom.
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// Value of cell `(col, row)` (m). Panics out of range.
+    pub fn value(&self, col: usize, row: usize) -> f64 {
+        f64::from(self.values[row * self.cols + col])
+    }
+
+    /// True if an obstacle meets cell `(col, row)`.
+    pub fn is_blocked(&self, col: usize, row: usize) -> bool {
+        self.coverage[row * self.cols + col] > 0
+    }
+
+    /// World position of the centre of cell `(col, row)`.
+    pub fn cell_center(&self, col: usize, row: usize) -> Vec2 {
+        self.origin + vec2((col as f64 + 0.5) * self.cell, (row as f64 + 0.5) * self.cell)
+    }
+
+    /// The cell containing `p`, if inside the grid.
+    pub fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
+        let l = (p - self.origin) / self.cell;
+        if !(l.x >= 0.0 && l.y >= 0.0) {
+            return None;
+        }
+        let (c, r) = (l.x.floor() as usize, l.y.floor() as usize);
+        (c < self.cols && r < self.rows).then_some((c, r))
+    }
+
+    /// A lower bound on the true clearance of `p` (capped at `max_distance`): the
+    /// value of its cell minus the distance from `p` to that cell's centre; `None`
+    /// outside the grid.
+    pub fn clearance_bound(&self, p: Vec2) -> Option<f64> {
+        let (c, r) = self.cell_of(p)?;
+        Some(self.value(c, r) - (p - self.cell_center(c, r)).length())
+    }
+}
+
+fn merge(acc: &mut [usize; 4], r: [usize; 4]) {
+    if r[0] >= r[2] || r[1] >= r[3] {
+        return;
+    }
+    *acc = [acc[0].min(r[0]), acc[1].min(r[1]), acc[2].max(r[2]), acc[3].max(r[3])];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::{grid_world, Cell, GridConversion, OccupancyGrid};
+    use crate::world::{Obstacle, WorldUpdate};
+    use proptest::prelude::*;
+
+    fn shape_strategy() -> impl Strategy<Value = Shape> {
+        prop_oneof![
+            (1.0f64..29.0, 1.0f64..19.0, 0.2f64..4.0).prop_map(|(x, y, r)| Shape::Circle { center: [x, y], radius: r }),
+            (1.0f64..29.0, 1.0f64..19.0, 0.2f64..6.0, 0.2f64..6.0, 0.0f64..3.2)
+                .prop_map(|(x, y, w, h, a)| Shape::Rectangle { center: [x, y], size: [w, h], angle: a }),
+            (1.0f64..29.0, 1.0f64..19.0, 0.2f64..6.0, 0.2f64..6.0).prop_map(|(x, y, w, h)| Shape::Rectangle {
+                center: [x, y],
+                size: [w, h],
+                angle: 0.0
+            }),
+            (1.0f64..25.0, 1.0f64..15.0, 1.0f64..5.0).prop_map(|(x, y, d)| Shape::Polygon {
+                points: vec![[x, y], [x + d, y], [x + d, y + d], [x + 0.5 * d, y + 0.3 * d], [x, y + d]],
+            }),
+        ]
+    }
+
+    fn world(shapes: &[Shape]) -> World {
+        let obstacles = shapes.iter().enumerate().map(|(i, s)| Obstacle::new(i as u64, s.clone())).collect();
+        World::new(Bounds::new(0.0, 0.0, 30.0, 20.0), obstacles).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        /// `min(true, cap) >= v >= min(true, cap) - s sqrt(2)` at every cell centre.
+        #[test]
+        fn bounds_the_true_clearance_at_every_centre(
+            shapes in proptest::collection::vec(shape_strategy(), 0..5), cell in 0.3f64..1.3
+        ) {
+            let w = world(&shapes);
+            let map = ClearanceMap::new(&w, cell, 6.0).unwrap();
+            for r in 0..map.rows() {
+                for c in 0..map.cols() {
+                    let p = map.cell_center(c, r);
+                    let truth = w.point_clearance(p, 6.0).max(0.0).min(6.0);
+                    let truth = if w.bounds().contains(p) { truth } else { w.bounds().inner_distance(p) };
+                    let v = map.value(c, r);
+                    prop_assert!(v <= truth + 1e-9, "cell ({c}, {r}) at {p:?}: map {v} > true {truth}");
+                    prop_assert!(v >= truth - cell * std::f64::consts::SQRT_2 - 1e-9, "cell ({c}, {r}): map {v} << true {truth}");
+                }
+            }
+        }
+
+        #[test]
+        fn local_update_equals_full_rebuild(
+            shapes in proptest::collection::vec(shape_strategy(), 1..5),
+            extra in shape_strategy(),
+            dx in -6.0f64..6.0,
+            which in 0usize..3,
+        ) {
+            let mut w = world(&shapes);
+            let mut map = ClearanceMap::new(&w, 0.4, 3.0).unwrap();
+            let update = match which {
+                0 => WorldUpdate::Add(Obstacle::new(99, extra)),
+                1 => WorldUpdate::Remove { id: ObstacleId(0) },
+                _ => WorldUpdate::Move { id: ObstacleId(0), target: crate::world::MoveTarget::Shape(shapes[0].translated(vec2(dx, 0.5 * dx))) },
+            };
+            update.apply(&mut w).unwrap();
+            let stats = map.update(&w).unwrap();
+            prop_assert_eq!(stats.changed_obstacles, if which == 2 && dx == 0.0 { 0 } else { if which == 2 { 2 } else { 1 } });
+            let full = ClearanceMap::new(&w, 0.4, 3.0).unwrap();
+            prop_assert_eq!(&map.coverage, &full.coverage);
+            prop_assert!(map.values().iter().zip(full.values()).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+    }
+
+    #[test]
+    fn grid_worlds_get_aligned_cells_and_exact_values() {
+        // A room of 4 m cells with a one-cell door.
+        let rows = ["#######", "#.....#", "#.....#", "###.###", "#.....#", "#######"];
+        let (w, h) = (rows[0].len(), rows.len());
+        let mut cells = vec![Cell::Free; w * h];
+        for (i, line) in rows.iter().enumerate() {
+            for (c, ch) in line.chars().enumerate() {
+                if ch == '#' {
+                    cells[(h - 1 - i) * w + c] = Cell::Occupied;
+                }
+            }
+        }
+        let grid = OccupancyGrid::new(w, h, 4.0, crate::geometry::Pose::new(0.0, 0.0, 0.0), cells).unwrap();
+        let world = grid_world(&grid, &GridConversion::default()).unwrap();
+        let car = Vehicle::paper_car();
+        let cell = ClearanceMap::cell_size_for(&world, &car);
+        assert!((4.0 / cell - (4.0 / cell).round()).abs() < 1e-9 && cell <= car.width / 8.0, "{cell}");
+        let map = ClearanceMap::for_vehicle(&world, &car).unwrap();
+        // Every centre is exact: the blocked cells are exactly the occupied ones.
+        for r in 0..map.rows() {
+            for c in 0..map.cols() {
+                let p = map.cell_center(c, r);
+                let truth = world.point_clearance(p, map.max_distance()).max(0.0);
+                assert!((map.value(c, r) - truth).abs() < 1e-5, "({c}, {r}): {} vs {truth}", map.value(c, r));
+            }
+        }
+        // The door's centre is 2 m from both jambs.
+        let door = vec2(14.0, 10.0);
+        assert!((map.clearance_bound(door).unwrap() - 2.0).abs() < 0.25);
+    }
+
+    #[test]
+    fn the_budget_caps_a_2048_m_map_at_1_m_cells() {
+        let w = World::new(Bounds::new(0.0, 0.0, 2048.0, 2048.0), vec![]).unwrap();
+        let cell = ClearanceMap::cell_size_for(&w, &Vehicle::paper_car());
+        assert!((cell - 1.0).abs() < 1e-6, "{cell}");
+        let small = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![]).unwrap();
+        assert_eq!(ClearanceMap::cell_size_for(&small, &Vehicle::paper_car()), 2.5 / 8.0);
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        let w = World::new(Bounds::new(0.0, 0.0, 10.0, 10.0), vec![]).unwrap();
+        assert!(ClearanceMap::new(&w, 0.0, 1.0).is_err());
+        assert!(ClearanceMap::new(&w, 1.0, f64::NAN).is_err());
+        assert!(ClearanceMap::new(&w, 1e-4, 1.0).unwrap_err().to_string().contains("cells"));
+    }
+
+    #[test]
+    fn f32_rounding_never_goes_up() {
+        for v in [0.1f64, 1.0 / 3.0, 2047.9999999, -0.3, 0.0, 1e-50] {
+            assert!(f64::from(f32_down(v)) <= v, "{v}");
+        }
+    }
+}

@@ -1,0 +1,193 @@
+//! Exact Euclidean distance transform of a raster, to the nearest blocked cell's
+//! *square* rather than its centre, in linear time.
+//!
+//! Hand-written rather than taken from crates.io: the one maintained-looking crate
+//! (`distance-transform` 0.1) measures centre to centre and works on whole images
+//! only, while the clearance map needs the distance to the blocked squares (a lower
+//! bound on the true clearance with no half-cell loss) and windows of a larger
+//! raster (local updates).
+//!
+//! Method (Felzenszwalb & Huttenlocher, "Distance Transforms of Sampled Functions",
+//! 2012). With `phi(t) = max(0, |t| - 1/2)^2` the squared distance from the centre
+//! of cell `(c, r)` to the square of cell `(c', r')` is `phi(c - c') + phi(r - r')`,
+//! which separates: a column pass finds the vertical offset `k` to the nearest
+//! blocked cell (`phi` grows with `|k|`), then a row pass takes
+//! `min_c' phi(c - c') + g(c')`. For `c' < c`, `phi(c - c') = ((c - 1/2) - c')^2`, and
+//! for `c' > c` it is `((c + 1/2) - c')^2`: both are the lower envelope of the
+//! parabolas `(x - c')^2 + g(c')` evaluated at half-integers, and evaluating the
+//! "wrong" side only overestimates, so `D(c) = min(g(c), E(c - 1/2), E(c + 1/2))`.
+//! Every value is a multiple of 1/4 below 2^50, hence exact in `f64`: the result does
+//! not depend on the window it was computed in (local updates equal full rebuilds).
+
+/// Vertical offset meaning "no blocked cell in this column".
+const NO_BLOCK: u32 = u32::MAX;
+
+/// `phi(k)` for a vertical offset `k` (in cells), `inf` for none.
+fn phi(k: u32) -> f64 {
+    match k {
+        NO_BLOCK => f64::INFINITY,
+        0 => 0.0,
+        k => {
+            let t = f64::from(k) - 0.5;
+            t * t
+        }
+    }
+}
+
+/// Squared distances (in cell widths squared) from every cell centre of a
+/// `cols x rows` raster to the nearest cell with `blocked(col, row)`, by rows:
+/// `emit(row, distances)` is called once per row, in order. Rows without any
+/// blocked cell in reach get `inf`.
+pub(crate) fn squared_distances(
+    cols: usize,
+    rows: usize,
+    blocked: impl Fn(usize, usize) -> bool,
+    mut emit: impl FnMut(usize, &[f64]),
+) {
+    if cols == 0 || rows == 0 {
+        return;
+    }
+    // Column pass, row-major sweeps (cache-friendly): offset to the nearest blocked
+    // cell below, then the nearer of that and the one above.
+    let mut vert = vec![NO_BLOCK; cols * rows];
+    for r in 0..rows {
+        for c in 0..cols {
+            vert[r * cols + c] = if blocked(c, r) {
+                0
+            } else if r > 0 {
+                vert[(r - 1) * cols + c].saturating_add(1)
+            } else {
+                NO_BLOCK
+            };
+        }
+    }
+    for r in (0..rows - 1).rev() {
+        for c in 0..cols {
+            let above = vert[(r + 1) * cols + c].saturating_add(1);
+            let here = &mut vert[r * cols + c];
+            *here = (*here).min(above);
+        }
+    }
+    // Row pass: lower envelope of parabolas, evaluated at the half-integers.
+    let mut g = vec![0.0; cols];
+    let mut out = vec![0.0; cols];
+    let mut half = vec![0.0; cols + 1];
+    let mut apex: Vec<usize> = Vec::with_capacity(cols);
+    let mut from: Vec<f64> = Vec::with_capacity(cols + 1);
+    for r in 0..rows {
+        for c in 0..cols {
+            g[c] = phi(vert[r * cols + c]);
+        }
+        lower_envelope_at_half_integers(&g, &mut apex, &mut from, &mut half);
+        for c in 0..cols {
+            out[c] = g[c].min(half[c]).min(half[c + 1]);
+        }
+        emit(r, &out);
+    }
+}
+
+/// `half[i] = min_j (i - 1/2 - j)^2 + g[j]` for `i` in `0..=g.len()` (inf when every `g` is inf).
+fn lower_envelope_at_half_integers(g: &[f64], apex: &mut Vec<usize>, from: &mut Vec<f64>, half: &mut [f64]) {
+    apex.clear();
+    from.clear();
+    for (q, &gq) in g.iter().enumerate() {
+        if !gq.is_finite() {
+            continue;
+        }
+        let qf = q as f64;
+        loop {
+            let Some(&p) = apex.last() else {
+                apex.push(q);
+                from.push(f64::NEG_INFINITY);
+                break;
+            };
+            let pf = p as f64;
+            // Where the parabola of q starts to lie below the one of p.
+            let s = ((gq + qf * qf) - (g[p] + pf * pf)) / (2.0 * (qf - pf));
+            if s <= *from.last().expect("one boundary per apex") {
+                apex.pop();
+                from.pop();
+                continue;
+            }
+            apex.push(q);
+            from.push(s);
+            break;
+        }
+    }
+    if apex.is_empty() {
+        half.fill(f64::INFINITY);
+        return;
+    }
+    let mut k = 0;
+    for (i, h) in half.iter_mut().enumerate() {
+        let x = i as f64 - 0.5;
+        while k + 1 < apex.len() && from[k + 1] < x {
+            k += 1;
+        }
+        let d = x - apex[k] as f64;
+        *h = d * d + g[apex[k]];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Squared distance from each centre to the nearest blocked square, by brute force.
+    fn brute(cols: usize, rows: usize, blocked: &[bool]) -> Vec<f64> {
+        let axis = |t: isize| {
+            let d = (t.unsigned_abs() as f64 - 0.5).max(0.0);
+            d * d
+        };
+        let mut out = vec![f64::INFINITY; cols * rows];
+        for r in 0..rows {
+            for c in 0..cols {
+                for rb in 0..rows {
+                    for cb in 0..cols {
+                        if blocked[rb * cols + cb] {
+                            let d = axis(c as isize - cb as isize) + axis(r as isize - rb as isize);
+                            out[r * cols + c] = out[r * cols + c].min(d);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    fn transform(cols: usize, rows: usize, blocked: &[bool]) -> Vec<f64> {
+        let mut got = vec![f64::NAN; cols * rows];
+        squared_distances(
+            cols,
+            rows,
+            |c, r| blocked[r * cols + c],
+            |r, row| got[r * cols..(r + 1) * cols].copy_from_slice(row),
+        );
+        got
+    }
+
+    proptest! {
+        #[test]
+        fn equals_brute_force_on_random_rasters(
+            cols in 1usize..14, rows in 1usize..14, density in 0.0f64..0.6, seed in any::<u64>()
+        ) {
+            use rand::{RngExt, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < density).collect();
+            prop_assert_eq!(transform(cols, rows, &blocked), brute(cols, rows, &blocked));
+        }
+    }
+
+    #[test]
+    fn one_blocked_cell_gives_the_distance_to_its_square() {
+        let (cols, rows) = (5, 3);
+        let mut blocked = vec![false; cols * rows];
+        blocked[cols + 2] = true;
+        let d = transform(cols, rows, &blocked);
+        assert_eq!(d[cols + 2], 0.0);
+        assert_eq!(d[cols + 3], 0.25, "a neighbour's centre is half a cell from the square");
+        assert_eq!(d[4], 1.5 * 1.5 + 0.25);
+        assert!(transform(2, 2, &[false; 4]).iter().all(|v| v.is_infinite()));
+    }
+}
