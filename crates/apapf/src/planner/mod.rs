@@ -5,15 +5,21 @@
 //! - [`naive`]: naive APF (eq. 2).
 //! - [`rrt`]: RRT with elliptic sampling limits, RRT*, Informed RRT*, shortcutting.
 //! - [`apa_apf`]: the anytime APA-APF planner (sections III-IV).
+//! - [`route`]: shortest routes on the clearance map, a prior-path source.
+//! - [`prior`]: choosing the prior-path source (`--prior auto|grid|rrt|rrt-connect`).
+//! - [`diagnosis`]: proving a goal unreachable, or the start blocked, before planning.
 
 pub mod anytime;
 pub mod apa_apf;
 pub mod background;
+pub mod diagnosis;
 pub mod naive;
+pub mod prior;
 pub mod registry;
 pub mod repair;
 pub mod replanning;
 pub mod rollout;
+pub mod route;
 pub mod rrt;
 
 mod plan;

@@ -79,6 +79,8 @@ pub struct ClearanceMap {
     values: Vec<f32>,
     /// The obstacles the map was built from, to find what an update changed.
     shapes: BTreeMap<ObstacleId, Shape>,
+    /// Obstacles not rasterised exactly (anything but rectangles on cell edges).
+    inexact: usize,
 }
 
 /// The largest `f32` not above `v`, so stored clearances never round up.
@@ -95,13 +97,14 @@ fn f32_down(v: f64) -> f32 {
     }
 }
 
-/// Cell range `[lo, hi)` along one axis whose open intervals meet `[a, b]`.
-fn open_range(a: f64, b: f64, origin: f64, cell: f64, n: usize) -> (usize, usize) {
-    let snap = |t: f64| if (t - t.round()).abs() < SNAP { t.round() } else { t };
-    let lo = snap((a - origin) / cell).floor();
-    let hi = snap((b - origin) / cell).ceil();
+/// Cell range `[lo, hi)` along one axis whose open intervals meet `[a, b]`, and
+/// whether both ends lie on cell edges (then the cells cover exactly `[a, b]`).
+fn open_range(a: f64, b: f64, origin: f64, cell: f64, n: usize) -> (usize, usize, bool) {
+    let on_edge = |t: f64| (t - t.round()).abs() < SNAP;
+    let snap = |t: f64| if on_edge(t) { t.round() } else { t };
+    let (ta, tb) = ((a - origin) / cell, (b - origin) / cell);
     let clamp = |t: f64| if t.is_nan() { 0 } else { t.clamp(0.0, n as f64) as usize };
-    (clamp(lo), clamp(hi))
+    (clamp(snap(ta).floor()), clamp(snap(tb).ceil()), on_edge(ta) && on_edge(tb))
 }
 
 /// The pitch of the grid a world was made from: the smallest side of its
@@ -216,6 +219,7 @@ impl ClearanceMap {
             coverage: vec![0; cols * rows],
             values: vec![0.0; cols * rows],
             shapes: BTreeMap::new(),
+            inexact: 0,
         };
         for o in world.obstacles() {
             map.rasterise(&o.shape, true)?;
@@ -323,7 +327,9 @@ impl ClearanceMap {
     fn rasterise(&mut self, shape: &Shape, add: bool) -> Result<[usize; 4]> {
         let mut touched = [usize::MAX, usize::MAX, 0, 0];
         let mut cells = Vec::new();
-        self.covered_cells(shape, &mut cells)?;
+        if !self.covered_cells(shape, &mut cells)? {
+            self.inexact = if add { self.inexact + 1 } else { self.inexact.saturating_sub(1) };
+        }
         for &i in &cells {
             let c = &mut self.coverage[i];
             *c = if add {
@@ -339,32 +345,36 @@ impl ClearanceMap {
         Ok(touched)
     }
 
-    /// Indices of the cells `shape` blocks (each once per part that meets it).
-    fn covered_cells(&self, shape: &Shape, out: &mut Vec<usize>) -> Result<()> {
+    /// Indices of the cells `shape` blocks (each once per part that meets it);
+    /// true if they cover exactly the shape.
+    fn covered_cells(&self, shape: &Shape, out: &mut Vec<usize>) -> Result<bool> {
         let s = self.cell;
         let range = |lo: Vec2, hi: Vec2| {
-            let (c0, c1) = open_range(lo.x, hi.x, self.origin.x, s, self.cols);
-            let (r0, r1) = open_range(lo.y, hi.y, self.origin.y, s, self.rows);
-            (c0, c1, r0, r1)
+            let (c0, c1, ex) = open_range(lo.x, hi.x, self.origin.x, s, self.cols);
+            let (r0, r1, ey) = open_range(lo.y, hi.y, self.origin.y, s, self.rows);
+            (c0, c1, r0, r1, ex && ey)
         };
+        let mut exact = false;
         match shape {
             Shape::Compound { parts } => {
+                exact = true;
                 for p in parts {
-                    self.covered_cells(p, out)?;
+                    exact &= self.covered_cells(p, out)?;
                 }
             }
             Shape::Rectangle { center, size, angle } if angle.sin().abs() < 1e-12 || angle.cos().abs() < 1e-12 => {
                 let half =
                     if angle.sin().abs() < 1e-12 { vec2(size[0], size[1]) } else { vec2(size[1], size[0]) } * 0.5;
                 let c = vec2(center[0], center[1]);
-                let (c0, c1, r0, r1) = range(c - half, c + half);
+                let (c0, c1, r0, r1, on_edges) = range(c - half, c + half);
+                exact = on_edges;
                 for r in r0..r1 {
                     out.extend((c0..c1).map(|col| r * self.cols + col));
                 }
             }
             Shape::Circle { center, radius } => {
                 let c = vec2(center[0], center[1]);
-                let (c0, c1, r0, r1) = range(c - Vec2::splat(*radius), c + Vec2::splat(*radius));
+                let (c0, c1, r0, r1, _) = range(c - Vec2::splat(*radius), c + Vec2::splat(*radius));
                 let reach = radius + SNAP * s;
                 for r in r0..r1 {
                     for col in c0..c1 {
@@ -379,7 +389,7 @@ impl ClearanceMap {
             other => {
                 let (pose, parry) = other.to_parry()?;
                 let aabb = parry.compute_aabb(&pose);
-                let (c0, c1, r0, r1) = range(aabb.mins, aabb.maxs);
+                let (c0, c1, r0, r1, _) = range(aabb.mins, aabb.maxs);
                 let square = Cuboid::new(Vec2::splat(0.5 * s));
                 for r in r0..r1 {
                     for col in c0..c1 {
@@ -394,7 +404,18 @@ impl ClearanceMap {
                 }
             }
         }
-        Ok(())
+        Ok(exact)
+    }
+
+    /// How much the true clearance of a cell centre may exceed its value (below the
+    /// cap): a cell diagonal, or 0 (to `f32` rounding) when every obstacle is a
+    /// rectangle on cell edges, as for worlds made from occupancy grids.
+    pub fn overstatement(&self) -> f64 {
+        if self.inexact == 0 {
+            0.0
+        } else {
+            std::f64::consts::SQRT_2 * self.cell
+        }
     }
 
     /// Cell size (m).
@@ -447,6 +468,13 @@ impl ClearanceMap {
         }
         let (c, r) = (l.x.floor() as usize, l.y.floor() as usize);
         (c < self.cols && r < self.rows).then_some((c, r))
+    }
+
+    /// The cell containing `p`, or the grid cell nearest to it when `p` is outside.
+    pub fn nearest_cell(&self, p: Vec2) -> (usize, usize) {
+        let l = (p - self.origin) / self.cell;
+        let clamp = |v: f64, n: usize| if v.is_nan() { 0 } else { v.floor().clamp(0.0, (n - 1) as f64) as usize };
+        (clamp(l.x, self.cols), clamp(l.y, self.rows))
     }
 
     /// A lower bound on the true clearance of `p` (capped at `max_distance`): the
@@ -534,6 +562,7 @@ mod tests {
             prop_assert_eq!(stats.changed_obstacles, if which == 2 && dx == 0.0 { 0 } else { if which == 2 { 2 } else { 1 } });
             let full = ClearanceMap::new(&w, 0.4, 3.0).unwrap();
             prop_assert_eq!(&map.coverage, &full.coverage);
+            prop_assert_eq!(map.inexact, full.inexact);
             prop_assert!(map.values().iter().zip(full.values()).all(|(a, b)| a.to_bits() == b.to_bits()));
         }
     }
@@ -557,6 +586,7 @@ mod tests {
         let cell = ClearanceMap::cell_size_for(&world, &car);
         assert!((4.0 / cell - (4.0 / cell).round()).abs() < 1e-9 && cell <= car.width / 8.0, "{cell}");
         let map = ClearanceMap::for_vehicle(&world, &car).unwrap();
+        assert_eq!(map.overstatement(), 0.0);
         // Every centre is exact: the blocked cells are exactly the occupied ones.
         for r in 0..map.rows() {
             for c in 0..map.cols() {

@@ -11,8 +11,10 @@
 //! - Planners: [`RrtPlanner`] (`rrt`), [`RrtStarPlanner`] (`rrt-star`),
 //!   [`InformedRrtStarPlanner`] (`informed-rrt-star`).
 //! - [`EllipticRrtSource`]: the built-in [`crate::optimize::bank::PriorPathSource`].
+//! - [`RrtConnectSource`]: bidirectional RRT ([`rrt_connect`]), a source for worlds too large for a grid.
 
 mod basic;
+mod connect;
 mod sampling;
 mod simplify;
 mod source;
@@ -20,6 +22,7 @@ mod star;
 mod tree;
 
 pub use basic::{EllipticRrt, LimitLength, RrtConfig, RrtIteration, RrtPlanner, RrtSearch, RrtStep, SearchState};
+pub use connect::{rrt_connect, ConnectResult, RrtConnectSource};
 pub use sampling::{Ellipse, SamplingRegion};
 pub use simplify::{line_of_sight_reduce, random_shortcuts, simplify_path, Simplified};
 pub use source::{prior_path_radius, EllipticRrtSource};

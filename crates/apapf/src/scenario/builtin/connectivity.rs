@@ -7,7 +7,7 @@
 
 use crate::error::{require_positive, Error, Result};
 use crate::geometry::vec2;
-use crate::world::World;
+use crate::world::{ClearanceMap, World};
 
 /// Largest raster the check builds (cells), so a tiny `cell` cannot exhaust memory.
 pub const MAX_RASTER_CELLS: usize = 16_000_000;
@@ -62,6 +62,18 @@ impl FreeSpaceRaster {
                 free[r * columns + c] = b.contains(p) && world.point_clearance(p, clearance + cell) > clearance;
             }
         }
+        Ok(Self::label(origin, cell, columns, rows, &free))
+    }
+
+    /// The free cells of a clearance map, those of value at least `threshold` (m).
+    pub fn from_clearance(map: &ClearanceMap, threshold: f64) -> Self {
+        let free: Vec<bool> = map.values().iter().map(|&v| f64::from(v) >= threshold).collect();
+        let b = map.bounds();
+        Self::label(b.min, map.cell(), map.cols(), map.rows(), &free)
+    }
+
+    /// Labels the 4-connected components of `free` (row-major, row 0 at the bottom).
+    fn label(origin: [f64; 2], cell: f64, columns: usize, rows: usize, free: &[bool]) -> Self {
         let mut labels = vec![NONE; columns * rows];
         let mut component_sizes = Vec::new();
         let mut stack = Vec::new();
@@ -97,7 +109,7 @@ impl FreeSpaceRaster {
             }
             component_sizes.push(size);
         }
-        Ok(FreeSpaceRaster { origin, cell, columns, rows, labels, component_sizes })
+        FreeSpaceRaster { origin, cell, columns, rows, labels, component_sizes }
     }
 
     /// Number of cells in each connected component of free space.
@@ -115,10 +127,18 @@ impl FreeSpaceRaster {
     pub fn component_at(&self, x: f64, y: f64) -> Option<u32> {
         let c = ((x - self.origin[0]) / self.cell).floor();
         let r = ((y - self.origin[1]) / self.cell).floor();
-        if !(c >= 0.0 && r >= 0.0) || c as usize >= self.columns || r as usize >= self.rows {
+        if !(c >= 0.0 && r >= 0.0) {
             return None;
         }
-        let label = self.labels[r as usize * self.columns + c as usize];
+        self.component_of_cell(c as usize, r as usize)
+    }
+
+    /// Component of cell `(col, row)`, or `None` if it is blocked or out of range.
+    pub fn component_of_cell(&self, col: usize, row: usize) -> Option<u32> {
+        if col >= self.columns || row >= self.rows {
+            return None;
+        }
+        let label = self.labels[row * self.columns + col];
         (label != NONE).then_some(label)
     }
 

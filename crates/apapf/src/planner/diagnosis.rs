@@ -1,0 +1,191 @@
+//! Saying before planning that planning cannot succeed: the goal lies in another
+//! free-space component than the start (proven on the clearance map), or the car
+//! cannot drive forward out of its start pose at all.
+
+use crate::error::Result;
+use crate::geometry::{Pose, Vec2};
+use crate::scenario::builtin::FreeSpaceRaster;
+use crate::scenario::Scenario;
+use crate::vehicle::drive_arc;
+use crate::world::ClearanceMap;
+
+/// Why a scenario cannot be solved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Diagnosis {
+    /// No continuous motion of the car joins the start to the goal region: the
+    /// clearance-map cells a car centre can pass lie in different components.
+    /// Sizes are in cells of the map (`cell` m square).
+    Unreachable { start_component_cells: usize, goal_component_cells: usize, cell: f64 },
+    /// Every constant-steering forward arc (full left to full right) collides
+    /// within one car length; `free_distance` is the farthest any of them got (m).
+    BlockedStart { free_distance: f64, arcs: usize },
+}
+
+impl Diagnosis {
+    /// One line for users, naming the component sizes or the free distance.
+    pub fn message(&self) -> String {
+        match self {
+            Diagnosis::Unreachable { start_component_cells, goal_component_cells, cell } => {
+                let area = |n: usize| n as f64 * cell * cell;
+                format!(
+                    "the goal is unreachable: the start's free region ({start_component_cells} cells, {:.0} m^2) does not \
+                     connect to the goal's ({goal_component_cells} cells, {:.0} m^2) for a car this wide",
+                    area(*start_component_cells),
+                    area(*goal_component_cells)
+                )
+            }
+            Diagnosis::BlockedStart { free_distance, arcs } => format!(
+                "the start is blocked: each of {arcs} forward arcs within the steering limit collides after at most \
+                 {free_distance:.2} m, less than a car length"
+            ),
+        }
+    }
+}
+
+/// Forward arcs tried by the blocked-start check, evenly spread over the steering range.
+pub const START_ARCS: usize = 9;
+
+/// [`diagnose_with`] on the vehicle's clearance map ([`ClearanceMap::for_vehicle`]).
+///
+/// # Errors
+/// As [`ClearanceMap::for_vehicle`].
+pub fn diagnose(scenario: &Scenario) -> Result<Option<Diagnosis>> {
+    let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.vehicle)?;
+    Ok(diagnose_with(scenario, &map))
+}
+
+/// `BlockedStart` if [`blocked_start`] finds no arc out; else `Unreachable` if
+/// [`unreachable`] proves it; else `None` (the scenario may still be unsolvable).
+pub fn diagnose_with(scenario: &Scenario, map: &ClearanceMap) -> Option<Diagnosis> {
+    blocked_start(scenario).or_else(|| unreachable(scenario, map))
+}
+
+/// Drives each of [`START_ARCS`] constant-curvature arcs (steering from `-max_steer`
+/// to `max_steer`) forward from the start pose, checking the footprint every
+/// quarter width; `BlockedStart` if every arc collides within one car length.
+/// This is a claim about those arcs, not about every steering sequence.
+pub fn blocked_start(scenario: &Scenario) -> Option<Diagnosis> {
+    let v = &scenario.vehicle;
+    let fp = v.footprint();
+    let start: Pose = scenario.task.start;
+    let step = (0.25 * v.width).min(v.step_length()).max(1e-3);
+    let mut farthest: f64 = 0.0;
+    for k in 0..START_ARCS {
+        let steer = -v.max_steer + 2.0 * v.max_steer * k as f64 / (START_ARCS - 1) as f64;
+        let kappa = steer.tan() / v.wheelbase;
+        let mut d = 0.0;
+        loop {
+            let next = (d + step).min(v.length);
+            if scenario.world.collides(&fp, &drive_arc(&start, kappa, next)) {
+                break;
+            }
+            d = next;
+            if d >= v.length {
+                return None;
+            }
+        }
+        farthest = farthest.max(d);
+    }
+    Some(Diagnosis::BlockedStart { free_distance: farthest, arcs: START_ARCS })
+}
+
+/// `Unreachable` when the goal region lies in no free-space component of the start.
+///
+/// Proof: the car contains the disc of radius `min(length, width) / 2` about its
+/// footprint centre, so along any motion that centre keeps a true clearance of at
+/// least that radius `r`. Each point is within half a cell diagonal `h` of its
+/// cell's centre, and a cell's value understates its centre's true clearance by at
+/// most [`ClearanceMap::overstatement`] `e` (`2 h`, or 0 on grid-aligned worlds), so
+/// every cell the centre passes has a value of at least `r - h - e`. A continuous curve moves between 4-neighbours (at a corner point all
+/// four cells qualify), so the centre stays in one 4-connected component of those
+/// cells. At the goal the centre is within `tolerance + |centre - rear axle|` of the
+/// goal point; if no cell that close is in the start's component, no motion exists.
+pub fn unreachable(scenario: &Scenario, map: &ClearanceMap) -> Option<Diagnosis> {
+    let v = &scenario.vehicle;
+    let fp = v.footprint();
+    let s = map.cell();
+    let h = 0.5 * std::f64::consts::SQRT_2 * s;
+    let r = 0.5 * v.length.min(v.width);
+    // Slightly below the proven threshold: f32 rounding of the values.
+    let threshold = r - h - map.overstatement() - 1e-4;
+    let raster = FreeSpaceRaster::from_clearance(map, threshold);
+    let start = fp.center(&scenario.task.start);
+    let (sc, sr) = map.cell_of(start)?;
+    let start_label = raster.component_of_cell(sc, sr)?;
+    let goal = scenario.task.goal.position();
+    let offset = (fp.center(&Pose::new(0.0, 0.0, 0.0)) - Vec2::ZERO).length();
+    let reach = scenario.task.goal.tolerance + offset + h;
+    let mut goal_labels = Vec::new();
+    let lo = map.nearest_cell(goal - Vec2::splat(reach));
+    let hi = map.nearest_cell(goal + Vec2::splat(reach));
+    for row in lo.1..=hi.1 {
+        for col in lo.0..=hi.0 {
+            if (map.cell_center(col, row) - goal).length() > reach {
+                continue;
+            }
+            if let Some(label) = raster.component_of_cell(col, row) {
+                if label == start_label {
+                    return None;
+                }
+                goal_labels.push(label);
+            }
+        }
+    }
+    let sizes = raster.component_sizes();
+    let goal_component_cells = goal_labels.iter().map(|&l| sizes[l as usize]).max().unwrap_or(0);
+    Some(Diagnosis::Unreachable { start_component_cells: sizes[start_label as usize], goal_component_cells, cell: s })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{vec2, Shape};
+    use crate::scenario::{GoalRegion, Task};
+    use crate::vehicle::Vehicle;
+    use crate::world::{Bounds, Obstacle, World};
+
+    fn scenario(obstacles: Vec<Obstacle>, start: Pose, goal: Vec2) -> Scenario {
+        let w = World::new(Bounds::new(0.0, 0.0, 100.0, 60.0), obstacles).unwrap();
+        let task = Task { start, goal: GoalRegion::point(goal.x, goal.y, 2.0) };
+        Scenario::new("t", w, Vehicle::paper_car(), task).unwrap()
+    }
+
+    fn wall(gap: f64) -> Vec<Obstacle> {
+        let part = |y0, y1| Shape::aabb_rect(vec2(48.0, y0), vec2(52.0, y1));
+        vec![Obstacle::new(0, part(0.0, 30.0 - 0.5 * gap)), Obstacle::new(1, part(30.0 + 0.5 * gap, 60.0))]
+    }
+
+    #[test]
+    fn a_walled_off_goal_is_unreachable_and_a_door_the_car_fits_is_not() {
+        let s = scenario(wall(0.0), Pose::new(10.0, 30.0, 0.0), vec2(90.0, 30.0));
+        let d = diagnose(&s).unwrap().expect("walled off");
+        let Diagnosis::Unreachable { start_component_cells, goal_component_cells, .. } = d.clone() else {
+            panic!("{d:?}")
+        };
+        assert!(start_component_cells > 1000 && goal_component_cells > 1000, "{d:?}");
+        assert!(d.message().contains(&start_component_cells.to_string()), "{}", d.message());
+        // A 2.6 m door: the 2.5 m car fits, so no proof of unreachability may exist.
+        assert_eq!(diagnose(&scenario(wall(2.6), Pose::new(10.0, 30.0, 0.0), vec2(90.0, 30.0))).unwrap(), None);
+        // A 1 m slit in a wall off the cell edges: provably too narrow (the proof
+        // allows for the map's cell diagonal of error).
+        let slit = diagnose(&scenario(wall(1.0), Pose::new(10.0, 30.0, 0.0), vec2(90.0, 30.0))).unwrap();
+        assert!(matches!(slit, Some(Diagnosis::Unreachable { .. })), "{slit:?}");
+    }
+
+    #[test]
+    fn a_car_nosed_into_a_pocket_is_blocked_and_one_facing_out_is_not() {
+        // A pocket 3 m wide, 6 m deep, open to the west; the car is in it facing east.
+        let rect = |x0, y0, x1, y1| Obstacle::new(0, Shape::aabb_rect(vec2(x0, y0), vec2(x1, y1)));
+        let pocket = vec![
+            rect(20.0, 25.0, 28.0, 26.0),
+            Obstacle { id: crate::world::ObstacleId(1), ..rect(20.0, 29.0, 28.0, 30.0) },
+            Obstacle { id: crate::world::ObstacleId(2), ..rect(27.0, 25.0, 28.0, 30.0) },
+        ];
+        let s = scenario(pocket.clone(), Pose::new(21.5, 27.5, 0.0), vec2(90.0, 30.0));
+        let d = blocked_start(&s).expect("nose against the wall");
+        assert!(d.message().contains("blocked"), "{}", d.message());
+        assert!(matches!(diagnose(&s).unwrap(), Some(Diagnosis::BlockedStart { .. })));
+        let out = scenario(pocket, Pose::new(24.0, 27.5, std::f64::consts::PI), vec2(90.0, 30.0));
+        assert_eq!(blocked_start(&out), None);
+    }
+}
