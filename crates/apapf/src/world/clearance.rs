@@ -302,9 +302,11 @@ impl ClearanceMap {
         let coverage = &self.coverage;
         let values = &mut self.values;
         let (cell, origin, bounds, cap) = (self.cell, self.origin, self.bounds, self.max_distance);
+        let limit = (cap / cell).powi(2) * (1.0 + 1e-9);
         squared_distances(
             w,
             h,
+            limit,
             |c, r| coverage[(src[1] + r) * cols + src[0] + c] > 0,
             |r, row| {
                 let gr = src[1] + r;

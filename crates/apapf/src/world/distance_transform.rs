@@ -36,11 +36,14 @@ fn phi(k: u32) -> f64 {
 
 /// Squared distances (in cell widths squared) from every cell centre of a
 /// `cols x rows` raster to the nearest cell with `blocked(col, row)`, by rows:
-/// `emit(row, distances)` is called once per row, in order. Rows without any
-/// blocked cell in reach get `inf`.
+/// `emit(row, distances)` is called once per row, in order. Distances beyond
+/// `limit` (squared, in cells squared) may be reported as `inf`: a column whose
+/// nearest blocked cell is farther than that cannot bring any cell below the
+/// limit, so its parabola is left out (most of them, in open space).
 pub(crate) fn squared_distances(
     cols: usize,
     rows: usize,
+    limit: f64,
     blocked: impl Fn(usize, usize) -> bool,
     mut emit: impl FnMut(usize, &[f64]),
 ) {
@@ -76,7 +79,8 @@ pub(crate) fn squared_distances(
     let mut from: Vec<f64> = Vec::with_capacity(cols + 1);
     for r in 0..rows {
         for c in 0..cols {
-            g[c] = phi(vert[r * cols + c]);
+            let v = phi(vert[r * cols + c]);
+            g[c] = if v > limit { f64::INFINITY } else { v };
         }
         lower_envelope_at_half_integers(&g, &mut apex, &mut from, &mut half);
         for c in 0..cols {
@@ -161,10 +165,31 @@ mod tests {
         squared_distances(
             cols,
             rows,
+            f64::INFINITY,
             |c, r| blocked[r * cols + c],
             |r, row| got[r * cols..(r + 1) * cols].copy_from_slice(row),
         );
         got
+    }
+
+    #[test]
+    fn a_limit_changes_nothing_below_it() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (cols, rows) = (40, 30);
+        let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < 0.01).collect();
+        let full = transform(cols, rows, &blocked);
+        let mut capped = vec![f64::NAN; cols * rows];
+        squared_distances(
+            cols,
+            rows,
+            9.0,
+            |c, r| blocked[r * cols + c],
+            |r, row| capped[r * cols..(r + 1) * cols].copy_from_slice(row),
+        );
+        for (a, b) in full.iter().zip(&capped) {
+            assert!(if *a <= 9.0 { a == b } else { *b > 9.0 }, "{a} vs {b}");
+        }
     }
 
     proptest! {

@@ -4,7 +4,7 @@
 use super::simplify::overlap;
 use super::{find_route, CellSearch, Route, RouteCost};
 use crate::error::{require_finite, Error, Num, Result};
-use crate::geometry::{point_segment_distance, Vec2};
+use crate::geometry::Vec2;
 use crate::optimize::bank::PriorPathSource;
 use crate::planner::rrt::prior_path_radius;
 use crate::scenario::Scenario;
@@ -197,24 +197,45 @@ impl GridRouteSource {
         changed || moved
     }
 
-    /// Adds `penalty` to every cell within the band around `points` (once per route).
+    /// Adds `penalty` to every cell within about `band` of `points` (once per route):
+    /// the cells under the polyline, dilated by `band / s` rings of 8-neighbours. The
+    /// band only steers later searches away, so its square corners do no harm, and
+    /// the work is proportional to the band's area, not to the route's bounding box.
     fn penalise(&mut self, points: &[Vec2], band: f64) {
         let Some(map) = &self.map else { return };
-        let mut near = Vec::new();
+        let (cols, rows) = (map.cols(), map.rows());
+        let mut mark = vec![false; cols * rows];
+        let mut frontier = Vec::new();
         for seg in points.windows(2) {
-            let lo = map.nearest_cell(seg[0].min(seg[1]) - Vec2::splat(band));
-            let hi = map.nearest_cell(seg[0].max(seg[1]) + Vec2::splat(band));
-            for r in lo.1..=hi.1 {
-                for c in lo.0..=hi.0 {
-                    if point_segment_distance(map.cell_center(c, r), seg[0], seg[1]).0 <= band {
-                        near.push(r * map.cols() + c);
-                    }
+            let n = ((seg[1] - seg[0]).length() / (0.5 * map.cell())).ceil().max(1.0) as usize;
+            for k in 0..=n {
+                let (c, r) = map.nearest_cell(seg[0] + (seg[1] - seg[0]) * (k as f64 / n as f64));
+                let i = r * cols + c;
+                if !mark[i] {
+                    mark[i] = true;
+                    frontier.push(i);
                 }
             }
         }
-        near.sort_unstable();
-        near.dedup();
-        for i in near {
+        let mut band_cells = frontier.clone();
+        for _ in 0..(band / map.cell()).ceil() as usize {
+            let mut next = Vec::new();
+            for &i in &frontier {
+                let (c, r) = (i % cols, i / cols);
+                for nr in r.saturating_sub(1)..=(r + 1).min(rows - 1) {
+                    for nc in c.saturating_sub(1)..=(c + 1).min(cols - 1) {
+                        let j = nr * cols + nc;
+                        if !mark[j] {
+                            mark[j] = true;
+                            next.push(j);
+                        }
+                    }
+                }
+            }
+            band_cells.extend_from_slice(&next);
+            frontier = next;
+        }
+        for i in band_cells {
             self.penalty[i] += self.config.penalty as f32;
         }
     }
