@@ -83,10 +83,17 @@ fn benches(c: &mut Criterion) {
             map.cell(),
             s.world.obstacles().len()
         );
-        c.bench_function(&format!("clearance map, 1024x1024 grid at {resolution} m/cell"), |b| {
+        let cap = ClearanceMap::max_distance_for(&s.vehicle);
+        if resolution == 1.0 {
+            c.bench_function("clearance map, 1024x1024 grid at 1 m/cell, 1024x1024 cells of 1 m", |b| {
+                b.iter(|| black_box(ClearanceMap::new(&s.world, 1.0, cap).expect("map").cols()))
+            });
+        }
+        let label = format!("{} x {} cells of {} m", map.cols(), map.rows(), map.cell());
+        c.bench_function(&format!("clearance map, 1024x1024 grid at {resolution} m/cell, {label}"), |b| {
             b.iter(|| black_box(ClearanceMap::for_vehicle(&s.world, &s.vehicle).expect("map").cols()))
         });
-        let radius = 0.5 * s.vehicle.width + 0.5;
+        let radius = 0.5 * s.vehicle.width + 0.25;
         let cost = RouteCost {
             radius,
             preferred: radius + s.vehicle.min_turning_radius(),

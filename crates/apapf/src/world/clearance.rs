@@ -536,7 +536,7 @@ mod tests {
             for r in 0..map.rows() {
                 for c in 0..map.cols() {
                     let p = map.cell_center(c, r);
-                    let truth = w.point_clearance(p, 6.0).max(0.0).min(6.0);
+                    let truth = w.point_clearance(p, 6.0).clamp(0.0, 6.0);
                     let truth = if w.bounds().contains(p) { truth } else { w.bounds().inner_distance(p) };
                     let v = map.value(c, r);
                     prop_assert!(v <= truth + 1e-9, "cell ({c}, {r}) at {p:?}: map {v} > true {truth}");
