@@ -3,9 +3,11 @@
 //! synthetic and real (MovingAI den312d, maze512-32-9 from `APAPF_DATA`, skipped
 //! when absent), and a walled-off goal diagnosed at once.
 
+mod common;
+
 use apapf::geometry::{Pose, Vec2};
 use apapf::io::{
-    grid_world, load_movingai_map, load_movingai_scen, movingai_task_scenario, Cell, GridConversion, OccupancyGrid,
+    grid_world, load_movingai_map, load_movingai_scen, movingai_task_scenario, GridConversion, OccupancyGrid,
 };
 use apapf::optimize::bank::PriorPathSource;
 use apapf::optimize::evaluate;
@@ -18,34 +20,20 @@ use apapf::planner::{Planner, Status, Termination};
 use apapf::scenario::{GoalRegion, Scenario, Task};
 use apapf::vehicle::Vehicle;
 use apapf::world::{Obstacle, World, WorldUpdate};
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use common::data_dir;
 
-fn data_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("APAPF_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    };
-    if dir.join("MANIFEST.tsv").is_file() {
-        Some(dir)
-    } else {
-        eprintln!("skipping: no real data at {} (set APAPF_DATA to the shared data folder)", dir.display());
-        None
-    }
-}
+use std::time::Instant;
 
 /// A 4 m/cell grid from text rows (first line = top row); `#` blocked.
 fn grid(rows: &[&str]) -> OccupancyGrid {
-    let (w, h) = (rows[0].len(), rows.len());
-    let mut cells = vec![Cell::Free; w * h];
-    for (i, line) in rows.iter().enumerate() {
-        for (c, ch) in line.chars().enumerate() {
-            if ch == '#' {
-                cells[(h - 1 - i) * w + c] = Cell::Occupied;
-            }
-        }
-    }
-    OccupancyGrid::new(w, h, 4.0, Pose::new(0.0, 0.0, 0.0), cells).unwrap()
+    OccupancyGrid::from_text(rows, 4.0, Pose::new(0.0, 0.0, 0.0)).unwrap()
+}
+
+/// [`ROOMS`] with a second door: the two rooms join at rows 5 and 8 from the top.
+fn two_doors() -> Scenario {
+    let mut rows = ROOMS;
+    rows[2] = "#..............#";
+    scenario(&grid(&rows), (3, 7), (11, 3))
 }
 
 /// Scenario from cell `start` to cell `goal` (column, row from the bottom), heading
@@ -150,9 +138,7 @@ fn apa_apf_with_the_grid_source_reaches_the_goal_through_a_door_and_a_maze() {
 #[test]
 fn later_calls_give_routes_of_another_homotopy() {
     // Two doors: the second route goes through the other one.
-    let mut rows = ROOMS;
-    rows[2] = "#..............#";
-    let s = scenario(&grid(&rows), (3, 7), (11, 3));
+    let s = two_doors();
     let mut src = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).unwrap();
     let (a, b) = (s.task.start.position(), s.task.goal.position());
     let first = src.next_path(&s.world, a, b).unwrap();
@@ -183,9 +169,7 @@ fn later_calls_give_routes_of_another_homotopy() {
 
 #[test]
 fn a_world_update_blocking_the_door_moves_the_route_to_the_other_door() {
-    let mut rows = ROOMS;
-    rows[2] = "#..............#";
-    let s = scenario(&grid(&rows), (3, 7), (11, 3));
+    let s = two_doors();
     let mut src = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).unwrap();
     let (a, b) = (s.task.start.position(), s.task.goal.position());
     let first = src.next_path(&s.world, a, b).unwrap();

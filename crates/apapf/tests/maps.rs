@@ -2,29 +2,19 @@
 //! when absent), the project's own fixtures in tests/data, malformed maps, and large
 //! generated grids (timed and printed, never asserted on time).
 
+mod common;
+
 use apapf::io::{
     grid_components, grid_world, load_movingai_map, load_movingai_map_with_limits, load_movingai_scen, load_ros_map,
     movingai_scenario, movingai_task_scenario, scen_cell_center, Cell, GridConversion, GridLimits, OccupancyGrid,
     UnknownCells,
 };
 use apapf::vehicle::Vehicle;
+use common::data_dir;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-fn data_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("APAPF_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    };
-    if dir.join("MANIFEST.tsv").is_file() {
-        Some(dir)
-    } else {
-        eprintln!("skipping: no real data at {} (set APAPF_DATA to the shared data folder)", dir.display());
-        None
-    }
-}
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)

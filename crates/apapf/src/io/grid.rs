@@ -146,6 +146,33 @@ impl OccupancyGrid {
         Ok(OccupancyGrid { width, height, resolution, origin, cells })
     }
 
+    /// A grid from text rows as map files draw them (first line = top row): `#`
+    /// occupied, `?` unknown, anything else free. For tests, examples and small
+    /// hand-made maps.
+    ///
+    /// # Errors
+    /// When the rows are empty or of different lengths, or as [`Self::new`].
+    pub fn from_text(rows: &[&str], resolution: f64, origin: Pose) -> Result<Self> {
+        let (h, w) = (rows.len(), rows.first().map_or(0, |r| r.chars().count()));
+        let mut cells = vec![Cell::Free; w * h];
+        for (i, line) in rows.iter().enumerate() {
+            if line.chars().count() != w {
+                return Err(Error::argument(
+                    format!("rows[{i}]"),
+                    format!("has {} cells, row 0 has {w}", line.chars().count()),
+                ));
+            }
+            for (c, ch) in line.chars().enumerate() {
+                cells[(h - 1 - i) * w + c] = match ch {
+                    '#' => Cell::Occupied,
+                    '?' => Cell::Unknown,
+                    _ => Cell::Free,
+                };
+            }
+        }
+        Self::new(w, h, resolution, origin, cells)
+    }
+
     pub fn width(&self) -> usize {
         self.width
     }
@@ -455,19 +482,7 @@ mod tests {
 
     /// Grid from text rows, first line = top row (as in map files); `#` blocked, `?` unknown.
     fn grid(rows: &[&str], res: f64, origin: Pose) -> OccupancyGrid {
-        let h = rows.len();
-        let w = rows[0].len();
-        let mut cells = vec![Cell::Free; w * h];
-        for (i, line) in rows.iter().enumerate() {
-            for (c, ch) in line.chars().enumerate() {
-                cells[(h - 1 - i) * w + c] = match ch {
-                    '#' => Cell::Occupied,
-                    '?' => Cell::Unknown,
-                    _ => Cell::Free,
-                };
-            }
-        }
-        OccupancyGrid::new(w, h, res, origin, cells).unwrap()
+        OccupancyGrid::from_text(rows, res, origin).unwrap()
     }
 
     #[test]

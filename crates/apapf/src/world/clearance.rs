@@ -274,13 +274,7 @@ impl ClearanceMap {
         if dirty[0] >= dirty[2] || dirty[1] >= dirty[3] {
             return Ok(ClearanceUpdate { changed_obstacles: changed, ..Default::default() });
         }
-        let reach = (self.max_distance / self.cell).ceil() as usize + 1;
-        let window = [
-            dirty[0].saturating_sub(reach),
-            dirty[1].saturating_sub(reach),
-            (dirty[2] + reach).min(self.cols),
-            (dirty[3] + reach).min(self.rows),
-        ];
+        let window = self.widened(dirty);
         let area = (window[2] - window[0]) * (window[3] - window[1]);
         let full = 2 * area > self.values.len();
         let recomputed = if full { self.recompute([0, 0, self.cols, self.rows]) } else { self.recompute(window) };
@@ -290,13 +284,7 @@ impl ClearanceMap {
     /// Recomputes the values of the cells in `window` (`[col0, row0, col1, row1)`)
     /// from the blocked cells within `max_distance` of it; returns the cell count.
     fn recompute(&mut self, window: [usize; 4]) -> usize {
-        let reach = (self.max_distance / self.cell).ceil() as usize + 1;
-        let src = [
-            window[0].saturating_sub(reach),
-            window[1].saturating_sub(reach),
-            (window[2] + reach).min(self.cols),
-            (window[3] + reach).min(self.rows),
-        ];
+        let src = self.widened(window);
         let (w, h) = (src[2] - src[0], src[3] - src[1]);
         let cols = self.cols;
         let coverage = &self.coverage;
@@ -323,6 +311,18 @@ impl ClearanceMap {
             },
         );
         (window[2] - window[0]) * (window[3] - window[1])
+    }
+
+    /// `window` widened by `max_distance` (and a cell) on every side, within the grid:
+    /// every cell whose value a cell of `window` can affect, or be affected by.
+    fn widened(&self, window: [usize; 4]) -> [usize; 4] {
+        let reach = (self.max_distance / self.cell).ceil() as usize + 1;
+        [
+            window[0].saturating_sub(reach),
+            window[1].saturating_sub(reach),
+            (window[2] + reach).min(self.cols),
+            (window[3] + reach).min(self.rows),
+        ]
     }
 
     /// Adds (`add`) or removes one obstacle's cover; returns the cell range touched.
@@ -498,7 +498,7 @@ fn merge(acc: &mut [usize; 4], r: [usize; 4]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::{grid_world, Cell, GridConversion, OccupancyGrid};
+    use crate::io::{grid_world, GridConversion, OccupancyGrid};
     use crate::world::{Obstacle, WorldUpdate};
     use proptest::prelude::*;
 
@@ -573,16 +573,7 @@ mod tests {
     fn grid_worlds_get_aligned_cells_and_exact_values() {
         // A room of 4 m cells with a one-cell door.
         let rows = ["#######", "#.....#", "#.....#", "###.###", "#.....#", "#######"];
-        let (w, h) = (rows[0].len(), rows.len());
-        let mut cells = vec![Cell::Free; w * h];
-        for (i, line) in rows.iter().enumerate() {
-            for (c, ch) in line.chars().enumerate() {
-                if ch == '#' {
-                    cells[(h - 1 - i) * w + c] = Cell::Occupied;
-                }
-            }
-        }
-        let grid = OccupancyGrid::new(w, h, 4.0, crate::geometry::Pose::new(0.0, 0.0, 0.0), cells).unwrap();
+        let grid = OccupancyGrid::from_text(&rows, 4.0, crate::geometry::Pose::new(0.0, 0.0, 0.0)).unwrap();
         let world = grid_world(&grid, &GridConversion::default()).unwrap();
         let car = Vehicle::paper_car();
         let cell = ClearanceMap::cell_size_for(&world, &car);
