@@ -93,7 +93,7 @@ fn benches(c: &mut Criterion) {
         c.bench_function(&format!("clearance map, 1024x1024 grid at {resolution} m/cell, {label}"), |b| {
             b.iter(|| black_box(ClearanceMap::for_vehicle(&s.world, &s.vehicle).expect("map").cols()))
         });
-        let radius = 0.5 * s.vehicle.width + 0.25;
+        let radius = 0.5 * s.vehicle.width + 0.1;
         let cost = RouteCost {
             radius,
             preferred: radius + s.vehicle.min_turning_radius(),
