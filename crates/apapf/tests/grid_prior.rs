@@ -32,7 +32,7 @@ fn grid(rows: &[&str]) -> OccupancyGrid {
 /// [`ROOMS`] with a second door: the two rooms join at rows 5 and 8 from the top.
 fn two_doors() -> Scenario {
     let mut rows = ROOMS;
-    rows[2] = "#..............#";
+    rows[2] = "#.............#";
     scenario(&grid(&rows), (3, 7), (11, 3))
 }
 
