@@ -75,7 +75,7 @@ fn scenario(resolution: f64, walled_goal: bool) -> Scenario {
 fn benches(c: &mut Criterion) {
     for resolution in [1.0, 2.0] {
         let s = scenario(resolution, false);
-        let map = ClearanceMap::for_vehicle(&s.world, &s.vehicle).expect("map");
+        let map = ClearanceMap::for_vehicle(&s.world, &s.problem.vehicle).expect("map");
         eprintln!(
             "{resolution} m/cell: clearance map {} x {} cells of {} m, {} obstacles",
             map.cols(),
@@ -83,7 +83,7 @@ fn benches(c: &mut Criterion) {
             map.cell(),
             s.world.obstacles().len()
         );
-        let cap = ClearanceMap::max_distance_for(&s.vehicle);
+        let cap = ClearanceMap::max_distance_for(&s.problem.vehicle);
         if resolution == 1.0 {
             c.bench_function("clearance map, 1024x1024 grid at 1 m/cell, 1024x1024 cells of 1 m", |b| {
                 b.iter(|| black_box(ClearanceMap::new(&s.world, 1.0, cap).expect("map").cols()))
@@ -91,16 +91,16 @@ fn benches(c: &mut Criterion) {
         }
         let label = format!("{} x {} cells of {} m", map.cols(), map.rows(), map.cell());
         c.bench_function(&format!("clearance map, 1024x1024 grid at {resolution} m/cell, {label}"), |b| {
-            b.iter(|| black_box(ClearanceMap::for_vehicle(&s.world, &s.vehicle).expect("map").cols()))
+            b.iter(|| black_box(ClearanceMap::for_vehicle(&s.world, &s.problem.vehicle).expect("map").cols()))
         });
-        let radius = 0.5 * s.vehicle.width + 0.1;
+        let radius = 0.5 * s.problem.vehicle.width + 0.1;
         let cost = RouteCost {
             radius,
-            preferred: radius + s.vehicle.min_turning_radius(),
+            preferred: radius + s.problem.vehicle.min_turning_radius(),
             weight: 1.0,
-            turning_radius: s.vehicle.min_turning_radius(),
+            turning_radius: s.problem.vehicle.min_turning_radius(),
         };
-        let (a, g) = (s.task.start.position(), s.task.goal.position());
+        let (a, g) = (s.problem.task.start.position(), s.problem.task.goal.position());
         let mut search = CellSearch::default();
         let route = find_route(&map, &s.world, a, g, &cost, &|_| 0.0, &mut search).expect("a route");
         eprintln!("route {:.0} m, {} vertices, {} cells expanded", route.length, route.points.len(), route.expanded);

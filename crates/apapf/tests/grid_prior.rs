@@ -114,11 +114,11 @@ fn a_one_cell_door_and_a_maze_get_a_route_that_keeps_the_clearance() {
     for (name, rows, start, goal) in [("rooms", &ROOMS[..], (3, 7), (11, 3)), ("maze", &MAZE[..], (1, 10), (15, 1))] {
         let s = scenario(&grid(rows), start, goal);
         let mut src = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).unwrap();
-        let (a, b) = (s.task.start.position(), s.task.goal.position());
+        let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
         let path = src.next_path(&s.world, a, b).unwrap_or_else(|| panic!("{name}: no route"));
         assert_eq!((path[0], *path.last().unwrap()), (a, b), "{name}");
         let radius = src.radius().unwrap();
-        assert!(radius >= 0.5 * s.vehicle.width, "{name}: {radius}");
+        assert!(radius >= 0.5 * s.problem.vehicle.width, "{name}: {radius}");
         assert_keeps_clearance(&s.world, &path, radius, name);
         assert_eq!(diagnose(&s).unwrap(), None, "{name}: the car fits");
     }
@@ -140,7 +140,7 @@ fn later_calls_give_routes_of_another_homotopy() {
     // Two doors: the second route goes through the other one.
     let s = two_doors();
     let mut src = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).unwrap();
-    let (a, b) = (s.task.start.position(), s.task.goal.position());
+    let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
     let first = src.next_path(&s.world, a, b).unwrap();
     let second = src.next_path(&s.world, a, b).expect("an alternative through the other door");
     let radius = src.radius().unwrap();
@@ -171,7 +171,7 @@ fn later_calls_give_routes_of_another_homotopy() {
 fn a_world_update_blocking_the_door_moves_the_route_to_the_other_door() {
     let s = two_doors();
     let mut src = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).unwrap();
-    let (a, b) = (s.task.start.position(), s.task.goal.position());
+    let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
     let first = src.next_path(&s.world, a, b).unwrap();
     // Close the door the first route used.
     let crossing = first.windows(2).find(|w| (w[0].x - 30.0) * (w[1].x - 30.0) <= 0.0).unwrap();
@@ -208,7 +208,7 @@ fn a_walled_off_goal_is_unreachable_at_once() {
     eprintln!("{} ({:.2} ms)", d.unwrap().message(), took.as_secs_f64() * 1e3);
     // The grid source gives up at once instead of burning its budget.
     let mut src = grid_source(&s);
-    let (a, b) = (s.task.start.position(), s.task.goal.position());
+    let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
     assert!(src.next_path(&s.world, a, b).is_none());
     assert!(src.next_path(&s.world, a, b).is_none());
 }
@@ -244,7 +244,7 @@ fn real_map_routes_and_plans(map: &str, buckets: &[u32], hard: &[([usize; 2], [u
     let Some(scenarios) = real_tasks(map, buckets, hard) else { return };
     let first_hard = scenarios.len() - hard.len();
     for (k, s) in scenarios.iter().enumerate() {
-        let (a, b) = (s.task.start.position(), s.task.goal.position());
+        let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
         let t = Instant::now();
         let mut src = GridRouteSource::for_scenario(s, GridRouteConfig::default()).unwrap();
         let built = t.elapsed();

@@ -50,7 +50,7 @@ pub const START_ARCS: usize = 9;
 /// # Errors
 /// As [`ClearanceMap::for_vehicle`].
 pub fn diagnose(scenario: &Scenario) -> Result<Option<Diagnosis>> {
-    let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.vehicle)?;
+    let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle)?;
     Ok(diagnose_with(scenario, &map))
 }
 
@@ -65,9 +65,9 @@ pub fn diagnose_with(scenario: &Scenario, map: &ClearanceMap) -> Option<Diagnosi
 /// quarter width; `BlockedStart` if every arc collides within one car length.
 /// This is a claim about those arcs, not about every steering sequence.
 pub fn blocked_start(scenario: &Scenario) -> Option<Diagnosis> {
-    let v = &scenario.vehicle;
+    let v = &scenario.problem.vehicle;
     let fp = v.footprint();
-    let start: Pose = scenario.task.start;
+    let start: Pose = scenario.problem.task.start;
     let step = (0.25 * v.width).min(v.step_length()).max(1e-3);
     let mut farthest: f64 = 0.0;
     for k in 0..START_ARCS {
@@ -101,7 +101,7 @@ pub fn blocked_start(scenario: &Scenario) -> Option<Diagnosis> {
 /// cells. At the goal the centre is within `tolerance + |centre - rear axle|` of the
 /// goal point; if no cell that close is in the start's component, no motion exists.
 pub fn unreachable(scenario: &Scenario, map: &ClearanceMap) -> Option<Diagnosis> {
-    let v = &scenario.vehicle;
+    let v = &scenario.problem.vehicle;
     let fp = v.footprint();
     let s = map.cell();
     let h = 0.5 * std::f64::consts::SQRT_2 * s;
@@ -109,12 +109,12 @@ pub fn unreachable(scenario: &Scenario, map: &ClearanceMap) -> Option<Diagnosis>
     // Slightly below the proven threshold: f32 rounding of the values.
     let threshold = r - h - map.overstatement() - 1e-4;
     let raster = FreeSpaceRaster::from_clearance(map, threshold);
-    let start = fp.center(&scenario.task.start);
+    let start = fp.center(&scenario.problem.task.start);
     let (sc, sr) = map.cell_of(start)?;
     let start_label = raster.component_of_cell(sc, sr)?;
-    let goal = scenario.task.goal.position();
+    let goal = scenario.problem.task.goal.position();
     let offset = (fp.center(&Pose::new(0.0, 0.0, 0.0)) - Vec2::ZERO).length();
-    let reach = scenario.task.goal.tolerance + offset + h;
+    let reach = scenario.problem.task.goal.tolerance + offset + h;
     let mut goal_labels = Vec::new();
     let lo = map.nearest_cell(goal - Vec2::splat(reach));
     let hi = map.nearest_cell(goal + Vec2::splat(reach));

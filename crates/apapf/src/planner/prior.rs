@@ -42,8 +42,8 @@ impl PriorKind {
     pub fn resolve(self, scenario: &Scenario) -> PriorKind {
         match self {
             PriorKind::Auto => {
-                let cell = ClearanceMap::cell_size_for(&scenario.world, &scenario.vehicle);
-                if cell <= MAX_GRID_CELL_PER_WIDTH * scenario.vehicle.width {
+                let cell = ClearanceMap::cell_size_for(&scenario.world, &scenario.problem.vehicle);
+                if cell <= MAX_GRID_CELL_PER_WIDTH * scenario.problem.vehicle.width {
                     PriorKind::Grid
                 } else {
                     PriorKind::RrtConnect
@@ -121,7 +121,7 @@ mod tests {
         assert_eq!(PriorKind::Auto.resolve(&s), PriorKind::Grid);
         for kind in [PriorKind::Auto, PriorKind::Grid, PriorKind::Rrt, PriorKind::RrtConnect] {
             let mut source = prior_source(kind, &s, 7, &RrtConfig { margin: 1.0, ..RrtConfig::default() }).unwrap();
-            let (a, b) = (s.task.start.position(), s.task.goal.position());
+            let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
             let path = source.next_path(&s.world, a, b).unwrap_or_else(|| panic!("{kind}: no path on trap"));
             assert_eq!((path[0], *path.last().unwrap()), (a, b), "{kind}");
         }

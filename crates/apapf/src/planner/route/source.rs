@@ -128,9 +128,10 @@ impl GridRouteSource {
     /// # Errors
     /// As [`Self::new`] and [`ClearanceMap::for_vehicle`].
     pub fn for_scenario(scenario: &Scenario, config: GridRouteConfig) -> Result<Self> {
-        let radius = prior_path_radius(scenario, config.margin).max(0.5 * scenario.vehicle.width);
-        let mut source = Self::new(&scenario.vehicle, radius, config)?;
-        source.map = Some(ClearanceMap::for_vehicle(&scenario.world, &scenario.vehicle)?);
+        let radius = prior_path_radius(&scenario.world, &scenario.problem, config.margin)
+            .max(0.5 * scenario.problem.vehicle.width);
+        let mut source = Self::new(&scenario.problem.vehicle, radius, config)?;
+        source.map = Some(ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle)?);
         Ok(source)
     }
 

@@ -157,7 +157,7 @@ impl RrtConnectSource {
     /// # Errors
     /// As [`Self::new`].
     pub fn for_scenario(scenario: &Scenario, config: RrtConfig, seed: u64) -> Result<Self> {
-        let radius = prior_path_radius(scenario, config.margin);
+        let radius = prior_path_radius(&scenario.world, &scenario.problem, config.margin);
         Self::new(radius, config, seed)
     }
 
