@@ -24,7 +24,7 @@ import numpy as np
 from . import _core
 from ._core import InvalidInputError, StopToken
 from .anytime import AnytimePlanner
-from .arguments import MAX_TIME_S, check_budget, check_int
+from .arguments import MAX_TIME_S, check_budget, check_int, check_number
 from .inputs import load_scenario
 from .result import PlanResult, plan_result
 from .scenario import Scenario
@@ -32,10 +32,16 @@ from .scenario import Scenario
 __version__: str = _core.__version__
 #: Columns of :attr:`PlanResult.history` (one row per progress record of APA-APF).
 HISTORY_COLUMNS: tuple[str, ...] = tuple(_core.HISTORY_COLUMNS)
+#: Every plan status, snake_case (``reached`` only for a plan the validity checker accepts).
+STATUS_NAMES: tuple[str, ...] = tuple(_core.STATUS_NAMES)
+#: APA-APF's prior-path generators (``prior=`` of :func:`plan`, ``--prior``).
+PRIOR_KINDS: tuple[str, ...] = tuple(_core.PRIOR_KINDS)
 
 __all__ = [
     "HISTORY_COLUMNS",
     "MAX_TIME_S",
+    "PRIOR_KINDS",
+    "STATUS_NAMES",
     "AnytimePlanner",
     "InvalidInputError",
     "PlanResult",
@@ -74,6 +80,9 @@ def plan(
     time: float = 1.0,
     threads: int = 1,
     stop: StopToken | None = None,
+    prior: str = "rrt",
+    stop_at_first: bool = False,
+    target_cost: float | None = None,
 ) -> PlanResult:
     """Plans a path for the scenario's vehicle from its start to its goal.
 
@@ -87,6 +96,11 @@ def plan(
         stop: a :class:`StopToken`; setting it (from another thread or a signal
             handler) ends the solve within milliseconds with the best plan so far and
             status ``interrupted``.
+        prior: APA-APF's prior-path generator, one of :data:`PRIOR_KINDS`: ``rrt`` (the
+            paper's RRT with elliptic limits), ``grid`` (routes on the clearance map),
+            ``rrt-connect``, ``auto`` (grid when the map fits its memory budget).
+        stop_at_first: stop at the first valid plan.
+        target_cost: stop as soon as a valid plan costs at most this.
 
     Returns:
         A :class:`PlanResult`. Failing to reach the goal is not an exception: read ``status``.
@@ -102,7 +116,13 @@ def plan(
     threads = check_int("threads", threads, 1)
     if stop is not None and not isinstance(stop, StopToken):
         raise InvalidInputError(f"stop: must be an apapf.StopToken or None, got {type(stop).__name__}")
-    raw = _core.plan(scn._inner, str(planner), seed, time, threads, stop)
+    if prior not in PRIOR_KINDS:
+        raise InvalidInputError(f"prior: unknown prior-path generator {prior!r} (known: {', '.join(PRIOR_KINDS)})")
+    if not isinstance(stop_at_first, bool):
+        raise InvalidInputError(f"stop_at_first: expected True or False, got {stop_at_first!r}")
+    if target_cost is not None:
+        target_cost = check_number("target_cost", target_cost)
+    raw = _core.plan(scn._inner, str(planner), seed, time, threads, stop, prior, stop_at_first, target_cost)
     # The planner scored its plan with the one evaluator inside the solve.
     metrics = dict(raw["metrics"]) if raw["metrics"] is not None else _evaluate_raw(scn, raw["poses"])[0]
     return plan_result(raw, seed, metrics, {"solve_s": raw["solve_s"]})

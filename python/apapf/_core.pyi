@@ -13,6 +13,7 @@ import numpy.typing as npt
 __version__: str
 HISTORY_COLUMNS: list[str]
 STATUS_NAMES: list[str]
+PRIOR_KINDS: list[str]
 MAX_TIME_S: float
 
 class StopToken:
@@ -67,8 +68,11 @@ def plan(
     time: float = 1.0,
     threads: int = 1,
     stop: StopToken | None = None,
+    prior: str = "rrt",
+    stop_at_first: bool = False,
+    target_cost: float | None = None,
 ) -> dict[str, Any]:
-    """Keys: planner, status, status_location, poses ((N, 4) float64), metrics (dict of the
+    """Keys: planner, status, status_location, status_detail (str or None), poses ((N, 4) float64), metrics (dict of the
     planner's own scoring, None without a plan), progress, solve_s,
     history ((K, 8) float64 in HISTORY_COLUMNS order for planners with an anytime curve, else None),
     tree ((E, 2, 2) float64 search-tree edges for the RRT family, else None),

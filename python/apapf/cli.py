@@ -133,6 +133,17 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--seed", type=nonneg_int, default=0, help="random seed (default 0)")
     pl.add_argument("--time", type=_budget, default=1.0, help=TIME_HELP)
     pl.add_argument("--threads", type=positive_int, default=1, help="worker threads (default 1)")
+    pl.add_argument(
+        "--prior",
+        choices=apapf.PRIOR_KINDS,
+        default="rrt",
+        help="APA-APF's prior-path generator: rrt (the paper's, default), grid (routes on the clearance map), "
+        "rrt-connect, auto (grid when the map fits its memory budget, else rrt-connect)",
+    )
+    pl.add_argument("--stop-at-first", action="store_true", help="stop at the first valid plan")
+    pl.add_argument(
+        "--target-cost", type=_finite_float, metavar="C", help="stop as soon as a valid plan costs at most C"
+    )
     pl.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     pl.add_argument("--no-png", action="store_true", help="skip plan.png")
     pl.add_argument(
@@ -265,6 +276,16 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
 def cmd_planners(args: argparse.Namespace) -> int:
     for name, description in apapf.list_planners():
         print(f"{name:<14} {description}")
@@ -313,6 +334,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         summary += f", length {length:.1f} m"
     summary += f", {len(result.poses)} poses, solved in {result.timing['solve_s'] * 1e3:.2f} ms -> {out}"
     print(summary)
+    if result.status_detail:
+        print(f"  {result.status_detail}")
     return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
 
 
@@ -320,7 +343,16 @@ def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace, stop: apa
     """Runs the plan; for budgets of half a second or more on a terminal, shows a
     time bar (the core releases the GIL, so it plans in a worker thread meanwhile,
     and signal handlers run in this one)."""
-    kwargs = {"planner": args.planner, "seed": args.seed, "time": args.time, "threads": args.threads, "stop": stop}
+    kwargs = {
+        "planner": args.planner,
+        "seed": args.seed,
+        "time": args.time,
+        "threads": args.threads,
+        "stop": stop,
+        "prior": args.prior,
+        "stop_at_first": args.stop_at_first,
+        "target_cost": args.target_cost,
+    }
     try:
         from tqdm import tqdm
     except ImportError:  # the `progress` extra is not installed

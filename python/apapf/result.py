@@ -35,6 +35,8 @@ class PlanResult:
         tree: for the RRT family (``rrt``, ``rrt-star``, ``informed-rrt-star``), the latest
             search tree as an ``(E, 2, 2)`` float64 array of ``[parent, child]`` points
             (m); None for planners without a tree.
+        status_detail: why the status holds when the planner knows more (``unreachable``:
+            the free-space component sizes; ``blocked_start``: how far the car got); else None.
         priors: the planner's prior paths at the end (``apa-apf``: its bank, shortest
             first, each an ``(M, 2)`` float64 polyline, the one-segment start -> goal
             seed included): what it tried; None for planners without.
@@ -51,6 +53,7 @@ class PlanResult:
     history: np.ndarray | None = None
     tree: np.ndarray | None = None
     priors: list[np.ndarray] | None = None
+    status_detail: str | None = None
 
     @property
     def reached(self) -> bool:
@@ -69,6 +72,8 @@ class PlanResult:
         }
         if self.status_location is not None:
             doc["status_location"] = list(self.status_location)
+        if self.status_detail is not None:
+            doc["status_detail"] = self.status_detail
         if self.progress:
             doc["progress"] = json_safe(self.progress)
         return doc
@@ -100,4 +105,5 @@ def plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing:
         history=raw.get("history"),
         tree=raw.get("tree"),
         priors=raw.get("priors"),
+        status_detail=raw.get("status_detail"),
     )

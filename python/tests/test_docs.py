@@ -53,3 +53,13 @@ def test_docs_vehicle_presets_match_the_code():
                 assert float(degrees.group(1)) == pytest.approx(math.degrees(preset[field]), abs=0.5), (name, field)
             checked += 1
     assert checked >= 2 * 7  # length, width, wheelbase, rear_overhang, max_steer, max_steer_rate, speed, dt
+
+
+def test_every_status_is_documented_in_the_cli_docs_and_the_readme():
+    import apapf
+
+    root = Path(__file__).resolve().parents[2]
+    for doc in ("docs/cli.md", "README.md"):
+        text = (root / doc).read_text()
+        missing = [s for s in apapf.STATUS_NAMES if f"`{s}`" not in text]
+        assert not missing, f"{doc} does not list {missing}"

@@ -135,7 +135,7 @@ impl PyAnytimePlanner {
         }
         let scn = Arc::clone(&scenario.inner);
         let name = planner.to_string();
-        let options = PlannerOptions { seed, threads };
+        let options = PlannerOptions { seed, threads, ..Default::default() };
         let built = {
             let (scn, name) = (Arc::clone(&scn), name.clone());
             without_gil(py, move || registry::create(&name, &scn, &options))?

@@ -72,7 +72,7 @@ fn create_planner(
 ) -> apapf::Result<Box<dyn Planner>> {
     match margin {
         Some(margin) => Ok(Box::new(RrtPlanner::new(scenario, seed, RrtConfig { margin, ..RrtConfig::default() })?)),
-        None => registry::create(name, scenario, &PlannerOptions { seed, threads }),
+        None => registry::create(name, scenario, &PlannerOptions { seed, threads, ..Default::default() }),
     }
 }
 

@@ -17,6 +17,7 @@ use apapf::field::{sample_field as core_sample_field, Weights};
 use apapf::geometry::{Pose, Vec2};
 use apapf::io::{self, ScenarioFormat};
 use apapf::optimize::evaluate as core_evaluate;
+use apapf::planner::prior::PriorKind;
 use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
 use apapf::planner::{ProgressRecord, Termination};
 use apapf::scenario::{builtin, GoalRegion, Scenario};
@@ -403,7 +404,8 @@ fn list_planners() -> Vec<(String, String)> {
 /// "priors" (the planner's prior paths, e.g. APA-APF's bank, shortest first, each
 /// (M, 2) float64; None for planners without)}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1, stop=None))]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1, stop=None, prior="rrt", stop_at_first=false, target_cost=None))]
 fn plan<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
@@ -412,18 +414,28 @@ fn plan<'py>(
     time: f64,
     threads: usize,
     stop: Option<PyRef<'py, stop::PyStopToken>>,
+    prior: &str,
+    stop_at_first: bool,
+    target_cost: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let time = budget_secs("time", time)?;
     if threads == 0 {
         return Err(invalid("threads", "must be at least 1"));
     }
+    let prior: PriorKind = prior.parse().map_err(to_py_err)?;
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
     let flag = stop::flag_of(stop).unwrap_or_default();
-    let termination = Termination::time_secs(time).or(Termination::Flag(flag.clone()));
-    let (status, best, progress, solve_s, planner_name, history, tree, priors) =
+    let mut termination = Termination::time_secs(time).or(Termination::Flag(flag.clone()));
+    if stop_at_first {
+        termination = termination.or(Termination::FirstSolution);
+    }
+    if let Some(c) = target_cost {
+        termination = termination.or(Termination::TargetCost(finite("target_cost", c)?));
+    }
+    let (status, best, progress, solve_s, planner_name, history, tree, priors, detail) =
         stop::interruptible(py, Some(&flag), move || {
-            let options = PlannerOptions { seed, threads };
+            let options = PlannerOptions { seed, threads, prior };
             let mut p = registry::create(&name, &scn, &options)?;
             let started = Instant::now();
             let status = p.solve(&termination);
@@ -431,7 +443,7 @@ fn plan<'py>(
             let (best, progress, planner_name, tree) = (p.best(), p.progress(), p.name().to_string(), p.tree_edges());
             let history = Some(history_rows(p.history())).filter(|h| !h.is_empty());
             let priors = Some(p.prior_paths()).filter(|v| !v.is_empty());
-            Ok((status, best, progress, solve_s, planner_name, history, tree, priors))
+            Ok((status, best, progress, solve_s, planner_name, history, tree, priors, p.status_detail()))
         })?;
     let rows = best.as_ref().map(|b| b.rows()).unwrap_or_default();
     let d = PyDict::new(py);
@@ -441,6 +453,7 @@ fn plan<'py>(
     d.set_item("planner", planner_name)?;
     d.set_item("status", status.as_str())?;
     d.set_item("status_location", status.location())?;
+    d.set_item("status_detail", detail)?;
     d.set_item("poses", rows_to_array(py, &rows)?)?;
     d.set_item("progress", progress.into_iter().collect::<Vec<_>>().into_pyobject(py)?.into_any())?;
     d.set_item("solve_s", solve_s)?;
@@ -589,6 +602,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("HISTORY_COLUMNS", HISTORY_COLUMNS.to_vec())?;
     m.add("STATUS_NAMES", apapf::planner::STATUS_NAMES.to_vec())?;
+    m.add("PRIOR_KINDS", PriorKind::NAMES.to_vec())?;
     m.add("MAX_TIME_S", MAX_TIME_S)?;
     // Load numpy's C API now: loaded lazily on first use, a pending KeyboardInterrupt
     // would make that import fail and the numpy crate panic.

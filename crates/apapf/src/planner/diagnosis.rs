@@ -4,6 +4,7 @@
 
 use crate::error::Result;
 use crate::geometry::{Pose, Vec2};
+use crate::planner::Status;
 use crate::scenario::builtin::FreeSpaceRaster;
 use crate::scenario::Scenario;
 use crate::vehicle::drive_arc;
@@ -22,6 +23,14 @@ pub enum Diagnosis {
 }
 
 impl Diagnosis {
+    /// The planner status that says it.
+    pub fn status(&self) -> Status {
+        match self {
+            Diagnosis::Unreachable { .. } => Status::Unreachable,
+            Diagnosis::BlockedStart { .. } => Status::BlockedStart,
+        }
+    }
+
     /// One line for users, naming the component sizes or the free distance.
     pub fn message(&self) -> String {
         match self {

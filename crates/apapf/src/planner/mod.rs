@@ -81,6 +81,12 @@ pub trait Planner: Send {
     fn update_sender(&self) -> Option<crate::world::WorldUpdateSender> {
         None
     }
+    /// Why the last status holds, when the planner knows more than the status says
+    /// (`unreachable`: the free-space component sizes; `blocked_start`: how far the
+    /// car got).
+    fn status_detail(&self) -> Option<String> {
+        None
+    }
     /// The prior paths the planner holds now (APA-APF: its bank, shortest first), to
     /// show what was tried; empty for planners without prior paths.
     fn prior_paths(&self) -> Vec<Vec<Vec2>> {

@@ -5,6 +5,7 @@ use super::rollout::{rollout, RolloutConfig};
 use super::{Plan, Planner, Progress, Status, Termination};
 use crate::field::Weights;
 use crate::optimize::EvaluatorConfig;
+use crate::planner::diagnosis::blocked_start;
 use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
 
@@ -15,6 +16,7 @@ pub struct NaiveApf {
     config: RolloutConfig,
     result: Option<Plan>,
     checks: u64,
+    detail: Option<String>,
 }
 
 impl NaiveApf {
@@ -26,6 +28,7 @@ impl NaiveApf {
             config: RolloutConfig::for_vehicle(&scenario.problem.vehicle),
             result: None,
             checks: 0,
+            detail: None,
         }
     }
 
@@ -53,6 +56,10 @@ impl Planner for NaiveApf {
             self.result = plan.map(|p| *p);
             return status;
         }
+        if let Some(d) = blocked_start(&self.scenario) {
+            self.detail = Some(d.message());
+            return d.status();
+        }
         let r = rollout(&self.scenario, &self.weights, None, &self.config);
         self.checks += r.checks;
         let mut plan = Plan::from_poses("naive-apf", r.status, r.poses, self.scenario.problem.vehicle.dt);
@@ -69,6 +76,11 @@ impl Planner for NaiveApf {
 
     fn clear(&mut self) {
         self.result = None;
+        self.detail = None;
+    }
+
+    fn status_detail(&self) -> Option<String> {
+        self.detail.clone()
     }
 
     fn progress(&self) -> Progress {

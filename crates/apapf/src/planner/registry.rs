@@ -2,6 +2,7 @@
 
 use super::apa_apf::{ApaApf, ApaApfConfig};
 use super::naive::NaiveApf;
+use super::prior::PriorKind;
 use super::rrt::{InformedRrtStarPlanner, RrtConfig, RrtPlanner, RrtStarConfig, RrtStarPlanner};
 use super::Planner;
 use crate::error::{Error, Result};
@@ -23,11 +24,13 @@ pub struct PlannerOptions {
     pub seed: u64,
     /// Worker threads for parallel evaluation (1 = deterministic single thread).
     pub threads: usize,
+    /// APA-APF's prior-path generator.
+    pub prior: PriorKind,
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { seed: 0, threads: 1 }
+        PlannerOptions { seed: 0, threads: 1, prior: PriorKind::Rrt }
     }
 }
 
@@ -38,7 +41,11 @@ pub fn create(name: &str, scenario: &Scenario, options: &PlannerOptions) -> Resu
         "apa-apf" => Ok(Box::new(ApaApf::new(
             scenario,
             options.seed,
-            ApaApfConfig { threads: options.threads.max(1), ..ApaApfConfig::for_vehicle(&scenario.problem.vehicle) },
+            ApaApfConfig {
+                threads: options.threads.max(1),
+                prior: options.prior,
+                ..ApaApfConfig::for_vehicle(&scenario.problem.vehicle)
+            },
         )?)),
         "rrt" => Ok(Box::new(RrtPlanner::new(scenario, options.seed, RrtConfig::default())?)),
         "rrt-star" => Ok(Box::new(RrtStarPlanner::new(scenario, options.seed, RrtStarConfig::default())?)),

@@ -1,6 +1,7 @@
 use super::super::rollout::RolloutConfig;
 use crate::optimize::ga::GaConfig;
 use crate::optimize::EvaluatorConfig;
+use crate::planner::prior::PriorKind;
 use crate::planner::rrt::RrtConfig;
 
 /// Parameters of the APA-APF planner.
@@ -12,6 +13,8 @@ pub struct ApaApfConfig {
     /// so a car, not just a disc of its width, can follow them (1 m by default, for
     /// the paper car; [`ApaApfConfig::for_vehicle`] scales it to another vehicle).
     pub rrt: RrtConfig,
+    /// Which generator fills the bank (`rrt`, the paper's, by default).
+    pub prior: PriorKind,
     pub bank_capacity: usize,
     /// Path-generator iterations run before each generation (Fig. 4 interleaving).
     pub rrt_iterations_per_generation: usize,
@@ -29,6 +32,7 @@ impl Default for ApaApfConfig {
             ga: GaConfig::default(),
             rollout: RolloutConfig::default(),
             rrt: RrtConfig { margin: 1.0, ..RrtConfig::default() },
+            prior: PriorKind::Rrt,
             bank_capacity: 100,
             rrt_iterations_per_generation: 1,
             max_rrt_iterations: 30,

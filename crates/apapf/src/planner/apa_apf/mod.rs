@@ -36,7 +36,8 @@ use crate::geometry::Vec2;
 use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::evaluate_in;
 use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
-use crate::planner::rrt::EllipticRrtSource;
+use crate::planner::diagnosis::{blocked_start, diagnose, Diagnosis};
+use crate::planner::prior::prior_source;
 use crate::problem::{precheck, Precheck, Problem};
 use crate::scenario::Scenario;
 use crate::world::{ObstacleId, World, WorldUpdateSender};
@@ -84,6 +85,10 @@ pub struct ApaApf {
     population_stale: bool,
     /// Path-generator iterations allowed so far (raised after each world change).
     rrt_limit: usize,
+    /// What diagnosis said about the current world and start (`None`: not run yet).
+    diagnosis: Option<Option<Diagnosis>>,
+    /// The blocked-start check ran for the current world and start.
+    start_checked: bool,
 }
 
 impl ApaApf {
@@ -92,7 +97,7 @@ impl ApaApf {
         let start = scenario.problem.task.start.position();
         let goal = scenario.problem.task.goal.position();
         let bank = PriorPathBank::with_capacity(start, goal, config.bank_capacity)?;
-        let source = EllipticRrtSource::for_scenario(scenario, config.rrt.clone(), seed ^ 0x5E_ED0F_7EE5)?;
+        let source = prior_source(config.prior, scenario, seed ^ 0x5E_ED0F_7EE5, &config.rrt)?;
         let pool = if config.threads > 1 {
             Some(
                 rayon::ThreadPoolBuilder::new()
@@ -112,7 +117,7 @@ impl ApaApf {
             config,
             seed,
             bank,
-            source: Box::new(source),
+            source,
             pool,
             best: None,
             history: Vec::new(),
@@ -128,6 +133,8 @@ impl ApaApf {
             replans: Vec::new(),
             population_stale: false,
             rrt_limit,
+            diagnosis: None,
+            start_checked: false,
         })
     }
 
@@ -181,6 +188,28 @@ impl ApaApf {
 
     pub fn seed(&self) -> u64 {
         self.seed
+    }
+
+    /// `BlockedStart` / `Unreachable` when diagnosis proves the problem unsolvable: the
+    /// cheap blocked-start check once, the clearance-map proof only `with_map` (once).
+    /// Both are forgotten when the world or the start changes.
+    fn diagnosed_status(&mut self, with_map: bool) -> Option<Status> {
+        let needed = if with_map { self.diagnosis.is_none() } else { !self.start_checked };
+        if needed && !matches!(self.diagnosis, Some(Some(_))) {
+            let now = Scenario { name: self.name.clone(), world: self.world.clone(), problem: self.problem.clone() };
+            self.start_checked = true;
+            let found = if with_map { diagnose(&now).ok().flatten() } else { blocked_start(&now) };
+            if with_map || found.is_some() {
+                self.diagnosis = Some(found);
+            }
+        }
+        self.diagnosis.clone().flatten().map(|d| d.status())
+    }
+
+    /// Forgets the diagnosis (the world or the start changed).
+    pub(super) fn forget_diagnosis(&mut self) {
+        self.diagnosis = None;
+        self.start_checked = false;
     }
 
     /// Cost of the best plan (infinite before the first).
@@ -379,10 +408,20 @@ impl Planner for ApaApf {
         // A stop request ends even a generation in progress (it is then discarded).
         let flags = ts.flags();
         ts.improved(self.best_cost());
+        if let Some(status) = self.diagnosed_status(false) {
+            return status;
+        }
         // Fig. 4: the path generator feeds the bank before the first generation.
         if self.ga.generation() == 0 && self.rrt_iterations == 0 {
             self.generate_prior_path(started);
             ts.improved(self.best_cost());
+        }
+        // No prior path at the first try: before spending the budget, ask whether one
+        // can exist at all (the clearance map proves an unreachable goal in milliseconds).
+        if self.best.is_none() && self.bank.paths().iter().all(|p| p.is_seed) {
+            if let Some(status) = self.diagnosed_status(true) {
+                return status;
+            }
         }
         while !ts.done() {
             self.drain_updates();
@@ -463,6 +502,10 @@ impl Planner for ApaApf {
 
     fn history(&self) -> &[ProgressRecord] {
         &self.history
+    }
+
+    fn status_detail(&self) -> Option<String> {
+        self.diagnosis.clone().flatten().map(|d| d.message())
     }
 
     fn prior_paths(&self) -> Vec<Vec<Vec2>> {

@@ -119,6 +119,7 @@ impl ApaApf {
     pub fn apply_update(&mut self, update: &WorldUpdate) -> Result<ReplanRecord> {
         let t0 = Instant::now();
         update.apply(&mut self.world)?;
+        self.forget_diagnosis();
         if let WorldUpdate::Add(o) = update {
             // The new obstacle gets its own repulsive gene, starting at the mean.
             let mean = match &self.best {

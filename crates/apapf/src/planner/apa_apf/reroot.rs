@@ -50,6 +50,7 @@ impl ApaApf {
         }
         let t0 = Instant::now();
         self.problem.task.start = pose;
+        self.forget_diagnosis();
         let here = pose.position();
         let goal = self.problem.task.goal.position();
         let lookahead = 2.0 * self.problem.vehicle.length;

@@ -7,9 +7,11 @@ use super::tree::{NodeGrid, Tree};
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::geometry::{polyline_length, Pose, Vec2};
 use crate::optimize::EvaluatorConfig;
+use crate::planner::diagnosis::{unreachable, Diagnosis};
 use crate::planner::{Plan, Planner, Progress, Status, Termination, TerminationState};
 use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
+use crate::world::ClearanceMap;
 use crate::world::{Bounds, World};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -482,6 +484,8 @@ pub(crate) struct PlannerSetup {
     /// The answer when it is known before any search ([`precheck`], or the disc
     /// colliding at the start or the goal): the status and the plan if there is one.
     pub known: Option<(Status, Option<Plan>)>,
+    /// The clearance-map proof, run once when a search ends without a path.
+    pub unreachable: std::sync::OnceLock<Option<Diagnosis>>,
 }
 
 impl PlannerSetup {
@@ -496,7 +500,16 @@ impl PlannerSetup {
             Precheck::Ready if world.disc_collides(goal, radius) => Some((Status::InvalidGoal, None)),
             Precheck::Ready => None,
         };
-        PlannerSetup { scenario: scenario.clone(), start, goal, radius, speed: scenario.problem.vehicle.speed, known }
+        let unreachable = std::sync::OnceLock::new();
+        PlannerSetup {
+            scenario: scenario.clone(),
+            start,
+            goal,
+            radius,
+            speed: scenario.problem.vehicle.speed,
+            known,
+            unreachable,
+        }
     }
 
     pub fn world(&self) -> &World {
@@ -529,9 +542,23 @@ impl PlannerSetup {
         }
     }
 
-    /// The status of a search that found `path` (checked) or ended without one.
+    /// The status of a search that found `path` (checked) or ended without one:
+    /// `unreachable` when the clearance map proves no path exists, else `without`.
     pub fn status(&self, name: &str, path: Option<&[Vec2]>, without: Status) -> Status {
-        path.map_or(without, |p| self.plan(name, p).status)
+        match path {
+            Some(p) => self.plan(name, p).status,
+            None => self.unreachable_diagnosis().map_or(without, Diagnosis::status),
+        }
+    }
+
+    /// The unreachable proof for this scenario (computed once).
+    pub fn unreachable_diagnosis(&self) -> Option<&Diagnosis> {
+        self.unreachable
+            .get_or_init(|| {
+                let map = ClearanceMap::for_vehicle(&self.scenario.world, &self.scenario.problem.vehicle).ok()?;
+                unreachable(&self.scenario, &map)
+            })
+            .as_ref()
     }
 }
 
@@ -608,7 +635,7 @@ impl Planner for RrtPlanner {
                 if it.path.is_none() && self.rrt.best_path().is_none() {
                     self.last_tree = std::mem::take(&mut it.tree);
                     self.history.push(*it);
-                    return Status::NoPriorPath;
+                    return self.setup.status(self.name(), None, Status::NoPriorPath);
                 }
                 if let Some(prev) = self.history.last_mut() {
                     prev.tree = Tree::default();
@@ -625,6 +652,10 @@ impl Planner for RrtPlanner {
 
     fn best(&self) -> Option<Plan> {
         self.setup.best(self.name(), self.rrt.best_path())
+    }
+
+    fn status_detail(&self) -> Option<String> {
+        self.setup.unreachable.get().cloned().flatten().map(|d| d.message())
     }
 
     fn clear(&mut self) {

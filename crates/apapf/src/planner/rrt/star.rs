@@ -395,6 +395,9 @@ macro_rules! star_planner {
             fn best(&self) -> Option<Plan> {
                 self.0.setup.best($label, self.0.search.best_path())
             }
+            fn status_detail(&self) -> Option<String> {
+                self.0.setup.unreachable.get().cloned().flatten().map(|d| d.message())
+            }
             fn clear(&mut self) {
                 self.0.clear()
             }
