@@ -9,8 +9,9 @@ fits at the start at no heading, a start or goal cell is blocked) is recorded wi
 status ``no_scenario`` and the reason in ``note``; it counts as a failure in the
 success rate over all tasks, and is left out of the rate over buildable tasks.
 
-``valid`` is the planner's claim checked by the shared evaluator: status
-``reached``, ``drivable`` and a non-negative minimum clearance (collision-free).
+``valid`` is the shared evaluator's verdict (``metrics["valid"]``: collision-free
+along the swept motion, in the goal region, drivable); a planner's ``reached``
+always agrees with it.
 """
 
 from __future__ import annotations
@@ -135,7 +136,7 @@ def _plan_row(scn, opts: dict[str, Any], row: dict[str, Any]) -> dict[str, Any]:
     result = apapf.plan(scn, planner=opts["planner"], seed=opts["seed"], time=opts["time"], threads=1)
     m = result.metrics
     clearance = m.get("min_clearance")
-    valid = bool(result.reached and m.get("drivable") and clearance is not None and clearance >= 0)
+    valid = m.get("valid") is True
     row.update(
         status=result.status,
         solve_s=result.timing["solve_s"],

@@ -92,7 +92,8 @@ def parse_planners(text: str) -> list[str]:
 
 
 def _is_valid(m: dict[str, Any] | None) -> bool:
-    return bool(m) and bool(m.get("collision_free")) and bool(m.get("reaches_goal")) and bool(m.get("drivable"))
+    # The core's one validity definition (collision-free, in the goal region, drivable).
+    return bool(m) and m.get("valid") is True
 
 
 def _score(scn: apapf.Scenario, poses: np.ndarray | None) -> dict[str, Any] | None:
