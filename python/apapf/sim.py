@@ -1,4 +1,4 @@
-"""Closed-loop driving simulation (issue 5; paper section V): run it, write
+"""Closed-loop driving simulation (paper section V): run it, write
 ``sim.json``, and animate it into ``sim.gif`` (or ``sim.mp4`` when ffmpeg exists).
 
 The simulation itself is the core's (``apapf::sim``): scripted events, a range

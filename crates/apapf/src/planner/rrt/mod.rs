@@ -16,6 +16,7 @@
 mod basic;
 mod connect;
 mod sampling;
+mod setup;
 mod simplify;
 mod source;
 mod star;

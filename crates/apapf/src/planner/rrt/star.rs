@@ -2,8 +2,8 @@
 //! plane, as anytime baselines for the prior-path planner: the tree keeps growing
 //! and rewiring, and the best path length never increases.
 
-use super::basic::PlannerSetup;
 use super::sampling::{Ellipse, SamplingRegion};
+use super::setup::PlannerSetup;
 use super::tree::{NodeGrid, Tree};
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::geometry::Vec2;
