@@ -323,9 +323,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         return interruption.exit_code
     interruption.immediate()
     if not args.no_png:
-        from . import plotting
-
-        plotting.save_plan_png(scn, result, out / "plan.png")
+        _save_plan_png(args.scenario, scn, result, out / "plan.png")
     m = result.metrics
     length = m.get("length")
     summary = f"{scn.name}: {result.planner} {result.status}"
@@ -338,6 +336,21 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if result.status_detail:
         print(f"  {result.status_detail}")
     return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
+
+
+def _save_plan_png(spec: str, scn: apapf.Scenario, result: apapf.PlanResult, path: Path) -> None:
+    """plan.png: a CommonRoad input is drawn as roads with its traffic over time."""
+    from . import inputs
+
+    if inputs.input_kind(spec) == "commonroad":
+        from . import commonroad, plotting_commonroad
+
+        _, info = commonroad.load(spec)
+        plotting_commonroad.save_commonroad_png(scn, result, info, path)
+    else:
+        from . import plotting
+
+        plotting.save_plan_png(scn, result, path)
 
 
 def _plan_with_progress(scn: apapf.Scenario, args: argparse.Namespace, stop: apapf.StopToken) -> apapf.PlanResult:

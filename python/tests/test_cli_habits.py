@@ -195,3 +195,15 @@ def test_commonroad_xml_is_an_input(tmp_path):
     assert proc.returncode in (0, 2), proc.stderr
     assert json.loads((out / "plan.json").read_text())["scenario"] == "ZAM_Tutorial-1_1_T-1"
     assert exported(tmp_path, str(xml))["bounds"]
+
+
+def test_plan_of_a_commonroad_xml_draws_roads_and_traffic(tmp_path, monkeypatch):
+    pytest.importorskip("commonroad")
+    from apapf import cli, plotting_commonroad
+
+    drawn = []
+    monkeypatch.setattr(plotting_commonroad, "save_commonroad_png", lambda scn, result, info, path: drawn.append(info))
+    xml = DATA / "commonroad" / "ZAM_Tutorial-1_1_T-1.xml"
+    code = cli.main(["plan", str(xml), "--planner", "naive-apf", "--out", str(tmp_path / "plan")])
+    assert code in (0, 2)
+    assert len(drawn) == 1 and "lanelets" in drawn[0]
