@@ -371,3 +371,14 @@ fn regression_huge_coordinates_in_errors_are_printed_short() {
     let e = v.validate().unwrap_err().to_string();
     assert!(e.ends_with("got -1e300") && e.len() < 60, "{e}");
 }
+
+#[test]
+fn regression_the_clearance_map_cell_of_huge_bounds_is_found_at_once() {
+    // Bounds of +-1e308 have an infinite area: the cell search looped for ever, so an
+    // APA-APF run diagnosing such a world never returned.
+    let w = World::new(Bounds::new(-1e308, -1e308, 1e308, 1e308), vec![]).unwrap();
+    let v = apapf::vehicle::Vehicle::paper_car();
+    assert_eq!(apapf::world::ClearanceMap::cell_size_for(&w, &v), f64::INFINITY);
+    assert!(apapf::world::ClearanceMap::for_vehicle(&w, &v).is_err());
+    assert!(!apapf::planner::diagnosis::map_can_prove(&w, &v));
+}

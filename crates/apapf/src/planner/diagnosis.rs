@@ -59,8 +59,23 @@ pub const START_ARCS: usize = 9;
 /// # Errors
 /// As [`ClearanceMap::for_vehicle`].
 pub fn diagnose(scenario: &Scenario) -> Result<Option<Diagnosis>> {
+    if let Some(d) = blocked_start(scenario) {
+        return Ok(Some(d));
+    }
+    if !map_can_prove(&scenario.world, &scenario.problem.vehicle) {
+        return Ok(None);
+    }
     let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle)?;
-    Ok(diagnose_with(scenario, &map))
+    Ok(unreachable(scenario, &map))
+}
+
+/// Whether the vehicle's clearance map has cells fine enough for [`unreachable`] to
+/// prove anything: its threshold `r - h` is positive only when half a cell diagonal
+/// is below half the car's smaller side. A world too large for such cells within
+/// the map's memory budget is left undiagnosed (and no map is built for it).
+pub fn map_can_prove(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> bool {
+    let cell = ClearanceMap::cell_size_for(world, vehicle);
+    cell.is_finite() && 0.5 * std::f64::consts::SQRT_2 * cell < 0.5 * vehicle.length.min(vehicle.width)
 }
 
 /// `BlockedStart` if [`blocked_start`] finds no arc out; else `Unreachable` if

@@ -154,8 +154,15 @@ impl ClearanceMap {
         let target = vehicle.width / CELLS_PER_VEHICLE_WIDTH;
         let fits = |cell: f64| ((b.width() / cell).ceil() * (b.height() / cell).ceil()) <= MAX_CLEARANCE_CELLS as f64;
         let mut budget = (b.width() * b.height() / MAX_CLEARANCE_CELLS as f64).sqrt();
+        if !budget.is_finite() {
+            // Bounds too large for their area to be a finite number: no map fits.
+            return f64::INFINITY;
+        }
+        // From the area bound a few rounding steps suffice; doubling ends it regardless.
+        let mut steps = 0;
         while !fits(budget) {
-            budget *= 1.0 + 1e-6;
+            steps += 1;
+            budget *= if steps < 1000 { 1.0 + 1e-6 } else { 2.0 };
         }
         let cell = target.max(budget);
         if let Some(p) = grid_pitch(world) {

@@ -4,7 +4,7 @@
 
 use crate::geometry::{Pose, Vec2};
 use crate::optimize::EvaluatorConfig;
-use crate::planner::diagnosis::{unreachable, Diagnosis};
+use crate::planner::diagnosis::{map_can_prove, unreachable, Diagnosis};
 use crate::planner::{Plan, Status, TerminationState};
 use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
@@ -94,7 +94,11 @@ impl PlannerSetup {
     pub fn unreachable_diagnosis(&self) -> Option<&Diagnosis> {
         self.unreachable
             .get_or_init(|| {
-                let map = ClearanceMap::for_vehicle(&self.scenario.world, &self.scenario.problem.vehicle).ok()?;
+                let (world, vehicle) = (&self.scenario.world, &self.scenario.problem.vehicle);
+                if !map_can_prove(world, vehicle) {
+                    return None;
+                }
+                let map = ClearanceMap::for_vehicle(world, vehicle).ok()?;
                 unreachable(&self.scenario, &map)
             })
             .as_ref()
