@@ -234,7 +234,7 @@ fn start_too_close_to_a_wall_for_the_disc_is_an_invalid_start() {
 }
 
 #[test]
-fn an_enclosed_goal_gives_no_prior_path() {
+fn an_enclosed_goal_is_proven_unreachable_when_the_search_ends() {
     let mut world = test_world();
     // A closed box around (90, 90), thicker than any step.
     for (i, (min, max)) in [
@@ -252,11 +252,11 @@ fn an_enclosed_goal_gives_no_prior_path() {
     let s = Scenario::new("enclosed", world, Vehicle::paper_car(), task).unwrap();
     let config = RrtConfig { max_samples: 3000, ..RrtConfig::default() };
     let mut p = RrtPlanner::new(&s, 0, config).unwrap();
-    assert_eq!(p.solve(&Termination::time_secs(30.0)), Status::NoPriorPath);
+    assert_eq!(p.solve(&Termination::time_secs(30.0)), Status::Unreachable);
     assert!(p.best().is_none());
     let config = RrtStarConfig { max_nodes: 500, ..RrtStarConfig::default() };
     let mut p = RrtStarPlanner::new(&s, 0, config).unwrap();
-    assert_eq!(p.solve(&Termination::time_secs(30.0)), Status::NoPriorPath);
+    assert_eq!(p.solve(&Termination::time_secs(30.0)), Status::Unreachable);
 }
 
 #[test]
