@@ -199,7 +199,7 @@ def test_with_task_wrong_tuple_is_invalid_input_error():
     with pytest.raises(apapf.InvalidInputError, match=r"start: expected \(x, y, theta\)"):
         scn.with_task(start=(10.0, 50.0))
     with pytest.raises(apapf.InvalidInputError, match=r"goal: expected \(x, y\)"):
-        scn.with_task(goal=(90.0, 60.0, 0.0))
+        scn.with_task(goal=(90.0, 60.0, 0.0, 1.0))
     with pytest.raises(apapf.InvalidInputError, match="start"):
         scn.with_task(start=("a", 1.0, 2.0))
     assert scn.with_task(start=[10, 50, 0], goal=np.array([90.0, 60.0])).start == (10.0, 50.0, 0.0)

@@ -69,6 +69,16 @@ pub fn diagnose(scenario: &Scenario) -> Result<Option<Diagnosis>> {
     Ok(unreachable(scenario, &map))
 }
 
+/// Seconds the clearance-map proof is expected to take for this world and vehicle:
+/// the map's cells times a per-cell cost (distance transform and raster measured at
+/// 45 ns per cell on the 2-core bench machine, docs/benchmarks.md; 60 ns assumed).
+/// Callers spend a proof only where it fits the time budget.
+pub fn estimated_proof_s(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> f64 {
+    let cell = ClearanceMap::cell_size_for(world, vehicle);
+    let b = world.bounds();
+    ((b.width() / cell).ceil() * (b.height() / cell).ceil()) * 60e-9
+}
+
 /// Whether the vehicle's clearance map has cells fine enough for [`unreachable`] to
 /// prove anything: its threshold `r - h` is positive only when half a cell diagonal
 /// is below half the car's smaller side. A world too large for such cells within

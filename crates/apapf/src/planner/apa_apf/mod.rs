@@ -36,7 +36,7 @@ use crate::geometry::Vec2;
 use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::evaluate_in;
 use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
-use crate::planner::diagnosis::{blocked_start, diagnose, Diagnosis};
+use crate::planner::diagnosis::{blocked_start, diagnose, estimated_proof_s, Diagnosis};
 use crate::planner::prior::prior_source;
 use crate::problem::{precheck, Precheck, Problem};
 use crate::scenario::Scenario;
@@ -418,7 +418,11 @@ impl Planner for ApaApf {
         }
         // No prior path at the first try: before spending the budget, ask whether one
         // can exist at all (the clearance map proves an unreachable goal in milliseconds).
-        if self.best.is_none() && self.bank.paths().iter().all(|p| p.is_seed) {
+        // At most a quarter of the time left goes to the proof.
+        let affordable = ts
+            .time_left()
+            .is_none_or(|left| estimated_proof_s(&self.world, &self.problem.vehicle) <= 0.25 * left.as_secs_f64());
+        if self.best.is_none() && self.bank.paths().iter().all(|p| p.is_seed) && affordable {
             if let Some(status) = self.diagnosed_status(true) {
                 return status;
             }

@@ -541,7 +541,12 @@ impl Planner for RrtPlanner {
                 if it.path.is_none() && self.rrt.best_path().is_none() {
                     self.last_tree = std::mem::take(&mut it.tree);
                     self.history.push(*it);
-                    return self.setup.status(self.name(), None, Status::NoPriorPath);
+                    return self.setup.status(
+                        self.name(),
+                        None,
+                        Status::NoPriorPath,
+                        PlannerSetup::proof_allowance(&state),
+                    );
                 }
                 if let Some(prev) = self.history.last_mut() {
                     prev.tree = Tree::default();
@@ -553,7 +558,7 @@ impl Planner for RrtPlanner {
         if state.flags().iter().any(|f| f.is_set()) {
             return Status::Interrupted;
         }
-        self.setup.status(self.name(), self.rrt.best_path(), Status::Timeout)
+        self.setup.status(self.name(), self.rrt.best_path(), Status::Timeout, PlannerSetup::proof_allowance(&state))
     }
 
     fn best(&self) -> Option<Plan> {

@@ -4,7 +4,7 @@
 
 use crate::geometry::{Pose, Vec2};
 use crate::optimize::EvaluatorConfig;
-use crate::planner::diagnosis::{map_can_prove, unreachable, Diagnosis};
+use crate::planner::diagnosis::{estimated_proof_s, map_can_prove, unreachable, Diagnosis};
 use crate::planner::{Plan, Status, TerminationState};
 use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
@@ -71,6 +71,13 @@ impl PlannerSetup {
         }
     }
 
+    /// Seconds a search that ends now may still spend on the unreachable proof: what is
+    /// left of its time budget, at least 10 ms (a budget overrun well inside 5 % + 20 ms);
+    /// 1 s for a search without a time bound.
+    pub fn proof_allowance(state: &TerminationState<'_>) -> f64 {
+        state.time_left().map_or(1.0, |left| left.as_secs_f64().max(0.01))
+    }
+
     /// Tells `state` the cost of `path`'s checked plan if it is valid and the condition
     /// looks at costs (scoring every new path would cost more than the search).
     pub fn report_cost(&self, state: &mut TerminationState<'_>, name: &str, path: Option<&[Vec2]>) {
@@ -83,10 +90,17 @@ impl PlannerSetup {
 
     /// The status of a search that found `path` (checked) or ended without one:
     /// `unreachable` when the clearance map proves no path exists, else `without`.
-    pub fn status(&self, name: &str, path: Option<&[Vec2]>, without: Status) -> Status {
+    /// The proof runs only when it is expected to take at most `allowed_s` seconds (a
+    /// search that used its whole budget may overrun it by little).
+    pub fn status(&self, name: &str, path: Option<&[Vec2]>, without: Status, allowed_s: f64) -> Status {
         match path {
             Some(p) => self.plan(name, p).status,
-            None => self.unreachable_diagnosis().map_or(without, Diagnosis::status),
+            None if self.unreachable.get().is_some()
+                || estimated_proof_s(self.world(), &self.scenario.problem.vehicle) <= allowed_s =>
+            {
+                self.unreachable_diagnosis().map_or(without, Diagnosis::status)
+            }
+            None => without,
         }
     }
 

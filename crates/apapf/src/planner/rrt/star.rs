@@ -339,7 +339,7 @@ impl StarPlanner {
             return Status::Interrupted;
         }
         let without = if self.search.is_full(&self.config) { Status::NoPriorPath } else { Status::Timeout };
-        self.setup.status(self.label(), self.search.best_path(), without)
+        self.setup.status(self.label(), self.search.best_path(), without, PlannerSetup::proof_allowance(&state))
     }
 
     fn clear(&mut self) {
