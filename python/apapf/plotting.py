@@ -54,6 +54,20 @@ STATUS_REASONS: dict[str, str] = {
 }
 
 
+def _arrow_style(step: float) -> dict:
+    """Quiver settings of the field figures: unit arrows 0.85 of the grid step long."""
+    return dict(
+        angles="xy",
+        scale_units="xy",
+        scale=1.0 / (0.85 * step),
+        pivot="mid",
+        width=0.0035,
+        headwidth=3.5,
+        headlength=4.0,
+        headaxislength=3.5,
+    )
+
+
 def shape_patches(shape: dict[str, Any]) -> list[Any]:
     """Matplotlib patches (unstyled) for one obstacle dict (``type`` circle, rectangle,
     polygon or compound, as in :attr:`apapf.Scenario.obstacles`)."""
@@ -298,14 +312,7 @@ def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamli
             Vn[shown],
             logmag[shown],
             cmap="viridis",
-            angles="xy",
-            scale_units="xy",
-            scale=1.0 / (0.85 * step),
-            pivot="mid",
-            width=0.0035,
-            headwidth=3.5,
-            headlength=4.0,
-            headaxislength=3.5,
+            **_arrow_style(step),
         )
         if np.any(shown):
             fig.colorbar(q, ax=ax, shrink=0.7, label="log10 |F|")
@@ -531,14 +538,7 @@ def directive_figure(scenario: Scenario, samples: dict[str, np.ndarray], prior: 
         U[shown] / mag[shown],
         V[shown] / mag[shown],
         color="#4c72b0",
-        angles="xy",
-        scale_units="xy",
-        scale=1.0 / (0.85 * step),
-        pivot="mid",
-        width=0.0035,
-        headwidth=3.5,
-        headlength=4.0,
-        headaxislength=3.5,
+        **_arrow_style(step),
     )
     prior = np.asarray(prior, dtype=float)
     ax.plot(prior[:, 0], prior[:, 1], "-o", color="#c44e52", lw=2.0, ms=4, label="prior path")
