@@ -47,7 +47,7 @@ STATUS_REASONS: dict[str, str] = {
     "no_prior_path": "the RRT found no prior path (for the directive force) in the budget",
     "not_drivable": "the plan turns tighter than the vehicle can",
     "unreachable": "the goal cannot be reached by this vehicle",
-    "blocked_start": "the vehicle cannot move from its start",
+    "blocked_start": "the vehicle cannot drive forward out of its start",
     "interrupted": "stopped by the user; the best plan so far",
     "invalid_start": "the start pose collides or leaves the bounds",
     "invalid_goal": "the goal region lies in an obstacle or outside the bounds",

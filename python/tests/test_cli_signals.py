@@ -104,21 +104,46 @@ def test_batch_writes_what_finished(street, tmp_path):  # noqa: F811
     assert "interrupted" in stderr
 
 
-@pytest.mark.parametrize(
-    "args",
-    [
-        ("experiment", "fig11", "--seeds", "0,1", "--time", "20"),
-        ("bench", "peers", "--suite", "paper-city", "--planners", "apa-apf", "--runs", "3", "--time", "20"),
-    ],
-    ids=["experiment", "bench"],
-)
-def test_other_commands_stop_at_once(tmp_path, args):
-    proc = start("-m", "apapf", *args, "--out", str(tmp_path / "o"))
+def stopped_command(out: Path, *args: str) -> str:
+    """Runs ``apapf ARGS --out out``, stops it with SIGINT; its stdout, after checking
+    the exit code, the time to exit and the last line of stderr."""
+    proc = start("-m", "apapf", *args, "--out", str(out))
     took, stdout, stderr = stop_after(proc, signal.SIGINT)
     assert proc.returncode == 130, (stdout, stderr)
     assert took < EXIT_BOUND_S, took
     assert stderr.strip().splitlines()[-1] == "apapf: interrupted by SIGINT", stderr
     assert "Traceback" not in stderr
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == [], "no temporary file left"
+    return stdout
+
+
+def test_an_experiment_writes_the_runs_that_finished(tmp_path):
+    out = tmp_path / "fig11"
+    # 8 seeds x 3 methods of up to 0.5 s each: some have finished at the signal, not all.
+    stdout = stopped_command(
+        out, "experiment", "fig11", "--seeds", "0,1,2,3,4,5,6,7", "--time", "0.5", "--samples", "5"
+    )
+    assert "of 24 runs finished" in stdout
+    with open(out / "fig11.csv") as f:
+        rows = list(csv.DictReader(f))
+    per_run = {}
+    for r in rows:
+        per_run.setdefault((r["method"], r["seed"]), []).append(r)
+    assert len(per_run) < 24
+    assert all(len(v) == 5 for v in per_run.values()), "only whole runs are written"
+    assert not (out / "fig11.png").exists(), "no figure of a partial experiment"
+
+
+def test_a_benchmark_writes_the_runs_that_finished(tmp_path):
+    out = tmp_path / "bench"
+    stopped_command(
+        out, "bench", "peers", "--suite", "paper-city", "--planners", "apa-apf", "--runs", "3", "--time", "20"
+    )
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["task"] for r in rows] == ["paper-city:seed=0", "paper-city:seed=1", "paper-city:seed=2"], rows
+    assert {r["status"] for r in rows} == {"interrupted"}, "every 20 s run was stopped or never started"
+    assert "Interrupted by a signal: 0 of 3 runs finished" in (out / "summary.md").read_text()
 
 
 @pytest.mark.parametrize(

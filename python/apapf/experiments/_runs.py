@@ -12,6 +12,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from ..cli_common import SignalInterrupt
 from ..cli_common import out_dir as out_dir  # the experiments and the peer bench write through it
 
 T = TypeVar("T")
@@ -75,3 +76,24 @@ def positive(name: str, value: float) -> float:
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name}: must be a positive number, got {value}")
     return value
+
+
+def gather(runs: Iterable[T]) -> tuple[list[T], SignalInterrupt | None]:
+    """The results of ``runs`` (an iterator that computes one run per item) until it
+    ends or SIGINT / SIGTERM stops it: (the results so far, the stop or None)."""
+    done: list[T] = []
+    try:
+        for item in runs:
+            done.append(item)
+    except SignalInterrupt as stop:
+        return done, stop
+    return done, None
+
+
+def report_stop(stop: SignalInterrupt, finished: int, total: int, written: str) -> int:
+    """Says what a stopped experiment wrote; its exit code (130 / 143)."""
+    import signal
+
+    print(f"wrote {written} ({finished} of {total} runs finished; no figure)")
+    print(f"apapf: interrupted by {signal.Signals(stop.signum).name}", file=sys.stderr)
+    return stop.exit_code

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -33,7 +34,7 @@ import apapf
 from apapf import _core
 
 from .._atomic import write_text_atomic
-from ._runs import csv_text, out_dir, positive, progress, seed_list
+from ._runs import csv_text, gather, out_dir, positive, progress, report_stop, seed_list
 
 NAME = "fig11"
 HELP = "Fig. 11: APA-APF convergence (a) and best cost over time vs naive APF and repeated RRT (b)"
@@ -106,24 +107,23 @@ def run_rrt(scn: apapf.Scenario, seed: int, times: list[float]) -> list[dict[str
     return out
 
 
-def compute(seeds: list[int], total: float, count: int) -> tuple[list[dict[str, Any]], dict[int, str]]:
+def runs(seeds: list[int], total: float, count: int, naive_failed: dict[int, str]) -> Iterator[list[dict[str, Any]]]:
+    """The rows of one (seed, method) run at a time, computed as they are asked for;
+    records in ``naive_failed`` the seeds where naive APF did not reach the goal."""
     times = sample_times(total, count)
-    rows: list[dict[str, Any]] = []
-    naive_failed: dict[int, str] = {}
-    runs = [(seed, m) for seed in seeds for m in METHODS]
+    todo = [(seed, m) for seed in seeds for m in METHODS]
     scenarios = {seed: apapf.load_scenario(f"paper-city:seed={seed}") for seed in seeds}
-    for seed, method in progress(runs, "fig11"):
+    for seed, method in progress(todo, "fig11"):
         scn = scenarios[seed]
         if method == "apa-apf":
-            rows += run_apa(scn, seed, total, times)
+            yield run_apa(scn, seed, total, times)
         elif method == "naive-apf":
             r, failed = run_naive(scn, seed, times)
-            rows += r
             if failed:
                 naive_failed[seed] = failed
+            yield r
         else:
-            rows += run_rrt(scn, seed, times)
-    return rows, naive_failed
+            yield run_rrt(scn, seed, times)
 
 
 def final_costs(rows: list[dict[str, Any]]) -> dict[tuple[str, int], float | None]:
@@ -137,8 +137,12 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--samples must be >= 1")
     seeds = seed_list(args.seeds)
     out = out_dir(args.out)
-    rows, naive_failed = compute(seeds, args.time, args.samples)
+    naive_failed: dict[int, str] = {}
+    done, stop = gather(runs(seeds, args.time, args.samples, naive_failed))
+    rows = [row for run_rows in done for row in run_rows]
     write_text_atomic(out / "fig11.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
+    if stop is not None:
+        return report_stop(stop, len(done), len(seeds) * len(METHODS), str(out / "fig11.csv"))
     failed = (
         {"naive-apf": ", ".join(f"seed {s}: {st.replace('_', ' ')}" for s, st in naive_failed.items())}
         if len(naive_failed) == len(seeds)

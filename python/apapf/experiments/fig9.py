@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,7 @@ import apapf
 from apapf import _core
 
 from .._atomic import write_text_atomic
-from ._runs import csv_text, out_dir, positive, progress
+from ._runs import csv_text, gather, out_dir, positive, progress, report_stop
 
 NAME = "fig9"
 HELP = "Fig. 9: APA-APF total time vs RRT time to a first plan over goals of increasing distance"
@@ -72,26 +73,27 @@ def goal_points(scn: apapf.Scenario, count: int) -> list[tuple[float, float]]:
     return goals
 
 
-def compute(spec: str, seeds: int, distances: int, max_time: float, margin: float) -> list[dict[str, Any]]:
+def run_count(seeds: int, distances: int) -> int:
+    return seeds * distances
+
+
+def runs(spec: str, seeds: int, distances: int, max_time: float, margin: float) -> Iterator[dict[str, Any]]:
+    """One row per (goal, seed), computed as it is asked for."""
     base = apapf.load_scenario(spec)
     scenarios = []
     for k, g in enumerate(goal_points(base, distances)):
         scenarios.append((f"{base.name}-goal{k + 1}", base.with_task(goal=g), math.dist(base.start[:2], g)))
-    runs = [(name, scn, d, seed) for name, scn, d in scenarios for seed in range(seeds)]
-    rows = []
-    for name, scn, d, seed in progress(runs, "fig9"):
+    todo = [(name, scn, d, seed) for name, scn, d in scenarios for seed in range(seeds)]
+    for name, scn, d, seed in progress(todo, "fig9"):
         rrt = _core.time_to_first_solution(scn._inner, "rrt", seed, max_time, 1, margin)
         apa = _core.time_to_first_solution(scn._inner, "apa-apf", seed, max_time, 1)
-        rows.append(
-            {
-                "scenario": name,
-                "distance_m": d,
-                "seed": seed,
-                "rrt_ms": 1e3 * rrt["solve_s"] if rrt["solved"] else None,
-                "apa_apf_ms": 1e3 * apa["solve_s"] if apa["solved"] else None,
-            }
-        )
-    return rows
+        yield {
+            "scenario": name,
+            "distance_m": d,
+            "seed": seed,
+            "rrt_ms": 1e3 * rrt["solve_s"] if rrt["solved"] else None,
+            "apa_apf_ms": 1e3 * apa["solve_s"] if apa["solved"] else None,
+        }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -101,8 +103,10 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.rrt_margin) and args.rrt_margin >= 0):
         raise ValueError(f"--rrt-margin: must be >= 0, got {args.rrt_margin}")
     out = out_dir(args.out)
-    rows = compute(args.scenario, args.seeds, args.distances, args.max_time, args.rrt_margin)
+    rows, stop = gather(runs(args.scenario, args.seeds, args.distances, args.max_time, args.rrt_margin))
     write_text_atomic(out / "fig9.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
+    if stop is not None:
+        return report_stop(stop, len(rows), run_count(args.seeds, args.distances), str(out / "fig9.csv"))
     from .. import plotting_experiments as px
 
     px.save_fig9(rows, out / "fig9.png")

@@ -10,12 +10,16 @@ results rows) and :mod:`apapf.peers.report` (summary.md and the OMPL log).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import time
+from pathlib import Path
 
 from .._atomic import write_text_atomic
+from ..cli_common import SignalInterrupt
 from ..experiments import csv_text, out_dir, positive
 from .report import core_check_cost, head_to_head, ompl_log_text, summary_markdown, summary_rows
-from .runner import COLUMNS, OUR_PLANNERS, parse_planners, run_bench
+from .runner import COLUMNS, OUR_PLANNERS, finished, interrupted_row, parse_planners, run_bench, runs_of
 from .suites import SUITES, suite_tasks
 
 NAME = "peers"
@@ -81,25 +85,47 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError("--planners: OMPL planners need the `ompl` package: pip install 'apapf[peers]'")
     tasks = suite_tasks(args.suite, args.runs, args.data)
     out = out_dir(args.out)
-    rows, total = run_bench(
-        tasks,
-        budget,
-        planners,
-        args.threads,
-        log=lambda s: print(s, file=sys.stderr, flush=True),
-        executor=executor,
-        jobs=args.jobs,
-    )
-    write_text_atomic(out / "results.csv", csv_text(COLUMNS, ([r[c] for c in COLUMNS] for r in rows)))
-    summary = summary_rows(rows, planners)
-    core = core_check_cost(tasks[0].scenario())
-    text = summary_markdown(summary, args.suite, budget, tasks, core, head_to_head(rows, summary))
-    write_text_atomic(out / "summary.md", text)
-    log = out / f"{args.suite}.log"
-    write_text_atomic(log, ompl_log_text(rows, planners, args.suite, budget, total))
+    done: dict[tuple[str, str], dict] = {}
+    started = time.perf_counter()
+    try:
+        rows, total = run_bench(
+            tasks,
+            budget,
+            planners,
+            args.threads,
+            log=lambda s: print(s, file=sys.stderr, flush=True),
+            executor=executor,
+            jobs=args.jobs,
+            on_row=lambda row: done.setdefault((row["task"], row["planner"]), row),
+        )
+    except SignalInterrupt as stop:
+        # What finished is written; the other runs are listed as interrupted.
+        rows = [done.get((t.id, p)) or interrupted_row(t, p, budget) for t, p in runs_of(tasks, planners)]
+        _write_results(out, rows, planners, args.suite, budget, tasks, time.perf_counter() - started, core=None)
+        print(f"wrote {out / 'results.csv'}, {out / 'summary.md'} ({len(done)} of {len(rows)} runs finished)")
+        print(f"apapf: interrupted by {signal.Signals(stop.signum).name}", file=sys.stderr)
+        return stop.exit_code
+    text, log = _write_results(out, rows, planners, args.suite, budget, tasks, total, core=tasks[0].scenario())
     from .plots import write_figure
 
     write_figure(log, out / "peers.png")
     print(text)
     print(f"wrote {out / 'results.csv'}, {out / 'summary.md'}, {log}, {out / 'peers.png'}")
     return 0
+
+
+def _write_results(out, rows, planners, suite, budget, tasks, total, core) -> tuple[str, Path]:
+    """results.csv (every row), summary.md and the OMPL log (runs that finished);
+    ``core``: the scenario whose footprint check is timed for the summary, or None."""
+    write_text_atomic(out / "results.csv", csv_text(COLUMNS, ([r[c] for c in COLUMNS] for r in rows)))
+    ran = finished(rows)
+    summary = summary_rows(ran, planners)
+    text = summary_markdown(
+        summary, suite, budget, tasks, core_check_cost(core) if core is not None else None, head_to_head(ran, summary)
+    )
+    if len(ran) < len(rows):
+        text += f"\nInterrupted by a signal: {len(ran)} of {len(rows)} runs finished; the others are not counted.\n"
+    write_text_atomic(out / "summary.md", text)
+    log = out / f"{suite}.log"
+    write_text_atomic(log, ompl_log_text(ran, planners, suite, budget, total))
+    return text, log

@@ -270,6 +270,36 @@ def _row(task: SuiteTask, planner: str, budget: float, r: dict[str, Any], scn: a
     return row
 
 
+def runs_of(tasks: Sequence[SuiteTask], planners: Sequence[str]) -> list[tuple[SuiteTask, str]]:
+    """The ``(task, planner)`` runs of a benchmark, in the order of its rows."""
+    return [(task, planner) for task in tasks for planner in planners]
+
+
+def interrupted_row(task: SuiteTask, planner: str, budget: float) -> dict[str, Any]:
+    """The row of a run that a signal stopped before it finished: identified, status
+    ``interrupted``, no measurement (summaries leave it out)."""
+    row: dict[str, Any] = dict.fromkeys(COLUMNS)
+    row.update(
+        suite=task.suite,
+        task=task.id,
+        map=task.map,
+        task_index=task.index,
+        seed=task.seed,
+        planner=planner,
+        library="ompl" if planner.startswith("ompl-") else "apapf",
+        budget_s=budget,
+        solved=False,
+        status="interrupted",
+        _series=[],
+    )
+    return row
+
+
+def finished(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The rows of runs that ran to their end (not stopped by a signal)."""
+    return [r for r in rows if r["status"] != "interrupted"]
+
+
 def run_one(budget: float, threads: int, run: tuple[SuiteTask, str]) -> dict[str, Any]:
     """One ``(task, planner)`` run's results row (module level: executors ship it)."""
     task, planner = run
@@ -289,16 +319,20 @@ def run_bench(
     log=None,
     executor: str = "local",
     jobs: int = 1,
+    on_row=None,
 ) -> tuple[list[dict[str, Any]], float]:
     """Runs every planner on every task (from :func:`suite_tasks`), through
     :func:`apapf.executor.make_executor` (local with one job: in this process);
-    returns the rows in task-then-planner order and the total seconds."""
+    returns the rows in task-then-planner order and the total seconds. ``on_row``
+    gets each row as its run finishes (what a stopped benchmark still has)."""
     from ..executor import make_executor
 
     started = _time.perf_counter()
-    todo = [(task, planner) for task in tasks for planner in planners]
+    todo = runs_of(tasks, planners)
 
     def on_done(row: dict[str, Any]) -> None:
+        if on_row is not None:
+            on_row(row)
         if log is not None:
             log(
                 f"{row['task']} {row['planner']}: solved={row['solved']} first_valid_s={row['first_valid_s']} "
