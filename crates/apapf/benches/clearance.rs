@@ -8,8 +8,10 @@
 
 use apapf::geometry::{vec2, Pose, Shape};
 use apapf::io::{grid_world, Cell, GridConversion, OccupancyGrid};
+use apapf::optimize::bank::PriorPathSource;
 use apapf::planner::diagnosis::diagnose;
-use apapf::planner::route::{find_route, CellSearch, RouteCost};
+use apapf::planner::route::{find_route, GridRouteConfig, GridRouteSource, Penalty, RouteCost, RouteSearch};
+use apapf::scenario::builtin;
 use apapf::scenario::{GoalRegion, Scenario, Task};
 use apapf::vehicle::Vehicle;
 use apapf::world::{ClearanceMap, Obstacle, WorldUpdate};
@@ -72,6 +74,25 @@ fn scenario(resolution: f64, walled_goal: bool) -> Scenario {
     Scenario::new("rooms-1024", world, car, task).expect("valid scenario")
 }
 
+/// The paper's city (polygons and circles, 0.225 m cells for the paper car): the map
+/// and the route the `grid` prior path starts from.
+fn paper_city(c: &mut Criterion) {
+    let s = builtin::paper_city(0).expect("paper-city");
+    let map = ClearanceMap::for_vehicle(&s.world, &s.problem.vehicle).expect("map");
+    eprintln!("paper-city: clearance map {} x {} cells of {:.3} m", map.cols(), map.rows(), map.cell());
+    c.bench_function("clearance map, paper-city", |b| {
+        b.iter(|| black_box(ClearanceMap::for_vehicle(&s.world, &s.problem.vehicle).expect("map").cols()))
+    });
+    let mut source = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).expect("source");
+    let (a, g) = (s.problem.task.start.position(), s.problem.task.goal.position());
+    c.bench_function("first grid prior path (map included), paper-city", |b| {
+        b.iter(|| {
+            source = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).expect("source");
+            black_box(source.next_path(&s.world, a, g).expect("a route").len())
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
     for resolution in [1.0, 2.0] {
         let s = scenario(resolution, false);
@@ -101,11 +122,21 @@ fn benches(c: &mut Criterion) {
             turning_radius: s.problem.vehicle.min_turning_radius(),
         };
         let (a, g) = (s.problem.task.start.position(), s.problem.task.goal.position());
-        let mut search = CellSearch::default();
-        let route = find_route(&map, &s.world, a, g, &cost, &|_| 0.0, &mut search).expect("a route");
-        eprintln!("route {:.0} m, {} vertices, {} cells expanded", route.length, route.points.len(), route.expanded);
+        let mut search = RouteSearch::default();
+        let route = find_route(&map, &s.world, a, g, &cost, &Penalty::default(), &mut search).expect("a route");
+        eprintln!(
+            "route {:.0} m, {} vertices, (blocks, cells) expanded {:?}, fell back to the whole map: {}",
+            route.length,
+            route.points.len(),
+            search.expanded(),
+            search.fell_back()
+        );
         c.bench_function(&format!("grid route corner to corner, 1024x1024 grid at {resolution} m/cell"), |b| {
-            b.iter(|| black_box(find_route(&map, &s.world, a, g, &cost, &|_| 0.0, &mut search).expect("route").length))
+            b.iter(|| {
+                black_box(
+                    find_route(&map, &s.world, a, g, &cost, &Penalty::default(), &mut search).expect("route").length,
+                )
+            })
         });
         let walled = scenario(resolution, true);
         assert!(diagnose(&walled).expect("map").is_some(), "the boxed goal is unreachable");
@@ -127,5 +158,5 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(clearance, benches);
+criterion_group!(clearance, paper_city, benches);
 criterion_main!(clearance);

@@ -44,6 +44,11 @@ pub const MAX_CLEARANCE_CELLS: usize = 1 << 22;
 /// width to spare is told apart from one that does not.
 pub const CELLS_PER_VEHICLE_WIDTH: f64 = 8.0;
 
+/// Side, in cells, of the blocks whose largest value [`ClearanceMap::new`] keeps
+/// ([`ClearanceMap::block_max`]); [`ClearanceMap::for_vehicle`] picks it from the
+/// vehicle ([`ClearanceMap::block_for`]).
+pub const DEFAULT_BLOCK: usize = 4;
+
 /// Relative tolerance with which grid-aligned rectangle edges snap onto cell edges.
 const SNAP: f64 = 1e-7;
 
@@ -77,6 +82,11 @@ pub struct ClearanceMap {
     /// Number of obstacles meeting each cell.
     coverage: Vec<u16>,
     values: Vec<f32>,
+    /// Largest value in each block of `BLOCK x BLOCK` cells (row-major over blocks):
+    /// the coarse level a route search first runs on.
+    block_max: Vec<f32>,
+    /// Block side in cells.
+    block: usize,
     /// The obstacles the map was built from, to find what an update changed.
     shapes: BTreeMap<ObstacleId, Shape>,
     /// Obstacles not rasterised exactly (anything but rectangles on cell edges).
@@ -187,7 +197,8 @@ impl ClearanceMap {
     /// # Errors
     /// As [`Self::new`].
     pub fn for_vehicle(world: &World, vehicle: &Vehicle) -> Result<Self> {
-        Self::new(world, Self::cell_size_for(world, vehicle), Self::max_distance_for(vehicle))
+        let cell = Self::cell_size_for(world, vehicle);
+        Self::with_block(world, cell, Self::max_distance_for(vehicle), Self::block_for(vehicle, cell))
     }
 
     /// Builds the map of `world` with square cells of `cell` metres and values
@@ -198,6 +209,28 @@ impl ClearanceMap {
     /// have more than `4 * MAX_CLEARANCE_CELLS` cells, or more than 65535 obstacles
     /// overlap one cell.
     pub fn new(world: &World, cell: f64, max_distance: f64) -> Result<Self> {
+        Self::with_block(world, cell, max_distance, DEFAULT_BLOCK)
+    }
+
+    /// Block side (cells) for `vehicle` on cells of `cell` m: half the vehicle's
+    /// width, between 2 and 8 cells. A wall, widened by the half-width the car
+    /// keeps from it on both sides, is then at least two blocks wide and holds a
+    /// whole row of impassable blocks, so the block level does not see through it.
+    pub fn block_for(vehicle: &Vehicle, cell: f64) -> usize {
+        let half = 0.5 * vehicle.width / cell;
+        if half.is_finite() {
+            (half.floor() as usize).clamp(2, 8)
+        } else {
+            2
+        }
+    }
+
+    /// As [`Self::new`], with blocks of `block` cells a side (at least 1).
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn with_block(world: &World, cell: f64, max_distance: f64, block: usize) -> Result<Self> {
+        let block = block.max(1);
         require_positive("cell", cell)?;
         require_positive("max_distance", max_distance)?;
         let bounds = *world.bounds();
@@ -225,6 +258,8 @@ impl ClearanceMap {
             max_distance,
             coverage: vec![0; cols * rows],
             values: vec![0.0; cols * rows],
+            block_max: vec![0.0; cols.div_ceil(block) * rows.div_ceil(block)],
+            block,
             shapes: BTreeMap::new(),
             inexact: 0,
         };
@@ -244,7 +279,7 @@ impl ClearanceMap {
     /// As [`Self::new`]; the map is then rebuilt from scratch or left as it was.
     pub fn update(&mut self, world: &World) -> Result<ClearanceUpdate> {
         if *world.bounds() != self.bounds {
-            *self = Self::new(world, self.cell, self.max_distance)?;
+            *self = Self::with_block(world, self.cell, self.max_distance, self.block)?;
             let cells = self.values.len();
             return Ok(ClearanceUpdate {
                 changed_obstacles: world.obstacles().len(),
@@ -317,7 +352,52 @@ impl ClearanceMap {
                 }
             },
         );
+        self.refresh_blocks(window);
         (window[2] - window[0]) * (window[3] - window[1])
+    }
+
+    /// Recomputes [`Self::block_max`] of the blocks meeting `window`.
+    fn refresh_blocks(&mut self, window: [usize; 4]) {
+        let (bcols, k) = (self.block_cols(), self.block);
+        for br in window[1] / k..window[3].div_ceil(k) {
+            for bc in window[0] / k..window[2].div_ceil(k) {
+                let mut best = f32::NEG_INFINITY;
+                for r in br * k..((br + 1) * k).min(self.rows) {
+                    let row = &self.values[r * self.cols..(r + 1) * self.cols];
+                    for &v in &row[bc * k..((bc + 1) * k).min(self.cols)] {
+                        best = best.max(v);
+                    }
+                }
+                self.block_max[br * bcols + bc] = best;
+            }
+        }
+    }
+
+    /// Block side in cells.
+    pub fn block(&self) -> usize {
+        self.block
+    }
+
+    /// Columns of blocks (the last may be partial).
+    pub fn block_cols(&self) -> usize {
+        self.cols.div_ceil(self.block)
+    }
+
+    /// Rows of blocks.
+    pub fn block_rows(&self) -> usize {
+        self.rows.div_ceil(self.block)
+    }
+
+    /// Largest value (m) of each block, row-major over blocks: a block holds a cell
+    /// of clearance `v` or more exactly when its entry is at least `v`.
+    pub fn block_max(&self) -> &[f32] {
+        &self.block_max
+    }
+
+    /// The block holding cell index `i` (row-major over cells).
+    pub fn block_of(&self, i: usize) -> usize {
+        let (c, r) = (i % self.cols, i / self.cols);
+        (r / self.block) * self.block_cols() + c / self.block
     }
 
     /// `window` widened by `max_distance` (and a cell) on every side, within the grid:
@@ -573,6 +653,14 @@ mod tests {
             prop_assert_eq!(&map.coverage, &full.coverage);
             prop_assert_eq!(map.inexact, full.inexact);
             prop_assert!(map.values().iter().zip(full.values()).all(|(a, b)| a.to_bits() == b.to_bits()));
+            prop_assert_eq!(map.block_max(), full.block_max());
+            // Each block's entry is the largest value of its cells.
+            let mut brute = vec![f32::NEG_INFINITY; map.block_max().len()];
+            for (i, &v) in map.values().iter().enumerate() {
+                let b = map.block_of(i);
+                brute[b] = brute[b].max(v);
+            }
+            prop_assert_eq!(map.block_max(), &brute[..]);
         }
     }
 

@@ -18,11 +18,18 @@ pub struct CellSearch {
     g: Vec<f64>,
     parent: Vec<u32>,
     stamp: Vec<u32>,
+    /// Equal to the generation once a cell was expanded: it is never expanded again
+    /// (weighted A* without reopening keeps its bound and its linear work).
+    done: Vec<u32>,
     /// Target cost of each cell (valid with the stamp), infinite for non-targets.
     exit: Vec<f64>,
     generation: u32,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     expanded: usize,
+    /// Factor on the heuristic (1: exact A*; `w > 1`: weighted A*, whose path costs at
+    /// most `w` times the cheapest and which expands far fewer cells when the cell
+    /// weights make the octile distance a weak estimate).
+    inflation: f64,
 }
 
 /// A shortest cell path.
@@ -47,13 +54,16 @@ impl CellSearch {
                 g: vec![0.0; cells],
                 parent: vec![NONE; cells],
                 stamp: vec![0; cells],
+                done: vec![0; cells],
                 exit: vec![0.0; cells],
+                inflation: self.inflation,
                 ..Default::default()
             };
         }
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
             self.stamp.fill(0);
+            self.done.fill(0);
             self.generation = 1;
         }
         self.heap.clear();
@@ -67,6 +77,16 @@ impl CellSearch {
             self.parent[i] = NONE;
             self.exit[i] = f64::INFINITY;
         }
+    }
+
+    /// A search whose heuristic is multiplied by `inflation` (at least 1; see the field).
+    pub fn inflated(inflation: f64) -> Self {
+        CellSearch { inflation: inflation.max(1.0), ..Default::default() }
+    }
+
+    /// True if the last search found a finite cost to cell `i`.
+    pub fn reached(&self, i: usize) -> bool {
+        self.stamp[i] == self.generation && self.g[i].is_finite()
     }
 
     /// Cells popped from the queue by the last search.
@@ -93,9 +113,10 @@ impl CellSearch {
     ) -> Option<CellPath> {
         self.begin(cols * rows);
         let (gc, gr) = (goal % cols, goal / cols);
+        let scale = cell * self.inflation.max(1.0);
         let h = |i: usize| {
             let (c, r) = (i % cols, i / cols);
-            (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * cell
+            (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale
         };
         for &(t, cost) in targets {
             if weight(t).is_finite() {
@@ -121,9 +142,10 @@ impl CellSearch {
             }
             let i = i as usize;
             let gi = self.g[i];
-            if f > gi + h(i) {
+            if f > gi + h(i) || self.done[i] == self.generation {
                 continue; // a stale entry
             }
+            self.done[i] = self.generation;
             self.expanded += 1;
             let done = gi + self.exit[i];
             if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
@@ -137,6 +159,9 @@ impl CellSearch {
                     continue;
                 }
                 let j = nr as usize * cols + nc as usize;
+                if self.done[j] == self.generation {
+                    continue;
+                }
                 let wj = weight(j);
                 if !wj.is_finite() {
                     continue;

@@ -4,6 +4,15 @@
 //! and maze corridors at once, where sampling rarely threads them.
 //!
 //! - [`astar`]: A* over raster cells ([`CellSearch`]).
+//! - [`find_route`]: coarse to fine. A* first runs on the map's blocks
+//!   ([`ClearanceMap::block`] cells a side, each as passable and as cheap
+//!   as its best cell; weighted A*, [`BLOCK_INFLATION`]), then on the cells of the blocks along that coarse route
+//!   and their neighbours (a corridor of [`CORRIDOR_CELLS`] a side). Every cell
+//!   route maps onto a block route, so no block route means no cell route at all.
+//!   Where the block route passes and the cells cannot (passable cells that touch
+//!   only across a corner), the stuck block is closed and the block search runs
+//!   again ([`BLOCK_REPAIRS`] times at most); then the cell search covers the whole
+//!   map, so a route is found whenever one exists.
 //! - [`simplify`]: string pulling and corner easing on the map.
 //! - [`GridRouteSource`]: the [`crate::optimize::bank::PriorPathSource`] that gives the
 //!   best route, then alternatives of other homotopy.
@@ -23,6 +32,150 @@ pub use source::{GridRouteConfig, GridRouteSource};
 
 use crate::geometry::{polyline_length, Vec2};
 use crate::world::{ClearanceMap, World};
+
+/// Cells (at least) that the corridor reaches on each side of the block route: about
+/// a vehicle width at the usual cell size, so the cell route can swing around the
+/// corners the block route cuts.
+const CORRIDOR_CELLS: usize = 8;
+
+/// Block routes tried after the first, each without the block where the cells of
+/// the one before got stuck, before the cell search covers the whole map.
+const BLOCK_REPAIRS: usize = 8;
+
+/// Extra cost per metre of chosen cells (alternatives raise it near earlier routes),
+/// with each block's least value for the block-level search.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Penalty {
+    cells: Vec<f32>,
+    blocks: Vec<f32>,
+}
+
+impl Penalty {
+    /// No extra cost anywhere on `map`.
+    pub fn new(map: &ClearanceMap) -> Self {
+        Penalty { cells: vec![0.0; map.values().len()], blocks: vec![0.0; map.block_max().len()] }
+    }
+
+    /// Adds `amount` to each of `cells` (indices on `map`, each once).
+    pub fn add(&mut self, map: &ClearanceMap, cells: &[usize], amount: f32) {
+        if self.cells.len() != map.values().len() {
+            *self = Self::new(map);
+        }
+        for &i in cells {
+            self.cells[i] += amount;
+        }
+        let mut blocks: Vec<usize> = cells.iter().map(|&i| map.block_of(i)).collect();
+        blocks.sort_unstable();
+        blocks.dedup();
+        let (bcols, cols) = (map.block_cols(), map.cols());
+        for b in blocks {
+            let k = map.block();
+            let (c0, r0) = ((b % bcols) * k, (b / bcols) * k);
+            let mut least = f32::INFINITY;
+            for r in r0..(r0 + k).min(map.rows()) {
+                for &v in &self.cells[r * cols + c0..r * cols + (c0 + k).min(cols)] {
+                    least = least.min(v);
+                }
+            }
+            self.blocks[b] = least;
+        }
+    }
+
+    /// Extra cost of cell `i`.
+    pub fn cell(&self, i: usize) -> f64 {
+        self.cells.get(i).map_or(0.0, |&v| f64::from(v))
+    }
+
+    /// Least extra cost of a cell of block `b`.
+    pub fn block(&self, b: usize) -> f64 {
+        self.blocks.get(b).map_or(0.0, |&v| f64::from(v))
+    }
+}
+
+/// Heuristic factor of the block-level search (weighted A*): the block route picks
+/// the corridor, the exact cell search inside it the route.
+pub const BLOCK_INFLATION: f64 = 3.0;
+
+/// Reusable buffers of [`find_route`]: the block-level and cell-level searches and
+/// the corridor between them.
+#[derive(Clone, Debug)]
+pub struct RouteSearch {
+    coarse: CellSearch,
+    fine: CellSearch,
+    corridor: Vec<u32>,
+    /// The corridor's cells (same stamp), so the cell search tests one entry per cell.
+    corridor_cells: Vec<u32>,
+    stamp: u32,
+    /// Blocks closed by the repairs of the current search.
+    closed: Vec<usize>,
+    /// Blocks and cells expanded by the last search, and whether it fell back to
+    /// the whole map.
+    expanded: (usize, usize),
+    fell_back: bool,
+}
+
+impl Default for RouteSearch {
+    fn default() -> Self {
+        RouteSearch {
+            coarse: CellSearch::inflated(BLOCK_INFLATION),
+            fine: CellSearch::default(),
+            corridor: Vec::new(),
+            corridor_cells: Vec::new(),
+            stamp: 0,
+            closed: Vec::new(),
+            expanded: (0, 0),
+            fell_back: false,
+        }
+    }
+}
+
+impl RouteSearch {
+    /// (blocks, cells) the last search expanded.
+    pub fn expanded(&self) -> (usize, usize) {
+        self.expanded
+    }
+
+    /// True when the last cell search found no route in the block route's corridors
+    /// and searched the whole map.
+    pub fn fell_back(&self) -> bool {
+        self.fell_back
+    }
+
+    /// Marks the blocks of `path` and `extra`, grown by `k` rings; the new stamp.
+    fn mark_corridor(&mut self, map: &ClearanceMap, path: &[usize], extra: &[usize], k: usize) -> u32 {
+        let n = map.block_max().len();
+        if self.corridor.len() != n || self.corridor_cells.len() != map.values().len() {
+            self.corridor = vec![0; n];
+            self.corridor_cells = vec![0; map.values().len()];
+            self.stamp = 0;
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.corridor.fill(0);
+            self.corridor_cells.fill(0);
+            self.stamp = 1;
+        }
+        let (bcols, brows, side, cols) = (map.block_cols(), map.block_rows(), map.block(), map.cols());
+        for &b in path.iter().chain(extra) {
+            let (c, r) = (b % bcols, b / bcols);
+            for nr in r.saturating_sub(k)..=(r + k).min(brows - 1) {
+                for nc in c.saturating_sub(k)..=(c + k).min(bcols - 1) {
+                    let block = &mut self.corridor[nr * bcols + nc];
+                    if *block == self.stamp {
+                        continue;
+                    }
+                    *block = self.stamp;
+                    for row in nr * side..((nr + 1) * side).min(map.rows()) {
+                        let from = row * cols + nc * side;
+                        let to = row * cols + ((nc + 1) * side).min(cols);
+                        self.corridor_cells[from..to].fill(self.stamp);
+                    }
+                }
+            }
+        }
+        self.stamp
+    }
+}
 
 /// What a route must keep and what it prefers.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,7 +213,7 @@ pub struct Route {
     pub length: f64,
     /// The cell route it was simplified from (cell centres between start and goal).
     pub cell_points: Vec<Vec2>,
-    /// Cells the search expanded.
+    /// Blocks and cells the search expanded.
     pub expanded: usize,
 }
 
@@ -70,7 +223,7 @@ fn anchors(
     map: &ClearanceMap,
     world: &World,
     cost: &RouteCost,
-    extra: &dyn Fn(usize) -> f64,
+    penalty: &Penalty,
     p: Vec2,
     reach: f64,
     limit: usize,
@@ -82,7 +235,7 @@ fn anchors(
         for c in lo.0..=hi.0 {
             let d = (map.cell_center(c, r) - p).length();
             let i = r * map.cols() + c;
-            if d <= reach && (cost.cell_weight(map, map.value(c, r)) + extra(i)).is_finite() {
+            if d <= reach && (cost.cell_weight(map, map.value(c, r)) + penalty.cell(i)).is_finite() {
                 near.push((i, d));
             }
         }
@@ -94,39 +247,109 @@ fn anchors(
         .collect()
 }
 
-/// The cheapest route for `cost` from `start` to `goal` on `map` (built from
-/// `world`), with `extra(cell)` added to each cell's weight (alternatives raise it
-/// near earlier routes). `None` when no passable corridor joins them, or start or
-/// goal has no free segment to a passable cell within `2 radius + 2 s`.
+/// A cheap route for `cost` from `start` to `goal` on `map` (built from `world`),
+/// with `penalty` added to the cells' weights (alternatives raise it near earlier
+/// routes): the cheapest within the corridor of the cheapest block route (module
+/// docs). `None` when no passable corridor joins them, or start or goal has no free
+/// segment to a passable cell within `2 radius + 2 s`.
 pub fn find_route(
     map: &ClearanceMap,
     world: &World,
     start: Vec2,
     goal: Vec2,
     cost: &RouteCost,
-    extra: &dyn Fn(usize) -> f64,
-    search: &mut CellSearch,
+    penalty: &Penalty,
+    search: &mut RouteSearch,
 ) -> Option<Route> {
+    search.expanded = (0, 0);
+    search.fell_back = false;
     if world.disc_collides(start, cost.radius) || world.disc_collides(goal, cost.radius) {
         return None;
     }
     let s = map.cell();
     let reach = 2.0 * (cost.radius + s);
-    let starts = anchors(map, world, cost, extra, start, reach, 32);
-    let targets = anchors(map, world, cost, extra, goal, reach, 32);
+    let starts = anchors(map, world, cost, penalty, start, reach, 32);
+    let targets = anchors(map, world, cost, penalty, goal, reach, 32);
     let goal_cell = map.cell_of(goal)?;
     let goal_index = goal_cell.1 * map.cols() + goal_cell.0;
     let values = map.values();
-    let path = search.run(
-        map.cols(),
-        map.rows(),
-        s,
-        |i| cost.cell_weight(map, f64::from(values[i])) + extra(i),
-        &starts,
-        &targets,
-        goal_index,
-        reach / s + 2.0,
-    )?;
+    let cell_weight = |i: usize| cost.cell_weight(map, f64::from(values[i])) + penalty.cell(i);
+
+    let block_max = map.block_max();
+    let to_blocks = |anchors: &[(usize, f64)]| -> Vec<(usize, f64)> {
+        anchors.iter().map(|&(i, c)| (map.block_of(i), c)).collect()
+    };
+    let (block_starts, block_targets) = (to_blocks(&starts), to_blocks(&targets));
+    let ends: Vec<usize> = block_starts.iter().chain(&block_targets).map(|&(b, _)| b).collect();
+    let block_side = map.block() as f64 * s;
+    let rings = CORRIDOR_CELLS.div_ceil(map.block());
+    let run_fine = |fine: &mut CellSearch, inside: &dyn Fn(usize) -> bool| {
+        fine.run(
+            map.cols(),
+            map.rows(),
+            s,
+            |i| if inside(i) { cell_weight(i) } else { f64::INFINITY },
+            &starts,
+            &targets,
+            goal_index,
+            reach / s + 2.0,
+        )
+    };
+    search.closed.clear();
+    let mut path = None;
+    for _ in 0..=BLOCK_REPAIRS {
+        let closed = &search.closed;
+        let blocks = search.coarse.run(
+            map.block_cols(),
+            map.block_rows(),
+            block_side,
+            |b| {
+                if closed.contains(&b) {
+                    f64::INFINITY
+                } else {
+                    cost.cell_weight(map, f64::from(block_max[b])) + penalty.block(b)
+                }
+            },
+            &block_starts,
+            &block_targets,
+            map.block_of(goal_index),
+            reach / block_side + 2.0,
+        );
+        search.expanded.0 += search.coarse.expanded();
+        let Some(blocks) = blocks else {
+            if search.closed.is_empty() {
+                // Every cell route maps onto a block route: there is none.
+                return None;
+            }
+            break;
+        };
+        let stamp = search.mark_corridor(map, &blocks.cells, &ends, rings);
+        let corridor = &search.corridor_cells;
+        path = run_fine(&mut search.fine, &|i| corridor[i] == stamp);
+        search.expanded.1 += search.fine.expanded();
+        if path.is_some() {
+            break;
+        }
+        // The block route passes where no cell route does (cells joined only across a
+        // corner, which a car cannot cut): close the first block of it the cells did
+        // not reach and look for another block route.
+        let k = map.block();
+        let reached = |b: usize| {
+            let (c0, r0) = ((b % map.block_cols()) * k, (b / map.block_cols()) * k);
+            (r0..(r0 + k).min(map.rows()))
+                .any(|r| (c0..(c0 + k).min(map.cols())).any(|c| search.fine.reached(r * map.cols() + c)))
+        };
+        match blocks.cells.iter().copied().find(|&b| !reached(b)) {
+            Some(b) if !ends.contains(&b) => search.closed.push(b),
+            _ => break,
+        }
+    }
+    if path.is_none() {
+        search.fell_back = true;
+        path = run_fine(&mut search.fine, &|_| true);
+        search.expanded.1 += search.fine.expanded();
+    }
+    let path = path?;
     let centre = |i: usize| map.cell_center(i % map.cols(), i / map.cols());
     let mut cell_points = vec![start];
     cell_points.extend(path.cells.iter().map(|&i| centre(i)));
@@ -159,7 +382,8 @@ pub fn find_route(
     };
     let direct = !world.segment_collides(start, goal, cost.radius);
     let points = if direct && polyline_length(&points) > (goal - start).length() { vec![start, goal] } else { points };
-    Some(Route { length: polyline_length(&points), points, cell_points, expanded: search.expanded() })
+    let expanded = search.expanded.0 + search.expanded.1;
+    Some(Route { length: polyline_length(&points), points, cell_points, expanded })
 }
 
 #[cfg(test)]
@@ -187,9 +411,10 @@ mod tests {
         let w = door_world();
         let map = ClearanceMap::new(&w, 0.25, 12.0).unwrap();
         let (a, b) = (vec2(10.0, 40.0), vec2(90.0, 50.0));
-        let mut search = CellSearch::default();
+        let mut search = RouteSearch::default();
         for turn in [0.0, 3.5] {
-            let r = find_route(&map, &w, a, b, &cost(1.3, turn), &|_| 0.0, &mut search).expect("through the door");
+            let r = find_route(&map, &w, a, b, &cost(1.3, turn), &Penalty::default(), &mut search)
+                .expect("through the door");
             assert_eq!((r.points[0], *r.points.last().unwrap()), (a, b));
             for s in r.points.windows(2) {
                 assert!(!w.segment_collides(s[0], s[1], 1.3), "segment {s:?} collides");
@@ -201,7 +426,7 @@ mod tests {
             assert!(r.length < 112.0, "{}", r.length);
         }
         // A disc wider than the door does not fit.
-        assert!(find_route(&map, &w, a, b, &cost(2.1, 0.0), &|_| 0.0, &mut search).is_none());
+        assert!(find_route(&map, &w, a, b, &cost(2.1, 0.0), &Penalty::default(), &mut search).is_none());
     }
 
     #[test]
@@ -214,13 +439,13 @@ mod tests {
         .unwrap();
         let map = ClearanceMap::new(&w, 0.25, 12.0).unwrap();
         let (a, b) = (vec2(5.0, 20.0), vec2(55.0, 20.0));
-        let mut search = CellSearch::default();
+        let mut search = RouteSearch::default();
         let plain = RouteCost { radius: 1.0, preferred: 1.0, weight: 0.0, turning_radius: 0.0 };
-        let short = find_route(&map, &w, a, b, &plain, &|_| 0.0, &mut search).unwrap();
+        let short = find_route(&map, &w, a, b, &plain, &Penalty::default(), &mut search).unwrap();
         // Taut string around the inflated pillar: 2 * hypot(20, 11) + 10 ~ 55.65 m.
         let taut = 2.0 * 20.0f64.hypot(11.0) + 10.0;
         assert!(short.length >= taut - 0.01 && short.length < taut + 1.0, "{} {:?}", short.length, short.points);
-        let wide = find_route(&map, &w, a, b, &cost(1.0, 4.0), &|_| 0.0, &mut search).unwrap();
+        let wide = find_route(&map, &w, a, b, &cost(1.0, 4.0), &Penalty::default(), &mut search).unwrap();
         let min_clear = |pts: &[Vec2]| {
             pts.windows(2)
                 .flat_map(|s| (0..=20).map(move |k| s[0] + (s[1] - s[0]) * (k as f64 / 20.0)))
@@ -228,5 +453,76 @@ mod tests {
                 .fold(f64::INFINITY, f64::min)
         };
         assert!(min_clear(&wide.points) > min_clear(&short.points) + 1.0, "{:?}", wide.points);
+    }
+
+    #[test]
+    fn a_thin_wall_is_not_crossed_at_the_block_level() {
+        // 0.2 m walls with one door: the block route goes through the door, so the cell
+        // search stays in its corridor.
+        let wall = |y0, y1| Shape::aabb_rect(vec2(49.9, y0), vec2(50.1, y1));
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 60.0),
+            vec![Obstacle::new(0, wall(0.0, 40.0)), Obstacle::new(1, wall(44.0, 60.0))],
+        )
+        .unwrap();
+        let car = crate::vehicle::Vehicle::paper_car();
+        let cell = 0.25;
+        let map = ClearanceMap::with_block(&w, cell, 12.0, ClearanceMap::block_for(&car, cell)).unwrap();
+        let mut search = RouteSearch::default();
+        let r =
+            find_route(&map, &w, vec2(10.0, 5.0), vec2(90.0, 5.0), &cost(1.0, 0.0), &Penalty::default(), &mut search)
+                .expect("through the door");
+        assert!(!search.fell_back(), "the corridor of the block route holds the route");
+        assert!(r.points.iter().any(|p| (p.y - 42.0).abs() < 2.5), "{:?}", r.points);
+    }
+
+    fn random_world(posts: &[(f64, f64, f64)]) -> World {
+        let obstacles = posts
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, y, size))| {
+                let shape = if k % 2 == 0 {
+                    Shape::Circle { center: [x, y], radius: size }
+                } else {
+                    Shape::aabb_rect(vec2(x - size, y - 2.0 * size), vec2(x + size, y + 2.0 * size))
+                };
+                Obstacle::new(k as u64, shape)
+            })
+            .collect();
+        World::new(Bounds::new(0.0, 0.0, 40.0, 30.0), obstacles).unwrap()
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// The coarse-to-fine search finds a route exactly when the cell search over
+        /// the whole map does.
+        #[test]
+        fn coarse_to_fine_finds_a_route_exactly_when_the_whole_map_has_one(
+            posts in proptest::collection::vec((0.0f64..40.0, 0.0f64..30.0, 0.3f64..3.0), 1..24),
+            radius in 0.4f64..1.6,
+        ) {
+            let w = random_world(&posts);
+            let map = ClearanceMap::with_block(&w, 0.2, 6.0, 4).unwrap();
+            let (a, b) = (vec2(1.5, 1.5), vec2(38.5, 28.5));
+            let c = cost(radius, 0.0);
+            let mut search = RouteSearch::default();
+            let found = find_route(&map, &w, a, b, &c, &Penalty::default(), &mut search);
+            if w.disc_collides(a, radius) || w.disc_collides(b, radius) {
+                proptest::prop_assert!(found.is_none());
+                return Ok(());
+            }
+            let reach = 2.0 * (radius + map.cell());
+            let none = Penalty::default();
+            let starts = anchors(&map, &w, &c, &none, a, reach, 32);
+            let targets = anchors(&map, &w, &c, &none, b, reach, 32);
+            let goal = map.cell_of(b).map(|(gc, gr)| gr * map.cols() + gc).unwrap();
+            let values = map.values();
+            let whole = CellSearch::default().run(
+                map.cols(), map.rows(), map.cell(),
+                |i| c.cell_weight(&map, f64::from(values[i])),
+                &starts, &targets, goal, reach / map.cell() + 2.0,
+            );
+            proptest::prop_assert_eq!(found.is_some(), whole.is_some());
+        }
     }
 }

@@ -1,44 +1,80 @@
 //! Shortening a cell route on the clearance map while keeping its clearance.
 //!
-//! A segment is *visible* at clearance `need` when samples every quarter cell along
-//! it all have a clearance bound ([`ClearanceMap::clearance_bound`], a proven lower
-//! bound) of at least `need + s/8`: every point of the segment is within `s/8` of a
-//! sample, so the disc of radius `need` swept along it is free. No world query is
-//! made, so a shortcut costs a few hundred array reads.
+//! A segment is *visible* at clearance `need` when a walk along it finds it free by
+//! the map's clearance bound ([`ClearanceMap::clearance_bound`], a proven lower
+//! bound): at a point with bound `v >= need + s/8`, every point within `v - need` of
+//! it is free for a disc of radius `need` (the true clearance is 1-Lipschitz), so the
+//! walk jumps that far. In open space a jump is several metres, in a tight corridor
+//! an eighth of a cell. No world query is made.
 
 use crate::geometry::{point_segment_distance, Vec2};
 use crate::world::ClearanceMap;
 
 /// True if the disc of radius `need` swept from `a` to `b` is free by the map's bound.
 pub fn visible(map: &ClearanceMap, a: Vec2, b: Vec2, need: f64) -> bool {
-    let step = 0.25 * map.cell();
+    let margin = 0.125 * map.cell();
     let len = (b - a).length();
-    let n = (len / step).ceil().max(1.0) as usize;
-    (0..=n).all(|k| {
-        let p = a + (b - a) * (k as f64 / n as f64);
-        map.clearance_bound(p).is_some_and(|v| v >= need + 0.5 * step)
-    })
+    let mut t = 0.0;
+    loop {
+        let p = if len > 0.0 { a + (b - a) * (t / len) } else { a };
+        match map.clearance_bound(p) {
+            Some(v) if v >= need + margin => {
+                if t >= len {
+                    return true;
+                }
+                // `v - need >= margin`: the walk always advances.
+                t = (t + (v - need)).min(len);
+            }
+            _ => return false,
+        }
+    }
 }
 
-/// String pulling: from each kept vertex, the route goes straight to the farthest
-/// later vertex that stays visible (all intermediate ones too) at the clearance the
-/// route had there. `need(i, j)` is the clearance a shortcut from vertex `i` to `j`
-/// must keep; vertices whose shortcut fails are kept, so the result is a
-/// subsequence of `points` with the same ends.
+/// String pulling: from each kept vertex, the route goes straight to a far later
+/// vertex that is visible at the clearance the route had there. `need(i, j)` is the
+/// clearance a shortcut from vertex `i` to `j` must keep. The far vertex is found by
+/// galloping (steps of 1, 2, 4, ... while visible) and then bisection between the
+/// last visible and the first hidden vertex, so a long straight run costs a
+/// logarithmic number of checks instead of one per cell; every kept shortcut was
+/// checked. The result is a subsequence of `points` with the same ends.
 /// Returns the indices of the kept vertices.
 pub fn pull_string(map: &ClearanceMap, points: &[Vec2], need: impl Fn(usize, usize) -> f64) -> Vec<usize> {
     if points.len() <= 2 {
         return (0..points.len()).collect();
     }
+    let last = points.len() - 1;
+    let sees = |i: usize, j: usize| visible(map, points[i], points[j], need(i, j));
     let mut out = vec![0];
     let mut i = 0;
-    while i + 1 < points.len() {
-        let mut j = i + 1;
-        while j + 1 < points.len() && visible(map, points[i], points[j + 1], need(i, j + 1)) {
-            j += 1;
+    while i < last {
+        // `ok` is visible from `i` (a neighbour always counts); `bad` is not, or past the end.
+        let mut ok = i + 1;
+        let mut step = 1;
+        let mut bad = loop {
+            let j = ok + step;
+            if j > last {
+                break if sees(i, last) { last + 1 } else { last };
+            }
+            if !sees(i, j) {
+                break j;
+            }
+            ok = j;
+            step *= 2;
+        };
+        if bad == last + 1 {
+            ok = last;
+            bad = ok;
         }
-        out.push(j);
-        i = j;
+        while bad > ok + 1 {
+            let mid = ok + (bad - ok) / 2;
+            if sees(i, mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        out.push(ok);
+        i = ok;
     }
     out
 }
@@ -126,5 +162,34 @@ pub fn overlap(route: &[Vec2], other: &[Vec2], distance: f64, step: f64) -> f64 
         1.0
     } else {
         near as f64 / total as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{vec2, Shape};
+    use crate::world::{Bounds, Obstacle, World};
+
+    #[test]
+    fn pulling_keeps_only_corners_and_every_shortcut_is_visible() {
+        // An L-shaped run of cell centres around a block: the string keeps vertices near
+        // the corner, drops the straight runs, and each kept segment is visible.
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 60.0, 60.0),
+            vec![Obstacle::new(0, Shape::aabb_rect(vec2(10.0, 10.0), vec2(60.0, 60.0)))],
+        )
+        .unwrap();
+        let map = ClearanceMap::new(&w, 0.25, 8.0).unwrap();
+        let mut points: Vec<Vec2> = (0..=200).map(|k| vec2(5.0, 55.0 - 0.25 * k as f64)).collect();
+        points.extend((1..=200).map(|k| vec2(5.0 + 0.25 * k as f64, 5.0)));
+        let kept = pull_string(&map, &points, |_, _| 1.0);
+        assert_eq!((kept[0], *kept.last().unwrap()), (0, points.len() - 1));
+        assert!(kept.len() <= 4 && points[kept[1]].y < 12.0, "{kept:?}");
+        for k in kept.windows(2) {
+            assert!(visible(&map, points[k[0]], points[k[1]], 1.0), "{k:?}");
+        }
+        let open = pull_string(&map, &points[..201], |_, _| 1.0);
+        assert_eq!(open, vec![0, 200], "a straight free run is one segment");
     }
 }

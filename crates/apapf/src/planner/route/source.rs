@@ -2,7 +2,7 @@
 //! other homotopy, so the bank holds paths around different obstacles.
 
 use super::simplify::overlap;
-use super::{find_route, CellSearch, Route, RouteCost};
+use super::{find_route, Penalty, Route, RouteCost, RouteSearch};
 use crate::error::{require_finite, Error, Num, Result};
 use crate::geometry::Vec2;
 use crate::optimize::bank::PriorPathSource;
@@ -83,8 +83,8 @@ pub struct GridRouteSource {
     radius: f64,
     config: GridRouteConfig,
     map: Option<ClearanceMap>,
-    search: CellSearch,
-    penalty: Vec<f32>,
+    search: RouteSearch,
+    penalty: Penalty,
     routes: Vec<Route>,
     ends: Option<(Vec2, Vec2)>,
     /// The disc radius the routes keep (the preferred one or the bare half-width).
@@ -112,8 +112,8 @@ impl GridRouteSource {
             radius,
             config,
             map: None,
-            search: CellSearch::default(),
-            penalty: Vec::new(),
+            search: RouteSearch::default(),
+            penalty: Penalty::default(),
             routes: Vec::new(),
             ends: None,
             used_radius: None,
@@ -192,7 +192,7 @@ impl GridRouteSource {
             self.used_radius = None;
             self.exhausted = false;
             if let Some(m) = &self.map {
-                self.penalty = vec![0.0; m.values().len()];
+                self.penalty = Penalty::new(m);
             }
         }
         changed || moved
@@ -236,17 +236,13 @@ impl GridRouteSource {
             band_cells.extend_from_slice(&next);
             frontier = next;
         }
-        for i in band_cells {
-            self.penalty[i] += self.config.penalty as f32;
-        }
+        self.penalty.add(map, &band_cells, self.config.penalty as f32);
     }
 
     fn search(&mut self, world: &World, start: Vec2, goal: Vec2, radius: f64) -> Option<Route> {
         let map = self.map.as_ref()?;
         let cost = self.cost(radius);
-        let penalty = &self.penalty;
-        let extra = |i: usize| f64::from(penalty[i]);
-        find_route(map, world, start, goal, &cost, &extra, &mut self.search)
+        find_route(map, world, start, goal, &cost, &self.penalty, &mut self.search)
     }
 }
 
