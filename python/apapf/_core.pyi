@@ -141,6 +141,8 @@ class AnytimePlanner:
         """Keys: planner, status, status_location, poses ((N, 4) float64), metrics, progress,
         solve_s, evaluate_s, running. None before the first plan."""
     def progress(self) -> dict[str, float]: ...
+    def priors(self) -> list[npt.NDArray[np.float64]]:
+        """The prior paths after the latest slice (apa-apf's bank, shortest first), each (M, 2) float64."""
     @property
     def running(self) -> bool: ...
     @property

@@ -246,6 +246,11 @@ def build_parser() -> argparse.ArgumentParser:
     bq = bn_sub.add_parser(peers_plots.NAME, help=peers_plots.HELP)
     peers_plots.add_arguments(bq)
     bq.set_defaults(bench_run=peers_plots.run)
+    from apapf.serve import command as serve_command
+
+    sv = sub.add_parser(serve_command.NAME, help=serve_command.HELP)
+    serve_command.add_arguments(sv)
+    _add_input_options(sv)
     return p
 
 
@@ -618,6 +623,15 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
 
 COMMANDS["batch"] = cmd_batch
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from .serve.command import run
+
+    return run(args)
+
+
+COMMANDS["serve"] = cmd_serve
 
 
 def _one_line(message: object) -> str:

@@ -16,7 +16,7 @@ use apapf::world::World;
 use apapf::world::WorldUpdateSender;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 use crate::stop::SIGNAL_POLL;
 use crate::{invalid, rows_to_array, to_python, without_gil, PyScenario};
@@ -224,6 +224,18 @@ impl PyAnytimePlanner {
             None => self.lock().idle.as_ref().map(|p| p.progress()).unwrap_or_default(),
         };
         progress_dict(py, &values)
+    }
+
+    /// The planner's prior paths after its latest slice (APA-APF: the bank, shortest
+    /// first), each an (M, 2) float64 array; empty before a start or without priors.
+    fn priors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        if let Some(h) = self.handle() {
+            for points in h.snapshot().priors.iter() {
+                list.append(crate::rrt::points_to_array(py, points)?)?;
+            }
+        }
+        Ok(list)
     }
 
     /// True while the background thread is solving.

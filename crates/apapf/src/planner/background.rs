@@ -23,6 +23,7 @@
 
 use super::{Plan, Planner, Progress, Status, StopFlag, Termination, TerminationState};
 use crate::error::{Error, Result};
+use crate::geometry::Vec2;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
@@ -61,6 +62,8 @@ pub struct Snapshot {
     pub slices: u64,
     /// Set when the planner panicked: the message of the panic. The planner stopped there.
     pub error: Option<String>,
+    /// The planner's prior paths after the latest slice ([`Planner::prior_paths`]), to show.
+    pub priors: Arc<Vec<Vec<Vec2>>>,
 }
 
 struct Shared {
@@ -88,6 +91,7 @@ impl Shared {
             elapsed_s: s.elapsed_s,
             slices: s.slices,
             error: s.error.clone(),
+            priors: Arc::clone(&s.priors),
         };
         *guard = Arc::new(next);
     }
@@ -185,6 +189,7 @@ impl BackgroundPlanner {
             elapsed_s: 0.0,
             slices: 0,
             error: None,
+            priors: Arc::new(planner.prior_paths()),
         };
         let shared = Arc::new(Shared { snapshot: Mutex::new(Arc::new(initial)), finished: Condvar::new() });
         let stop = StopFlag::new();
@@ -403,6 +408,7 @@ fn run(
                 elapsed_s: started.elapsed().as_secs_f64(),
                 slices: last.slices + 1,
                 error: None,
+                priors: Arc::new(planner.prior_paths()),
             };
             shared.publish(last.clone());
             if !running {

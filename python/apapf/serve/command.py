@@ -1,0 +1,73 @@
+"""The ``apapf serve`` command: options and run. Imports the web server only when it runs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from ..cli_common import EXIT_OK, interruption_of, nonneg_int, positive_int, scenario_from_args
+from .session import Session
+
+NAME = "serve"
+HELP = "browser viewer with live replanning (http://127.0.0.1:8765/)"
+DEFAULT_SCENARIO = "paper-city"
+
+
+def _port(text: str) -> int:
+    v = nonneg_int(text)
+    if v > 65535:
+        raise argparse.ArgumentTypeError(f"expected a port from 0 to 65535, got {text!r}")
+    return v
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        nargs="?",
+        default=DEFAULT_SCENARIO,
+        help=f"any scenario input, as for plan (default {DEFAULT_SCENARIO})",
+    )
+    p.add_argument("--port", type=_port, default=8765, help="TCP port (default 8765; 0: any free port)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: only this machine)")
+    p.add_argument("--planner", default="apa-apf", help="planner name (default apa-apf, which replans on updates)")
+    p.add_argument("--seed", type=nonneg_int, default=0, help="random seed (default 0)")
+    p.add_argument("--threads", type=positive_int, default=1, help="worker threads (default 1)")
+    p.add_argument("--record", metavar="FILE", help="record the session as ROS 2 MCAP into FILE (written at the end)")
+
+
+def run(args: Any) -> int:
+    """Serves until SIGINT / SIGTERM; exits 130 / 143 then (0 if the server ended by itself)."""
+    interruption = interruption_of(args)
+    # uvicorn handles the signals while it serves and raises the signal again once it
+    # has stopped: that second delivery only sets the token here.
+    interruption.graceful()
+    try:
+        from .app import serve
+    except ImportError as e:
+        raise ValueError(f"serve: needs the serve extra (pip install 'apapf[serve]'): {e}") from None
+    scenario = scenario_from_args(args)
+    recorder = None
+    if args.record:
+        from ..mcap_export import McapRecorder
+
+        recorder = McapRecorder(args.record)
+    try:
+        session = Session(scenario, planner=args.planner, seed=args.seed, threads=args.threads, recorder=recorder)
+    except BaseException:
+        if recorder is not None:
+            recorder.discard()
+        raise
+
+    def ready(url: str) -> None:
+        print(f"apapf serve: {scenario.name} with {args.planner} on {url} (Ctrl-C stops)", flush=True)
+
+    try:
+        serve(session, host=args.host, port=args.port, on_ready=ready)
+    finally:
+        session.close()
+    if args.record:
+        print(f"wrote {args.record}", flush=True)
+    sys.stdout.flush()
+    return interruption.exit_code if interruption.exit_code is not None else EXIT_OK
