@@ -21,6 +21,8 @@ from collections.abc import Mapping
 from types import TracebackType
 from typing import Any
 
+import numpy as np
+
 from . import _core
 from ._core import InvalidInputError
 from .arguments import check_budget, check_int, check_seconds
@@ -83,6 +85,11 @@ class AnytimePlanner:
         """Named progress values after the latest slice (``best cost``, ``generations``,
         ``evaluations``, ``bank size``, ... for APA-APF)."""
         return dict(self._inner.progress())
+
+    def priors(self) -> list[np.ndarray]:
+        """The planner's prior paths after its latest slice (``apa-apf``: the bank,
+        shortest first, each an ``(M, 2)`` float64 polyline); empty before a start."""
+        return self._inner.priors()
 
     @property
     def running(self) -> bool:

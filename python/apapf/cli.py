@@ -150,8 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--export",
         type=_export_formats,
-        metavar="csv,path",
-        help="also write DIR/plan.csv (x,y,theta,t) and/or DIR/path.json (nav_msgs/Path shape)",
+        metavar="csv,path,mcap",
+        help="also write DIR/plan.csv (x,y,theta,t), DIR/path.json (nav_msgs/Path shape), DIR/plan.mcap (ROS 2)",
     )
     pl.add_argument("--frame", default="map", help="frame_id of path.json (default map)")
     _add_input_options(pl)
@@ -222,6 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sm.add_argument("--no-animation", action="store_true", help="skip sim.gif")
     sm.add_argument("--mp4", action="store_true", help="also write sim.mp4 (when ffmpeg is on PATH)")
+    sm.add_argument("--export", choices=["mcap"], help="also write DIR/sim.mcap (ROS 2 messages, the mcap extra)")
     _add_input_options(sm)
 
     from apapf import experiments
@@ -321,7 +322,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.export:
         from .export import write_exports
 
-        write_exports(result, out, args.export, frame=args.frame)
+        write_exports(result, out, args.export, frame=args.frame, scenario=scn)
     if interruption.exit_code is not None:
         # The figure takes longer than the 0.2 s a stopped command may take.
         print(f"{scn.name}: {result.planner} interrupted, best plan so far in {out / 'plan.json'}")

@@ -33,7 +33,7 @@ from ._atomic import write_text_atomic
 from ._core import InvalidInputError
 
 #: Formats accepted by ``apapf plan --export`` and :func:`write_exports`, with their file names.
-EXPORT_FILES = {"csv": "plan.csv", "path": "path.json"}
+EXPORT_FILES = {"csv": "plan.csv", "path": "path.json", "mcap": "plan.mcap"}
 
 
 def _poses(result: Any) -> np.ndarray:
@@ -102,13 +102,23 @@ def parse_formats(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def write_exports(result: Any, out: str | os.PathLike[str], formats: list[str], frame: str = "map") -> list[Path]:
+def write_exports(
+    result: Any, out: str | os.PathLike[str], formats: list[str], frame: str = "map", scenario: Any = None
+) -> list[Path]:
     """Writes each format's file (:data:`EXPORT_FILES`) into ``out``, each whole or not
-    at all; returns the paths written."""
+    at all; returns the paths written. ``mcap`` (a ROS 2 recording, apapf.mcap_export)
+    needs the ``scenario`` too."""
     out = Path(out)
     texts = {"csv": lambda: plan_csv(result), "path": lambda: nav_path_json(result, frame)}
     written = []
     for name in formats:
+        if name == "mcap":
+            if scenario is None:
+                raise InvalidInputError("export: mcap needs the scenario (write_exports(..., scenario=...))")
+            from .mcap_export import write_plan_mcap
+
+            written.append(write_plan_mcap(out / EXPORT_FILES[name], scenario, result, frame=frame))
+            continue
         if name not in texts:
             raise InvalidInputError(f"export: unknown format {name!r} (expected one of {', '.join(EXPORT_FILES)})")
         path = out / EXPORT_FILES[name]

@@ -355,6 +355,10 @@ def run_sim_command(args: Any) -> int:
         log["status"] = "interrupted"
     write_sim_json(log, out / "sim.json")
     written = [out / "sim.json"]
+    if getattr(args, "export", None) == "mcap":
+        from .mcap_export import write_sim_mcap
+
+        written.append(write_sim_mcap(out / "sim.mcap", scn, log))
     if interruption.exit_code is not None:
         # Drawing the animation takes far longer than a stopped command may.
         print(f"{log['scenario']}: interrupted at t = {log['time_s']:.1f} s; wrote {out / 'sim.json'}")

@@ -501,7 +501,7 @@ class Session:
                     self._frame = dict(self._frame, error=f"{type(e).__name__}: {e}")
 
     def _refresh_priors(self, now: float) -> None:
-        priors = [np.round(p, 3).tolist() for p in self._planner._inner.priors()]
+        priors = [np.round(p, 3).tolist() for p in self._planner.priors()]
         if priors != self._priors:
             self._priors = priors
             self._priors_seq += 1
