@@ -322,7 +322,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.export:
         from .export import write_exports
 
-        write_exports(result, out, args.export, frame=args.frame, scenario=scn)
+        write_exports(result, out, [f for f in args.export if f != "mcap"], frame=args.frame)
+        if "mcap" in args.export:
+            from .mcap_export import write_plan_mcap
+
+            write_plan_mcap(out / "plan.mcap", scn, result, frame=args.frame)
     if interruption.exit_code is not None:
         # The figure takes longer than the 0.2 s a stopped command may take.
         print(f"{scn.name}: {result.planner} interrupted, best plan so far in {out / 'plan.json'}")

@@ -62,7 +62,8 @@ def yaw_quaternion(theta: float) -> dict[str, float]:
     return {"x": 0.0, "y": 0.0, "z": math.sin(half), "w": math.cos(half)}
 
 
-def _stamp(seconds: float) -> dict[str, int]:
+def ros_stamp(seconds: float) -> dict[str, int]:
+    """A ROS 2 ``builtin_interfaces/Time`` ``{sec, nanosec}`` for ``seconds``."""
     sec = math.floor(seconds)
     nanosec = int(round((seconds - sec) * 1e9))
     if nanosec >= 1_000_000_000:  # rounding carried into the next second
@@ -81,11 +82,11 @@ def nav_path_dict(result: Any, frame: str = "map", stamp: float = 0.0) -> dict[s
     for x, y, theta, t in _poses(result):
         poses.append(
             {
-                "header": {"frame_id": frame, "stamp": _stamp(stamp + t)},
+                "header": {"frame_id": frame, "stamp": ros_stamp(stamp + t)},
                 "pose": {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": yaw_quaternion(theta)},
             }
         )
-    return {"header": {"frame_id": frame, "stamp": _stamp(stamp)}, "poses": poses}
+    return {"header": {"frame_id": frame, "stamp": ros_stamp(stamp)}, "poses": poses}
 
 
 def nav_path_json(result: Any, frame: str = "map", stamp: float = 0.0) -> str:
@@ -102,25 +103,16 @@ def parse_formats(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def write_exports(
-    result: Any, out: str | os.PathLike[str], formats: list[str], frame: str = "map", scenario: Any = None
-) -> list[Path]:
+def write_exports(result: Any, out: str | os.PathLike[str], formats: list[str], frame: str = "map") -> list[Path]:
     """Writes each format's file (:data:`EXPORT_FILES`) into ``out``, each whole or not
-    at all; returns the paths written. ``mcap`` (a ROS 2 recording, apapf.mcap_export)
-    needs the ``scenario`` too."""
+    at all; returns the paths written. ``mcap`` needs the scenario too: it is written
+    by :func:`apapf.mcap_export.write_plan_mcap`."""
     out = Path(out)
     texts = {"csv": lambda: plan_csv(result), "path": lambda: nav_path_json(result, frame)}
     written = []
     for name in formats:
-        if name == "mcap":
-            if scenario is None:
-                raise InvalidInputError("export: mcap needs the scenario (write_exports(..., scenario=...))")
-            from .mcap_export import write_plan_mcap
-
-            written.append(write_plan_mcap(out / EXPORT_FILES[name], scenario, result, frame=frame))
-            continue
         if name not in texts:
-            raise InvalidInputError(f"export: unknown format {name!r} (expected one of {', '.join(EXPORT_FILES)})")
+            raise InvalidInputError(f"export: unknown format {name!r} (expected one of {', '.join(texts)})")
         path = out / EXPORT_FILES[name]
         write_text_atomic(path, texts[name]())
         written.append(path)

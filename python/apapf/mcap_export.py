@@ -13,7 +13,9 @@ Topics, all in the frame ``map`` (``/tf`` carries ``map`` -> ``base_link``):
 | ``/tf`` | tf2_msgs/msg/TFMessage | ``map`` -> ``base_link`` at each vehicle pose |
 
 Times are seconds from the start of the plan, the drive or the session (log time
-= header stamp). Message definitions are ROS 2 Humble's (also Jazzy's).
+= header stamp). Message definitions are ROS 2 Humble's (also Jazzy's). Writers:
+:func:`write_plan_mcap` (``apapf plan --export mcap``), :func:`apapf.sim.write_sim_mcap`
+(``apapf sim --export mcap``) and :class:`McapRecorder` (``apapf serve --record``).
 
 Example:
     >>> import tempfile, pathlib, apapf
@@ -40,10 +42,10 @@ import numpy as np
 from . import _core
 from ._atomic import atomic_path
 from ._core import InvalidInputError
-from .export import _stamp, yaw_quaternion
+from .export import ros_stamp, yaw_quaternion
 from .scenario import Scenario
 
-__all__ = ["McapRecorder", "occupancy_grid", "write_plan_mcap", "write_sim_mcap"]
+__all__ = ["McapRecorder", "occupancy_grid", "write_plan_mcap"]
 
 #: The most cells /map gets: the resolution is coarsened until the grid fits.
 MAX_MAP_CELLS = 1 << 20
@@ -123,7 +125,7 @@ def _ns(t: float) -> int:
 
 
 def _header(t: float, frame: str) -> dict[str, Any]:
-    return {"stamp": _stamp(t), "frame_id": frame}
+    return {"stamp": ros_stamp(t), "frame_id": frame}
 
 
 def _pose(x: float, y: float, theta: float) -> dict[str, Any]:
@@ -271,7 +273,7 @@ def map_message(scenario: Scenario, t: float, frame: str = "map", resolution: fl
     return {
         "header": _header(t, frame),
         "info": {
-            "map_load_time": _stamp(t),
+            "map_load_time": ros_stamp(t),
             "resolution": res,
             "width": w,
             "height": h,
@@ -381,37 +383,5 @@ def write_plan_mcap(path: str | os.PathLike[str], scenario: Scenario, result: An
             rec.prior_paths(priors, 0.0)
         rec.plan(poses, 0.0)
         for x, y, theta, t in poses:
-            rec.vehicle(x, y, theta, float(t))
-    return Path(path)
-
-
-def sim_obstacles_at(log: dict[str, Any], scenario: Scenario, t: float) -> list[dict[str, Any]]:
-    """The obstacles of a simulated world at ``t``: the prior map with the scripted
-    events up to ``t`` applied, and the hidden obstacles revealed by ``t``."""
-    from .sim import _obstacles_at
-
-    known, seen, _ = _obstacles_at(log, t)
-    touched = {e["id"] for e in log["events"] if e["time"] <= t + 1e-9 and not e.get("error")}
-    base = [o for o in scenario.obstacles if o["id"] not in touched]
-    return base + known + seen
-
-
-def write_sim_mcap(path: str | os.PathLike[str], scenario: Scenario, log: dict[str, Any], frame: str = "map") -> Path:
-    """A simulated drive (a sim.json log) as MCAP: ``/map`` (the prior map) at t = 0,
-    ``/obstacles`` at t = 0 and whenever an event or a sensor reveal changes the
-    world, ``/plan`` at each logged plan, ``/vehicle`` and ``/tf`` at every trajectory
-    row. sim.json keeps no prior paths, so there is no ``/prior_paths``. Written whole
-    or not at all; returns the path."""
-    changes = {0.0}
-    changes.update(float(e["time"]) for e in log["events"] if not e.get("error"))
-    changes.update(float(h["revealed_at"]) for h in log["hidden"] if h["revealed_at"] is not None)
-    with McapRecorder(path, frame=frame) as rec:
-        rec.map(scenario, 0.0)
-        for t in sorted(changes):
-            rec.obstacles(sim_obstacles_at(log, scenario, t), t)
-        for p in log["plans"]:
-            pts = np.asarray(p["points"], dtype=np.float64).reshape(-1, 2)
-            rec.plan(pts, float(p["time"]))
-        for t, x, y, theta in log["trajectory"]:
             rec.vehicle(x, y, theta, float(t))
     return Path(path)

@@ -322,6 +322,39 @@ def save_final_png(log: dict[str, Any], scenario: Scenario, path: str | os.PathL
     plotting.save_figure(fig, path)
 
 
+# --- ROS 2 recording (apapf.mcap_export) -------------------------------------
+
+
+def obstacles_at(log: dict[str, Any], scenario: Scenario, t: float) -> list[dict[str, Any]]:
+    """The obstacles of a simulated world at ``t``: the prior map with the scripted
+    events up to ``t`` applied, and the hidden obstacles revealed by ``t``."""
+    known, seen, _ = _obstacles_at(log, t)
+    touched = {e["id"] for e in log["events"] if e["time"] <= t + 1e-9 and not e.get("error")}
+    return [o for o in scenario.obstacles if o["id"] not in touched] + known + seen
+
+
+def write_sim_mcap(log: dict[str, Any], scenario: Scenario, path: str | os.PathLike[str]) -> Path:
+    """A simulated drive as a ROS 2 MCAP file (the ``mcap`` extra; topics in
+    :mod:`apapf.mcap_export`): ``/map`` (the prior map) at t = 0, ``/obstacles`` at
+    t = 0 and whenever an event or a sensor reveal changes the world, ``/plan`` at each
+    logged plan, ``/vehicle`` and ``/tf`` at every trajectory row. sim.json keeps no
+    prior paths, so there is no ``/prior_paths``. Written whole or not at all."""
+    from .mcap_export import McapRecorder
+
+    changes = {0.0}
+    changes.update(float(e["time"]) for e in log["events"] if not e.get("error"))
+    changes.update(float(h["revealed_at"]) for h in log["hidden"] if h["revealed_at"] is not None)
+    with McapRecorder(path) as rec:
+        rec.map(scenario, 0.0)
+        for t in sorted(changes):
+            rec.obstacles(obstacles_at(log, scenario, t), t)
+        for p in log["plans"]:
+            rec.plan(np.asarray(p["points"], dtype=np.float64).reshape(-1, 2), float(p["time"]))
+        for t, x, y, theta in log["trajectory"]:
+            rec.vehicle(x, y, theta, float(t))
+    return Path(path)
+
+
 def run_sim_command(args: Any) -> int:
     """``apapf sim``: simulate, write DIR/sim.json and the animation; exit 0 when the
     goal is reached, 2 otherwise (the status says why), 130 / 143 after SIGINT /
@@ -356,9 +389,7 @@ def run_sim_command(args: Any) -> int:
     write_sim_json(log, out / "sim.json")
     written = [out / "sim.json"]
     if getattr(args, "export", None) == "mcap":
-        from .mcap_export import write_sim_mcap
-
-        written.append(write_sim_mcap(out / "sim.mcap", scn, log))
+        written.append(write_sim_mcap(log, scn, out / "sim.mcap"))
     if interruption.exit_code is not None:
         # Drawing the animation takes far longer than a stopped command may.
         print(f"{log['scenario']}: interrupted at t = {log['time_s']:.1f} s; wrote {out / 'sim.json'}")
