@@ -256,3 +256,25 @@ def test_stops_on_sigterm_and_writes_the_recording(tmp_path):
     last = topics["/obstacles"][-1].ros_msg
     assert added["id"] in {mk.id for mk in last.markers if mk.action == 0}
     assert [p.name for p in tmp_path.iterdir()] == ["session.mcap"], "no temporary file left"
+
+
+def test_planners_without_world_updates_are_rebuilt_on_the_changed_world():
+    import apapf
+    from apapf.serve import Session
+
+    session = Session(apapf.load_scenario("trap"), planner="naive-apf")
+    session.start()
+    try:
+        added = session.update({"action": "add", "type": "circle", "center": [5, 5], "radius": 1})
+        assert added["world_version"] == 1
+        deadline = time.monotonic() + 10
+        while (session.state()["plan"] or {}).get("world_version") != 1:
+            assert time.monotonic() < deadline, "no plan of the rebuilt planner"
+            time.sleep(0.02)
+        goal = session.state()["scenario"]["goal"]
+        assert session.task({"goal": [goal["x"], goal["y"]]}) == {"world_version": 2}
+        state = session.state()
+        assert any(o["id"] == added["id"] for o in state["obstacles"]), "a new task keeps the changed world"
+        assert state["scenario"]["planner"] == "naive-apf"
+    finally:
+        session.close()

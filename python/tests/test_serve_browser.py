@@ -71,12 +71,24 @@ def viewer_state(page) -> dict:
 
 def wait_drawn_plan(page, version: int, timeout_ms: float = 20000) -> dict:
     """The viewer's state once it has drawn a valid plan made for ``version`` or later."""
-    page.wait_for_function(
-        """(v) => { const s = apapfViewer.state, p = s.drawnPlan;
-                    return p && p.valid && p.world_version >= v && s.pending.length === 0; }""",
-        arg=version,
-        timeout=timeout_ms,
-    )
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        page.wait_for_function(
+            """(v) => { const s = apapfViewer.state, p = s.drawnPlan;
+                        return p && p.valid && p.world_version >= v && s.pending.length === 0; }""",
+            arg=version,
+            timeout=timeout_ms,
+        )
+    except PlaywrightTimeout:
+        s = viewer_state(page)
+        plan = s["plan"] or {}
+        error = page.locator("#error").text_content()
+        raise AssertionError(
+            f"no valid plan for world version {version} drawn: world {s['worldVersion']}, plan "
+            f"{plan.get('status')} for {plan.get('world_version')} (valid {plan.get('valid')}), "
+            f"{s['pending']} changes pending, page error {error!r}"
+        ) from None
     return viewer_state(page)
 
 

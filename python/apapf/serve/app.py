@@ -140,8 +140,8 @@ def create_app(session: Session, should_exit: Callable[[], bool] = lambda: False
                         idle = 0.0
                     woken.clear()
                     with contextlib.suppress(asyncio.TimeoutError):
-                        await asyncio.wait_for(woken.wait(), timeout=0.1)
-                    idle += 0.1
+                        await asyncio.wait_for(woken.wait(), timeout=0.05)
+                    idle += 0.05
                     if idle >= KEEPALIVE_S:
                         idle = 0.0
                         yield ": keep-alive\n\n"
@@ -166,7 +166,8 @@ def create_app(session: Session, should_exit: Callable[[], bool] = lambda: False
         try:
             yield
         finally:
-            await run_in_threadpool(session.close)
+            # Stopping on a signal: the process exits next, the planner need not finish its iteration.
+            await run_in_threadpool(session.close, not should_exit())
 
     routes = [
         Route("/", index),

@@ -66,7 +66,7 @@ def run(args: Any) -> int:
     try:
         serve(session, host=args.host, port=args.port, on_ready=ready)
     finally:
-        session.close()
+        session.close(wait=False)
     if args.record:
         print(f"wrote {args.record}", flush=True)
     sys.stdout.flush()

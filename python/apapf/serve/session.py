@@ -119,7 +119,7 @@ class Session:
         self._plan_key: Any = None
         self._plan: dict[str, Any] | None = None
         self._plan_seq = 0
-        self._plan_versions: dict[Any, int] = {}
+        self._plan_versions: dict[Any, tuple[int, bool]] = {}
         self._priors: list[list[list[float]]] = []
         self._priors_seq = 0
         self._history: collections.deque = collections.deque(maxlen=HISTORY_LENGTH)
@@ -143,14 +143,17 @@ class Session:
         self._watcher = threading.Thread(target=self._watch, name="apapf-serve-watcher", daemon=True)
         self._watcher.start()
 
-    def close(self) -> None:
-        """Stops the planner and the watcher; closes the recording (the file is put in place)."""
+    def close(self, wait: bool = True) -> None:
+        """Stops the planner and the watcher; closes the recording (the file is put in
+        place). ``wait``: also wait for the planner to end its iteration (a process about
+        to exit need not)."""
         self._stop.set()
         if self._watcher is not None:
             self._watcher.join(timeout=5)
         with self._lock:
             self._planner.stop()
-            self._planner.wait(5)
+            if wait:
+                self._planner.wait(5)
             if self._recorder is not None:
                 self._recorder.close()
                 self._recorder = None
@@ -344,6 +347,8 @@ class Session:
         if self._takes_updates(planner):
             self._keeper = planner
         self._planner = planner
+        # Its plans are new, even where they repeat an old planner's.
+        self._plan_versions.clear()
         planner.start(None)
         self._obstacles = self._keeper.obstacles
 
