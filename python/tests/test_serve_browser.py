@@ -133,7 +133,7 @@ def test_viewer_replans_on_screen(browser_page):
 
     # Add obstacles on the plan, one at a time; each time the plan drawn must avoid them.
     page.click("#mode-add")
-    page.fill("#radius", "2")
+    page.fill("#radius", "1.5")
     added = []
     for fraction in (0.5, 0.3, 0.65, 0.4, 0.55):
         before = state["plan"]
@@ -142,7 +142,7 @@ def test_viewer_replans_on_screen(browser_page):
         version = state["worldVersion"] + 1
         state = wait_drawn_plan(page, version)
         after = state["plan"]
-        ours = [o for o in state["obstacles"] if o["type"] == "circle" and o["radius"] == 2]
+        ours = [o for o in state["obstacles"] if o["type"] == "circle" and o["radius"] == 1.5]
         assert len(ours) == len(added) + 1, "the obstacle clicked was not added"
         added = ours
         assert after["poses"] != before["poses"], "the plan drawn did not change with an obstacle on it"

@@ -229,7 +229,8 @@ const viewer = (() => {
     const keys = ["generations", "evaluations", "bank size", "world updates", "time to first solution"];
     $("progress").innerHTML = keys.filter((k) => k in p)
       .map((k) => `<tr><td>${k}</td><td class="v">${fmt(p[k])}</td></tr>`).join("") +
-      `<tr><td>running</td><td class="v">${S.frame ? S.frame.running : "–"}</td></tr>`;
+      `<tr><td>running</td><td class="v">${S.frame ? S.frame.running : "–"}</td></tr>` +
+      `<tr><td>latest slice</td><td class="v">${S.frame && S.frame.status ? S.frame.status : "–"}</td></tr>`;
     const lat = S.latencies.slice(-20).map((l) => l.ms).sort((a, b) => a - b);
     $("latency").textContent = lat.length ? `change -> plan on screen: median ${lat[lat.length >> 1].toFixed(0)} ms (last ${lat.length})` : "";
     $("delete").disabled = S.selected === null;
