@@ -230,6 +230,7 @@ def test_a_burst_of_1000_updates_loses_none(server):
     assert server.alive()
 
 
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # mcap_ros2.reader still decodes
 def test_stops_on_sigterm_and_writes_the_recording(tmp_path):
     need_serve_extra()
     pytest.importorskip("mcap_ros2", reason="the mcap extra is not installed")
@@ -278,3 +279,19 @@ def test_planners_without_world_updates_are_rebuilt_on_the_changed_world():
         assert state["scenario"]["planner"] == "naive-apf"
     finally:
         session.close()
+
+
+def test_bad_input_is_one_line_and_exit_1(server):
+    from conftest import run_cli
+
+    port = server.url.rsplit(":", 1)[1].strip("/")
+    for args, named in (
+        (["serve", "no-such-scenario"], "scenario"),
+        (["serve", "trap", "--port", "70000"], "--port"),
+        (["serve", "trap", "--port", port], "--port"),
+    ):
+        r = run_cli(*args, timeout=60)
+        assert r.returncode == 1, (args, r.stdout, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and named in lines[0] and "Traceback" not in r.stderr, (args, r.stderr)
+    assert server.alive()

@@ -202,8 +202,10 @@ def serve(
         return server is not None and server.should_exit
 
     app = create_app(session, should_exit=stopping)
+    # uvicorn logs only what is fatal: a failed start is reported once, as an OSError
+    # (the command's one line); errors inside a request are the application's (a 500, logged).
     config = uvicorn.Config(
-        app, host=host, port=port, log_level="warning", timeout_graceful_shutdown=1, lifespan="on", access_log=False
+        app, host=host, port=port, log_level="critical", timeout_graceful_shutdown=1, lifespan="on", access_log=False
     )
     server = uvicorn.Server(config)
 
