@@ -80,7 +80,7 @@ def plan(
     time: float = 1.0,
     threads: int = 1,
     stop: StopToken | None = None,
-    prior: str = "rrt",
+    prior: str = "auto",
     stop_at_first: bool = False,
     target_cost: float | None = None,
 ) -> PlanResult:
@@ -96,9 +96,11 @@ def plan(
         stop: a :class:`StopToken`; setting it (from another thread or a signal
             handler) ends the solve within milliseconds with the best plan so far and
             status ``interrupted``.
-        prior: APA-APF's prior-path generator, one of :data:`PRIOR_KINDS`: ``rrt`` (the
-            paper's RRT with elliptic limits), ``grid`` (routes on the clearance map),
-            ``rrt-connect``, ``auto`` (grid when the map fits its memory budget).
+        prior: APA-APF's prior-path generator, one of :data:`PRIOR_KINDS`: ``auto``
+            (default: ``grid`` when the clearance map keeps cells of at most half a
+            vehicle width within its memory budget, else ``rrt-connect``), ``grid``
+            (routes on the clearance map), ``rrt`` (the paper's RRT with elliptic
+            limits), ``rrt-connect``.
         stop_at_first: stop at the first valid plan.
         target_cost: stop as soon as a valid plan costs at most this.
 

@@ -68,7 +68,7 @@ def plan(
     time: float = 1.0,
     threads: int = 1,
     stop: StopToken | None = None,
-    prior: str = "rrt",
+    prior: str = "auto",
     stop_at_first: bool = False,
     target_cost: float | None = None,
 ) -> dict[str, Any]:
@@ -118,6 +118,7 @@ def time_to_first_solution(
     max_time: float = 10.0,
     threads: int = 1,
     margin: float | None = None,
+    prior: str = "rrt",
 ) -> dict[str, Any]:
     """Keys: status, solved, solve_s, poses ((N, 4) float64), progress."""
 
@@ -131,7 +132,9 @@ def apa_apf_result(
 
 # --- background ---
 class AnytimePlanner:
-    def __init__(self, scenario: Scenario, planner: str = "apa-apf", seed: int = 0, threads: int = 1) -> None: ...
+    def __init__(
+        self, scenario: Scenario, planner: str = "apa-apf", seed: int = 0, threads: int = 1, prior: str = "auto"
+    ) -> None: ...
     @property
     def planner(self) -> str: ...
     @property
@@ -245,6 +248,7 @@ def simulate(
     plan_spacing: float = 2.0,
     script: str | None = None,
     stop: StopToken | None = None,
+    prior: str = "auto",
 ) -> str:
     """The SimLog (sim.json) as JSON text."""
 

@@ -41,6 +41,7 @@ class AnytimePlanner:
         planner: planner name (see :func:`~apapf.list_planners`); ``apa-apf`` by default.
         seed: seed of every random choice.
         threads: worker threads of planners that parallelise (the genetic algorithm).
+        prior: APA-APF's prior-path generator (see :func:`apapf.plan`; default ``auto``).
 
     ``start(time)`` returns at once; ``best()`` gives the best plan so far as a
     :class:`~apapf.PlanResult` (None before the first one), ``progress()`` the named
@@ -54,13 +55,15 @@ class AnytimePlanner:
             message names the argument.
     """
 
-    def __init__(self, scenario: Scenario | str, planner: str = "apa-apf", seed: int = 0, threads: int = 1):
+    def __init__(
+        self, scenario: Scenario | str, planner: str = "apa-apf", seed: int = 0, threads: int = 1, prior: str = "auto"
+    ):
         self.scenario = load_scenario(scenario)
         if not isinstance(planner, str):
             raise InvalidInputError(f"planner: must be a planner name, got {planner!r}")
         self.seed = check_int("seed", seed, 0)
         threads = check_int("threads", threads, 1)
-        self._inner = _core.AnytimePlanner(self.scenario._inner, planner, self.seed, threads)
+        self._inner = _core.AnytimePlanner(self.scenario._inner, planner, self.seed, threads, prior)
 
     @property
     def planner(self) -> str:

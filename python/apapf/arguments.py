@@ -55,3 +55,18 @@ def check_seconds(name: str, value: Any, *, allow_zero: bool) -> float | None:
         bound = "non-negative" if allow_zero else "positive"
         raise InvalidInputError(f"{name}: must be a {bound} number of seconds or None, got {value!r}")
     return seconds
+
+
+#: Help of every ``--prior`` option (plan, batch, sim, bench peers, the experiments).
+PRIOR_HELP = (
+    "APA-APF's prior-path generator: auto (grid when the clearance map keeps cells of at most half a vehicle "
+    "width within its memory budget, else rrt-connect), grid (routes on the clearance map), rrt (the paper's "
+    "RRT with elliptic limits), rrt-connect"
+)
+
+
+def add_prior_option(parser: Any, default: str = "auto") -> None:
+    """Adds ``--prior`` (APA-APF's prior-path generator) with ``default``."""
+    from . import PRIOR_KINDS
+
+    parser.add_argument("--prior", choices=PRIOR_KINDS, default=default, help=f"{PRIOR_HELP} (default {default})")

@@ -133,7 +133,9 @@ def _plan_row(scn, opts: dict[str, Any], row: dict[str, Any]) -> dict[str, Any]:
     """``row`` filled with the plan of ``scn`` and its scores."""
     import apapf
 
-    result = apapf.plan(scn, planner=opts["planner"], seed=opts["seed"], time=opts["time"], threads=1)
+    result = apapf.plan(
+        scn, planner=opts["planner"], seed=opts["seed"], time=opts["time"], threads=1, prior=opts.get("prior", "auto")
+    )
     m = result.metrics
     clearance = m.get("min_clearance")
     valid = m.get("valid") is True
@@ -167,6 +169,7 @@ def run_batch(
     planner: str = "apa-apf",
     time: float = 1.0,
     seed: int = 0,
+    prior: str = "auto",
     resolution: float | None = None,
     vehicle: str | None = None,
     jobs: int = 1,
@@ -192,7 +195,14 @@ def run_batch(
         raise InvalidInputError(f"jobs: must be an integer >= 1, got {jobs!r}")
     map_path = os.fspath(map_path)
     maps.load_map(map_path, resolution=resolution)  # fail here, once, on a bad map
-    options = {"planner": planner, "time": float(time), "seed": int(seed), "vehicle": vehicle, "keep_poses": keep_poses}
+    options = {
+        "planner": planner,
+        "time": float(time),
+        "seed": int(seed),
+        "prior": prior,
+        "vehicle": vehicle,
+        "keep_poses": keep_poses,
+    }
     with make_executor(executor, jobs) as map_runs:
         return map_runs(functools.partial(run_task, map_path, resolution, options), tasks, on_done)
 
@@ -203,6 +213,7 @@ def run_scenarios(
     planner: str = "apa-apf",
     time: float = 1.0,
     seed: int = 0,
+    prior: str = "auto",
     jobs: int = 1,
     executor: str = "local",
     on_done: Callable[[dict[str, Any]], None] | None = None,
@@ -216,7 +227,7 @@ def run_scenarios(
     parse_executor(executor)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidInputError(f"jobs: must be an integer >= 1, got {jobs!r}")
-    options = {"planner": planner, "time": float(time), "seed": int(seed)}
+    options = {"planner": planner, "time": float(time), "seed": int(seed), "prior": prior}
     items = [{"index": i, "name": s.name, "json": s.to_json()} for i, s in enumerate(scenarios)]
     with make_executor(executor, jobs) as map_runs:
         return map_runs(functools.partial(run_scenario, options), items, on_done)

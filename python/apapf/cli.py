@@ -24,6 +24,7 @@ import apapf
 from apapf.prior_file import read_prior_path
 
 from ._atomic import write_text_atomic
+from .arguments import add_prior_option
 from .cli_common import (
     EXIT_BAD_INPUT,
     EXIT_OK,
@@ -134,13 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--seed", type=nonneg_int, default=0, help="random seed (default 0)")
     pl.add_argument("--time", type=_budget, default=1.0, help=TIME_HELP)
     pl.add_argument("--threads", type=positive_int, default=1, help="worker threads (default 1)")
-    pl.add_argument(
-        "--prior",
-        choices=apapf.PRIOR_KINDS,
-        default="rrt",
-        help="APA-APF's prior-path generator: rrt (the paper's, default), grid (routes on the clearance map), "
-        "rrt-connect, auto (grid when the map fits its memory budget, else rrt-connect)",
-    )
+    add_prior_option(pl)
     pl.add_argument("--stop-at-first", action="store_true", help="stop at the first valid plan")
     pl.add_argument(
         "--target-cost", type=_finite_float, metavar="C", help="stop as soon as a valid plan costs at most C"
@@ -214,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="let the sensor see through obstacles (default: they hide what is behind)",
     )
     sm.add_argument("--population", type=positive_int, default=40, help="GA population (default 40)")
+    add_prior_option(sm)
     sm.add_argument("--frames", type=positive_int, default=120, help="animation frames at most (default 120)")
     sm.add_argument(
         "--no-timing",
@@ -550,6 +546,7 @@ def _add_batch_parser(sub) -> None:
         "--limit", type=positive_int, metavar="N", help="with --scen: at most N tasks (the first N in file order)"
     )
     b.add_argument("--planner", default="apa-apf", help="planner name (default apa-apf)")
+    add_prior_option(b)
     b.add_argument("--time", type=_budget, default=1.0, help="time budget per task in seconds (default 1)")
     b.add_argument("--seed", type=nonneg_int, default=0, help="random seed of every task (default 0)")
     b.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
@@ -571,7 +568,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         raise UsageError(f"--planner: unknown planner {args.planner!r} (see `apapf planners`)")
     if args.vehicle is not None:
         apapf._core.load_vehicle(args.vehicle)  # an unknown preset or bad file fails here, not in every task
-    common = {"planner": args.planner, "time": args.time, "seed": args.seed, "jobs": args.jobs}
+    common = {"planner": args.planner, "time": args.time, "seed": args.seed, "jobs": args.jobs, "prior": args.prior}
     common["executor"] = args.executor
     if args.scen is not None and args.task is None:
         if len(args.scenarios) != 1 or maps.map_kind(args.scenarios[0]) != "movingai":

@@ -31,6 +31,8 @@ FIRST_PLAN_BUDGET_S = 0.05
 RRT_BUDGET_S = 0.2
 DRIVE_SCENARIO = "city-drive"
 DRIVE_SECONDS = 20.0
+#: The demo shows the paper's method: APA-APF on prior paths of the RRT with elliptic limits.
+PAPER_PRIOR = "rrt"
 
 #: Runs shown in the summary table, in order: (key in results.json, label).
 RUNS = (
@@ -143,9 +145,11 @@ def run_demo(
         stage("RRT prior path")
         plans["rrt"] = apapf.plan(scn, "rrt", seed=seed, time=RRT_BUDGET_S)
         stage("APA-APF first plan")
-        plans["apa_apf_first"] = apapf.plan(scn, "apa-apf", seed=seed, time=FIRST_PLAN_BUDGET_S, threads=threads)
+        plans["apa_apf_first"] = apapf.plan(
+            scn, "apa-apf", seed=seed, time=FIRST_PLAN_BUDGET_S, threads=threads, prior=PAPER_PRIOR
+        )
         stage(f"APA-APF ({budget:g} s)")
-        plans["apa_apf"] = apapf.plan(scn, "apa-apf", seed=seed, time=budget, threads=threads)
+        plans["apa_apf"] = apapf.plan(scn, "apa-apf", seed=seed, time=budget, threads=threads, prior=PAPER_PRIOR)
         budgets = {"naive": 1.0, "rrt": RRT_BUDGET_S, "apa_apf_first": FIRST_PLAN_BUDGET_S, "apa_apf": budget}
         for key, _ in RUNS:
             results["runs"][key] = _run_record(plans[key], budgets[key])
@@ -181,7 +185,7 @@ def _drive(out: Path, seed: int) -> dict[str, Any]:
     answers the scripted obstacle; writes drive.png and drive.gif."""
     from . import sim
 
-    log = sim.simulate(DRIVE_SCENARIO, seed=seed + 1, max_time=DRIVE_SECONDS)
+    log = sim.simulate(DRIVE_SCENARIO, seed=seed + 1, max_time=DRIVE_SECONDS, prior=PAPER_PRIOR)
     scn = sim.scenario_of(DRIVE_SCENARIO)
     sim.save_final_png(log, scn, out / "drive.png")
     sim.save_animation(log, scn, out / "drive.gif", max_frames=40)

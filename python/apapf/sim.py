@@ -80,6 +80,7 @@ def simulate(
     record_timing: bool = True,
     script: str | os.PathLike[str] | None = None,
     stop: StopToken | None = None,
+    prior: str = "auto",
 ) -> dict[str, Any]:
     """Runs the simulation and returns the log (the sim.json document) as a dict.
 
@@ -98,6 +99,9 @@ def simulate(
         stop: a :class:`apapf.StopToken`; setting it ends the run at once with status
             ``interrupted`` (the log up to then is returned). Ctrl-C without a token
             raises KeyboardInterrupt within milliseconds.
+        prior: APA-APF's prior-path generator, one of :data:`apapf.PRIOR_KINDS`
+            (default ``auto``: routes on the clearance map when it fits its memory
+            budget, else RRT-Connect).
 
     Raises:
         InvalidInputError: bad scenario or parameter.
@@ -121,6 +125,7 @@ def simulate(
         record_timing=record_timing,
         script=None if script is None else os.fspath(script),
         stop=stop,
+        prior=prior,
     )
     return json.loads(text)
 
@@ -383,6 +388,7 @@ def run_sim_command(args: Any) -> int:
         max_time=args.max_time,
         population=args.population,
         record_timing=not args.no_timing,
+        prior=args.prior,
     )
     if interruption.signum is not None:
         log["status"] = "interrupted"

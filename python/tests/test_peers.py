@@ -235,7 +235,10 @@ def test_paper_city_suite():
 
 
 @needs_data
-@pytest.mark.parametrize("suite, maps_in_suite", [("movingai", suites.MOVINGAI_MAPS), ("ros", suites.ROS_MAPS)])
+@pytest.mark.parametrize(
+    "suite, maps_in_suite",
+    [("movingai", suites.MOVINGAI_MAPS), ("rooms", suites.ROOMS_MAPS), ("ros", suites.ROS_MAPS)],
+)
 def test_map_suite_rules_are_deterministic_and_counted(suite, maps_in_suite):
     runs = 7
     tasks = suites.suite_tasks(suite, runs)
@@ -277,9 +280,9 @@ def test_movingai_suite_is_the_real_maps_fixed_sample():
 
 
 @needs_data
-@pytest.mark.parametrize("suite", ["movingai", "ros"])
+@pytest.mark.parametrize("suite", ["movingai", "rooms", "ros"])
 def test_map_suite_tasks_are_valid_scenarios(suite):
-    vehicle = suites.MOVINGAI_VEHICLE if suite == "movingai" else suites.ROS_VEHICLE
+    vehicle = suites.ROS_VEHICLE if suite == "ros" else suites.MOVINGAI_VEHICLE
     for t in suites.suite_tasks(suite, 6):
         scn = t.scenario()
         assert scn.vehicle["name"] == vehicle
@@ -287,10 +290,10 @@ def test_map_suite_tasks_are_valid_scenarios(suite):
         assert _core.footprint_valid(scn._inner, *scn.start), t.id
         assert collisions(scn, start) == [], t.id  # shapely agrees
         assert suites.goal_region_fits(scn), t.id
-        if suite == "movingai":
+        if suite != "ros":
             cell = maps.load_scen(t.scen)[t.index]
-            assert cell["map"] == t.map
-            res = suites.MOVINGAI_RESOLUTION
+            assert cell["map"].rsplit("/", 1)[-1] == t.map
+            res = suites.MOVINGAI_RESOLUTION if suite == "movingai" else suites.ROOMS_RESOLUTION
             x, y = cell["start"]
             assert scn.start[:2] == pytest.approx(((x + 0.5) * res, (cell["height"] - y - 0.5) * res))
         else:
@@ -317,6 +320,38 @@ def _row(task, planner, cost_at_1s, first_valid_s):
         "callback_s_per_check": None,
         "shapely_collision_free": None,
     }
+
+
+@needs_data
+def test_user_maps_become_a_suite_under_the_same_rules():
+    """--maps: MovingAI maps take the movingai rule (at --resolution, with --vehicle),
+    ROS maps the ros rule; the tasks equal the built-in suites' on the same maps."""
+    boston = DATA / "movingai" / "Boston_0_256.map"
+    warehouse = DATA / "rosmaps" / "warehouse.yaml"
+    tasks = suites.map_suite_tasks([boston, warehouse], 4, None, None)
+    assert [t.suite for t in tasks] == ["maps"] * 4 and [t.seed for t in tasks] == [0, 1, 2, 3]
+    street = [t for t in suites.suite_tasks("movingai", 4) if t.map == boston.name]
+    assert (tasks[0].resolution, tasks[0].vehicle) == (suites.MAPS_RESOLUTION, "paper-car")
+    at_two = suites.map_suite_tasks([boston], 2, 2.0, None)
+    assert [t.index for t in at_two] == [t.index for t in street]
+    ros = [t for t in suites.suite_tasks("ros", 3) if t.map == warehouse.name]
+    assert [(t.start, t.goal) for t in tasks[2:]] == [(t.start, t.goal) for t in ros] + [
+        (t.start, t.goal) for t in suites.map_suite_tasks([warehouse], 2, None, None)[1:]
+    ]
+    assert tasks[1].scenario().vehicle["name"] == "paper-car" and tasks[2].scenario().vehicle["name"] == "small-robot"
+    with pytest.raises(ValueError, match="--resolution: .*ROS map"):
+        suites.map_suite_tasks([warehouse], 1, 2.0, None)
+    with pytest.raises(ValueError, match="--maps: .*not found"):
+        suites.map_suite_tasks([DATA / "movingai" / "nope.map"], 1)
+    with pytest.raises(ValueError, match="not a MovingAI .map or a ROS map"):
+        suites.map_suite_tasks([DATA / "MANIFEST.tsv"], 1)
+
+
+def test_bench_rejects_maps_with_a_suite_and_options_without_maps(tmp_path):
+    r = run_cli("bench", "peers", "--suite", "ros", "--maps", "x.map", "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "--maps" in r.stderr
+    r = run_cli("bench", "peers", "--resolution", "2", "--out", str(tmp_path / "o"))
+    assert r.returncode == 1 and "--resolution: only with --maps" in r.stderr
 
 
 def test_head_to_head_counts_wins_against_the_best_ompl_planner():

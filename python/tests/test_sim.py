@@ -130,7 +130,11 @@ def test_hidden_obstacles_of_a_scenario_file_and_sensor_occlusion(tmp_path):
     assert apapf.load_scenario(path).obstacles[0]["id"] == 1 and len(apapf.load_scenario(path).obstacles) == 1
     seen = {}
     for occlusion in (True, False):
-        log = apapf.sim.simulate(path, seed=1, sensor_occlusion=occlusion, record_timing=False, max_time=120)
+        # On the RRT prior's drive the box comes into range before the wall's end; on
+        # the grid prior's drive both happen in the same cycle (3.2 s either way).
+        log = apapf.sim.simulate(
+            path, seed=1, sensor_occlusion=occlusion, record_timing=False, max_time=120, prior="rrt"
+        )
         assert log["status"] == "reached", log["reason"]
         (box,) = log["hidden"]
         assert box["obstacle"]["id"] == 50 and box["revealed_at"] is not None

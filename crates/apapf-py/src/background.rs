@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use apapf::io::{parse_world_update_str, ScenarioFormat};
 use apapf::optimize::{evaluate_in, EvaluatorConfig, Metrics};
 use apapf::planner::background::{BackgroundHandle, BackgroundPlanner};
+use apapf::planner::prior::PriorKind;
 use apapf::planner::registry::{self, PlannerOptions};
 use apapf::planner::{Plan, Planner, Termination};
 use apapf::scenario::Scenario;
@@ -122,20 +123,22 @@ fn progress_dict<'py>(py: Python<'py>, progress: &BTreeMap<String, f64>) -> PyRe
 #[pymethods]
 impl PyAnytimePlanner {
     #[new]
-    #[pyo3(signature = (scenario, planner="apa-apf", seed=0, threads=1))]
+    #[pyo3(signature = (scenario, planner="apa-apf", seed=0, threads=1, prior="auto"))]
     fn new(
         py: Python<'_>,
         scenario: PyRef<'_, PyScenario>,
         planner: &str,
         seed: u64,
         threads: usize,
+        prior: &str,
     ) -> PyResult<Self> {
         if threads == 0 {
             return Err(invalid("threads", "must be at least 1"));
         }
+        let prior: PriorKind = prior.parse().map_err(crate::to_py_err)?;
         let scn = Arc::clone(&scenario.inner);
         let name = planner.to_string();
-        let options = PlannerOptions { seed, threads, ..Default::default() };
+        let options = PlannerOptions { seed, threads, prior };
         let built = {
             let (scn, name) = (Arc::clone(&scn), name.clone());
             without_gil(py, move || registry::create(&name, &scn, &options))?

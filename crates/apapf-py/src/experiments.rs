@@ -9,6 +9,7 @@ use apapf::geometry::{polyline_length, Vec2};
 use apapf::optimize::bank::PriorPathSource;
 use apapf::planner::anytime::sample_anytime as core_sample_anytime;
 use apapf::planner::apa_apf::{ApaApf, ApaApfConfig};
+use apapf::planner::prior::PriorKind;
 use apapf::planner::registry::{self, PlannerOptions};
 use apapf::planner::rrt::{EllipticRrtSource, RrtConfig, RrtPlanner};
 use apapf::planner::{Plan, Planner, Progress, Termination};
@@ -69,10 +70,11 @@ fn create_planner(
     seed: u64,
     threads: usize,
     margin: Option<f64>,
+    prior: PriorKind,
 ) -> apapf::Result<Box<dyn Planner>> {
     match margin {
         Some(margin) => Ok(Box::new(RrtPlanner::new(scenario, seed, RrtConfig { margin, ..RrtConfig::default() })?)),
-        None => registry::create(name, scenario, &PlannerOptions { seed, threads, ..Default::default() }),
+        None => registry::create(name, scenario, &PlannerOptions { seed, threads, prior }),
     }
 }
 
@@ -96,7 +98,7 @@ fn sample_anytime<'py>(
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
     let samples = crate::stop::interruptible(py, None, move || {
-        let mut p = create_planner(&name, &scn, seed, threads, margin)?;
+        let mut p = create_planner(&name, &scn, seed, threads, margin, PriorKind::Rrt)?;
         core_sample_anytime(p.as_mut(), &times)
     })?;
     let out = PyList::empty(py);
@@ -113,10 +115,12 @@ fn sample_anytime<'py>(
 }
 
 /// Solves until the first valid plan or `max_time` seconds (paper Fig. 9); `margin`
-/// as for `sample_anytime`.
+/// as for `sample_anytime`; `prior` is APA-APF's prior-path generator (default the
+/// paper's RRT).
 /// Returns `{"status", "solved" (bool), "solve_s", "poses", "progress"}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner, seed=0, max_time=10.0, threads=1, margin=None))]
+#[pyo3(signature = (scenario, planner, seed=0, max_time=10.0, threads=1, margin=None, prior="rrt"))]
+#[allow(clippy::too_many_arguments)]
 fn time_to_first_solution<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
@@ -125,16 +129,18 @@ fn time_to_first_solution<'py>(
     max_time: f64,
     threads: usize,
     margin: Option<f64>,
+    prior: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     check_threads(threads)?;
     check_margin(planner, margin)?;
+    let prior: PriorKind = prior.parse().map_err(crate::to_py_err)?;
     if !(max_time.is_finite() && max_time > 0.0) {
         return Err(invalid("max_time", format!("must be a positive number of seconds, got {max_time}")));
     }
     let scn = Arc::clone(&scenario.inner);
     let name = planner.to_string();
     let (status, solve_s, best, progress) = crate::stop::interruptible(py, None, move || {
-        let mut p = create_planner(&name, &scn, seed, threads, margin)?;
+        let mut p = create_planner(&name, &scn, seed, threads, margin, prior)?;
         let started = Instant::now();
         let status = p.solve(&Termination::FirstSolution.or(Termination::Time(Duration::from_secs_f64(max_time))));
         Ok((status, started.elapsed().as_secs_f64(), p.best(), p.progress()))

@@ -405,7 +405,7 @@ fn list_planners() -> Vec<(String, String)> {
 /// (M, 2) float64; None for planners without)}`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1, stop=None, prior="rrt", stop_at_first=false, target_cost=None))]
+#[pyo3(signature = (scenario, planner, seed=0, time=1.0, threads=1, stop=None, prior="auto", stop_at_first=false, target_cost=None))]
 fn plan<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,

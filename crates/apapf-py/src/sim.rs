@@ -6,6 +6,7 @@ use std::sync::Arc;
 use apapf::io::{load_scenario_file_with_events, Event};
 use apapf::optimize::ga::GaConfig;
 use apapf::planner::apa_apf::ApaApfConfig;
+use apapf::planner::prior::PriorKind;
 use apapf::scenario::{builtin, Scenario};
 use apapf::sim::{
     default_planner, default_planner_for, simulate as core_simulate, PlanningBudget, RangeSensor, SimConfig,
@@ -41,7 +42,7 @@ fn resolve(spec: &str) -> apapf::Result<(Scenario, Vec<Event>, Vec<Obstacle>)> {
 /// `StopToken`) ends the run with status `interrupted`.
 #[pyfunction]
 #[pyo3(signature = (scenario, seed=0, cycle_s=0.2, generations=2, wall_clock=None, sensor_range=25.0, sensor_fov=2.1, sensor_occlusion=true,
-                    max_time=300.0, stuck_cycles=25, population=40, record_timing=true, plan_spacing=2.0, script=None, stop=None))]
+                    max_time=300.0, stuck_cycles=25, population=40, record_timing=true, plan_spacing=2.0, script=None, stop=None, prior="auto"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -60,7 +61,9 @@ fn simulate(
     plan_spacing: f64,
     script: Option<String>,
     stop: Option<PyRef<'_, PyStopToken>>,
+    prior: &str,
 ) -> PyResult<String> {
+    let prior: PriorKind = prior.parse().map_err(crate::to_py_err)?;
     enum Source {
         Spec(String),
         Given(Arc<Scenario>),
@@ -113,7 +116,8 @@ fn simulate(
         // Lengths of the planner (prior-path margin, field, roll-out) follow the
         // scenario's vehicle; the population is the caller's.
         let mut config = config;
-        config.planner = ApaApfConfig { ga: config.planner.ga.clone(), ..default_planner_for(&scn.problem.vehicle) };
+        config.planner =
+            ApaApfConfig { ga: config.planner.ga.clone(), prior, ..default_planner_for(&scn.problem.vehicle) };
         Ok(core_simulate(&scn, &events, &hidden, &config, seed)?.to_json())
     })
 }

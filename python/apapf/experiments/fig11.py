@@ -34,6 +34,7 @@ import apapf
 from apapf import _core
 
 from .._atomic import write_text_atomic
+from ..arguments import add_prior_option
 from ._runs import csv_text, gather, out_dir, positive, progress, report_stop, seed_list
 
 NAME = "fig11"
@@ -48,6 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", default="0,1,2", help="paper-city seeds, comma-separated (default 0,1,2)")
     p.add_argument("--time", type=float, default=5.0, help="budget per method and seed in seconds (default 5)")
     p.add_argument("--samples", type=int, default=50, help="sample times, evenly up to --time (default 50)")
+    add_prior_option(p, default="rrt")
 
 
 def sample_times(total: float, count: int) -> list[float]:
@@ -65,8 +67,10 @@ def _valid(metrics: dict[str, Any]) -> bool:
     return bool(metrics.get("collision_free")) and bool(metrics.get("reaches_goal"))
 
 
-def run_apa(scn: apapf.Scenario, seed: int, total: float, times: list[float]) -> list[dict[str, Any]]:
-    r = apapf.plan(scn, "apa-apf", seed=seed, time=total)
+def run_apa(
+    scn: apapf.Scenario, seed: int, total: float, times: list[float], prior: str = "rrt"
+) -> list[dict[str, Any]]:
+    r = apapf.plan(scn, "apa-apf", seed=seed, time=total, prior=prior)
     h = r.history if r.history is not None else np.empty((0, len(apapf.HISTORY_COLUMNS)))
     col = {c: i for i, c in enumerate(apapf.HISTORY_COLUMNS)}
     out = []
@@ -107,7 +111,9 @@ def run_rrt(scn: apapf.Scenario, seed: int, times: list[float]) -> list[dict[str
     return out
 
 
-def runs(seeds: list[int], total: float, count: int, naive_failed: dict[int, str]) -> Iterator[list[dict[str, Any]]]:
+def runs(
+    seeds: list[int], total: float, count: int, naive_failed: dict[int, str], prior: str = "rrt"
+) -> Iterator[list[dict[str, Any]]]:
     """The rows of one (seed, method) run at a time, computed as they are asked for;
     records in ``naive_failed`` the seeds where naive APF did not reach the goal."""
     times = sample_times(total, count)
@@ -116,7 +122,7 @@ def runs(seeds: list[int], total: float, count: int, naive_failed: dict[int, str
     for seed, method in progress(todo, "fig11"):
         scn = scenarios[seed]
         if method == "apa-apf":
-            yield run_apa(scn, seed, total, times)
+            yield run_apa(scn, seed, total, times, prior)
         elif method == "naive-apf":
             r, failed = run_naive(scn, seed, times)
             if failed:
@@ -138,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     seeds = seed_list(args.seeds)
     out = out_dir(args.out)
     naive_failed: dict[int, str] = {}
-    done, stop = gather(runs(seeds, args.time, args.samples, naive_failed))
+    done, stop = gather(runs(seeds, args.time, args.samples, naive_failed, args.prior))
     rows = [row for run_rows in done for row in run_rows]
     write_text_atomic(out / "fig11.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
     if stop is not None:

@@ -31,6 +31,7 @@ import apapf
 from apapf import _core
 
 from .._atomic import write_text_atomic
+from ..arguments import add_prior_option
 from ._runs import csv_text, gather, out_dir, positive, progress, report_stop
 
 NAME = "fig9"
@@ -47,6 +48,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="paper-city", help="the map (default paper-city)")
     p.add_argument("--max-time", type=float, default=10.0, help="budget per run in seconds (default 10)")
     p.add_argument("--rrt-margin", type=float, default=1.0, help="RRT disc margin beyond the half-width (m, default 1)")
+    add_prior_option(p, default="rrt")
 
 
 def goal_points(scn: apapf.Scenario, count: int) -> list[tuple[float, float]]:
@@ -77,7 +79,9 @@ def run_count(seeds: int, distances: int) -> int:
     return seeds * distances
 
 
-def runs(spec: str, seeds: int, distances: int, max_time: float, margin: float) -> Iterator[dict[str, Any]]:
+def runs(
+    spec: str, seeds: int, distances: int, max_time: float, margin: float, prior: str = "rrt"
+) -> Iterator[dict[str, Any]]:
     """One row per (goal, seed), computed as it is asked for."""
     base = apapf.load_scenario(spec)
     scenarios = []
@@ -86,7 +90,7 @@ def runs(spec: str, seeds: int, distances: int, max_time: float, margin: float) 
     todo = [(name, scn, d, seed) for name, scn, d in scenarios for seed in range(seeds)]
     for name, scn, d, seed in progress(todo, "fig9"):
         rrt = _core.time_to_first_solution(scn._inner, "rrt", seed, max_time, 1, margin)
-        apa = _core.time_to_first_solution(scn._inner, "apa-apf", seed, max_time, 1)
+        apa = _core.time_to_first_solution(scn._inner, "apa-apf", seed, max_time, 1, prior=prior)
         yield {
             "scenario": name,
             "distance_m": d,
@@ -103,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.rrt_margin) and args.rrt_margin >= 0):
         raise ValueError(f"--rrt-margin: must be >= 0, got {args.rrt_margin}")
     out = out_dir(args.out)
-    rows, stop = gather(runs(args.scenario, args.seeds, args.distances, args.max_time, args.rrt_margin))
+    rows, stop = gather(runs(args.scenario, args.seeds, args.distances, args.max_time, args.rrt_margin, args.prior))
     write_text_atomic(out / "fig9.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
     if stop is not None:
         return report_stop(stop, len(rows), run_count(args.seeds, args.distances), str(out / "fig9.csv"))

@@ -30,6 +30,7 @@ COLUMNS: tuple[str, ...] = (
     "task_index",
     "seed",
     "planner",
+    "prior",
     "library",
     "space",
     "budget_s",
@@ -109,14 +110,17 @@ def _shapely_free(scn: apapf.Scenario, poses: np.ndarray) -> bool | None:
         return None
 
 
-def run_ours(scn: apapf.Scenario, planner: str, seed: int, budget: float, threads: int) -> dict[str, Any]:
-    """One run of our planner through the background planner, its best plan polled."""
+def run_ours(
+    scn: apapf.Scenario, planner: str, seed: int, budget: float, threads: int, prior: str = "auto"
+) -> dict[str, Any]:
+    """One run of our planner through the background planner, its best plan polled;
+    ``prior`` is APA-APF's prior-path generator."""
     snapshots: dict[float, dict[str, Any] | None] = {}
     first_valid: float | None = None
     first_any: float | None = None
     series: list[tuple[float, float]] = []
     last_key = None
-    with apapf.AnytimePlanner(scn, planner=planner, seed=seed, threads=threads) as ap:
+    with apapf.AnytimePlanner(scn, planner=planner, seed=seed, threads=threads, prior=prior) as ap:
         t0 = _time.perf_counter()
         ap.start(time=budget)
         while True:
@@ -222,7 +226,9 @@ def run_ompl(scn: apapf.Scenario, name: str, seed: int, budget: float) -> dict[s
     }
 
 
-def _row(task: SuiteTask, planner: str, budget: float, r: dict[str, Any], scn: apapf.Scenario) -> dict[str, Any]:
+def _row(
+    task: SuiteTask, planner: str, budget: float, r: dict[str, Any], scn: apapf.Scenario, prior: str
+) -> dict[str, Any]:
     m = r["metrics"] or {}
     poses = r["poses_array"]
     checks = r["validity_checks"]
@@ -234,6 +240,7 @@ def _row(task: SuiteTask, planner: str, budget: float, r: dict[str, Any], scn: a
         "task_index": task.index,
         "seed": task.seed,
         "planner": planner,
+        "prior": prior if planner == "apa-apf" else "",
         "library": r["library"],
         "space": r["space"],
         "budget_s": budget,
@@ -286,6 +293,7 @@ def interrupted_row(task: SuiteTask, planner: str, budget: float) -> dict[str, A
         task_index=task.index,
         seed=task.seed,
         planner=planner,
+        prior="",
         library="ompl" if planner.startswith("ompl-") else "apapf",
         budget_s=budget,
         solved=False,
@@ -300,15 +308,15 @@ def finished(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return [r for r in rows if r["status"] != "interrupted"]
 
 
-def run_one(budget: float, threads: int, run: tuple[SuiteTask, str]) -> dict[str, Any]:
+def run_one(budget: float, threads: int, prior: str, run: tuple[SuiteTask, str]) -> dict[str, Any]:
     """One ``(task, planner)`` run's results row (module level: executors ship it)."""
     task, planner = run
     scn = task.scenario()
     if planner.startswith("ompl-"):
         r = run_ompl(scn, planner, task.seed, budget)
     else:
-        r = run_ours(scn, planner, task.seed, budget, threads)
-    return _row(task, planner, budget, r, scn)
+        r = run_ours(scn, planner, task.seed, budget, threads, prior)
+    return _row(task, planner, budget, r, scn, prior)
 
 
 def run_bench(
@@ -320,6 +328,7 @@ def run_bench(
     executor: str = "local",
     jobs: int = 1,
     on_row=None,
+    prior: str = "auto",
 ) -> tuple[list[dict[str, Any]], float]:
     """Runs every planner on every task (from :func:`suite_tasks`), through
     :func:`apapf.executor.make_executor` (local with one job: in this process);
@@ -340,5 +349,5 @@ def run_bench(
             )
 
     with make_executor(executor, jobs, inline_single=True) as map_runs:
-        rows = map_runs(functools.partial(run_one, budget, threads), todo, on_done)
+        rows = map_runs(functools.partial(run_one, budget, threads, prior), todo, on_done)
     return rows, _time.perf_counter() - started

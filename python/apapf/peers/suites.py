@@ -1,6 +1,7 @@
 """The task suites of ``apapf bench peers`` (rules in docs/benchmarks.md, "Peer
-benchmark"): paper-city seeds, MovingAI street-map tasks and ROS-map tasks. No rule
-looks at any planner's result."""
+benchmark"): paper-city seeds, MovingAI street-map tasks, MovingAI room and maze
+tasks, ROS-map tasks, and the same rules on any maps a user names (``--maps``). No
+rule looks at any planner's result."""
 
 from __future__ import annotations
 
@@ -18,11 +19,19 @@ import apapf
 
 from .. import batch, maps
 
-SUITES: tuple[str, ...] = ("paper-city", "movingai", "ros")
+SUITES: tuple[str, ...] = ("paper-city", "movingai", "rooms", "ros")
+#: The suite of ``--maps`` (user maps under the MovingAI and ROS rules).
+MAPS_SUITE = "maps"
 #: MovingAI suite: street maps (in ``<data>/movingai``, each with its ``.scen``), scale and vehicle.
 MOVINGAI_MAPS: tuple[str, ...] = ("Boston_0_256.map", "Paris_1_256.map")
 MOVINGAI_RESOLUTION = 2.0
 MOVINGAI_VEHICLE = "paper-car"
+#: Rooms suite: MovingAI room and maze maps (Dragon Age rooms joined by one-cell doors,
+#: a maze of winding corridors) at 4 m per cell with the paper car, under the MovingAI rule.
+ROOMS_MAPS: tuple[str, ...] = ("den312d.map", "arena.map", "maze512-32-9.map")
+ROOMS_RESOLUTION = 4.0
+#: ``--maps``: MovingAI maps at this scale unless ``--resolution`` says otherwise.
+MAPS_RESOLUTION = 1.0
 #: ROS suite: map_server maps (in ``<data>/rosmaps``) and vehicle.
 ROS_MAPS: tuple[str, ...] = ("turtlebot3_world.yaml", "willow-2010-02-18-0.10.yaml", "warehouse.yaml")
 ROS_VEHICLE = "small-robot"
@@ -59,6 +68,9 @@ class SuiteTask:
     scen: str = ""
     start: tuple[float, float, float] | None = None
     goal: tuple[float, float] | None = None
+    #: MovingAI maps: metres per cell (ROS maps carry their own).
+    resolution: float | None = None
+    vehicle: str = ""
 
     @property
     def id(self) -> str:
@@ -70,11 +82,11 @@ class SuiteTask:
     def scenario(self) -> apapf.Scenario:
         if self.suite == "paper-city":
             return apapf.load_scenario(self.id)
-        if self.suite == "movingai":
+        if self.scen:
             return maps.map_scenario(
-                self.path, resolution=MOVINGAI_RESOLUTION, scen=self.scen, task=self.index, vehicle=MOVINGAI_VEHICLE
+                self.path, resolution=self.resolution, scen=self.scen, task=self.index, vehicle=self.vehicle
             )
-        return maps.map_scenario(self.path, start=self.start, goal=self.goal, vehicle=ROS_VEHICLE)
+        return maps.map_scenario(self.path, start=self.start, goal=self.goal, vehicle=self.vehicle)
 
 
 def tasks_per_map(runs: int, maps_in_suite: int) -> list[int]:
@@ -92,43 +104,82 @@ def suite_tasks(suite: str, runs: int, data: str | os.PathLike[str] | None = Non
     if suite == "paper-city":
         return [SuiteTask("paper-city", "paper-city", i, i) for i in range(runs)]
     folder = Path(data) if data is not None else default_data_dir()
-    items = movingai_tasks(folder, runs) if suite == "movingai" else ros_tasks(folder, runs)
+    if suite == "movingai":
+        paths = [folder / "movingai" / n for n in MOVINGAI_MAPS]
+        items = movingai_tasks(paths, runs, MOVINGAI_RESOLUTION, MOVINGAI_VEHICLE, "--data")
+    elif suite == "rooms":
+        paths = [folder / "movingai" / n for n in ROOMS_MAPS]
+        items = movingai_tasks(paths, runs, ROOMS_RESOLUTION, MOVINGAI_VEHICLE, "--data")
+    else:
+        items = ros_tasks([folder / "rosmaps" / n for n in ROS_MAPS], runs, ROS_VEHICLE, "--data")
     return [SuiteTask(suite=suite, seed=i, **item) for i, item in enumerate(items)]
 
 
-def _data_file(path: Path) -> str:
+def map_suite_tasks(
+    paths: Sequence[str | os.PathLike[str]], runs: int, resolution: float | None = None, vehicle: str | None = None
+) -> list[SuiteTask]:
+    """``--maps``: the ``runs`` tasks of a suite of the user's maps, spread over them
+    in order. MovingAI maps (``.map`` with the ``.scen`` beside it) take the MovingAI
+    rule at ``resolution`` (default :data:`MAPS_RESOLUTION`) with ``vehicle``
+    (default the paper car); ROS maps the ROS rule with ``vehicle`` (default the
+    small robot)."""
+    if runs < 1:
+        raise ValueError(f"--runs: must be at least 1, got {runs}")
+    if not paths:
+        raise ValueError("--maps: name at least one map")
+    items: list[dict[str, Any]] = []
+    for path, count in zip(paths, tasks_per_map(runs, len(paths))):
+        if not count:
+            continue
+        path = Path(path)
+        kind = maps.map_kind(str(path))
+        if kind == "movingai":
+            items += movingai_tasks([path], count, resolution or MAPS_RESOLUTION, vehicle or MOVINGAI_VEHICLE, "--maps")
+        elif kind == "ros":
+            if resolution is not None:
+                raise ValueError(f"--resolution: {path} is a ROS map, whose YAML gives its resolution")
+            items += ros_tasks([path], count, vehicle or ROS_VEHICLE, "--maps")
+        else:
+            raise ValueError(f"--maps: {path}: not a MovingAI .map or a ROS map .yaml")
+    return [SuiteTask(suite=MAPS_SUITE, seed=i, **item) for i, item in enumerate(items)]
+
+
+def _data_file(path: Path, option: str) -> str:
     if not path.is_file():
-        raise ValueError(f"--data: {path} not found (the suite's map data: set APAPF_DATA or give --data DIR)")
+        hint = " (the suite's map data: set APAPF_DATA or give --data DIR)" if option == "--data" else ""
+        raise ValueError(f"{option}: {path} not found{hint}")
     return str(path.resolve())  # absolute: workers elsewhere (Dask) open it too
 
 
-def _suite_maps(names: Sequence[str], runs: int, folder: Path) -> list[tuple[str, int, str]]:
-    """``(file name, tasks, path)`` of each map that gets tasks (:func:`tasks_per_map`)."""
-    return [(n, c, _data_file(folder / n)) for n, c in zip(names, tasks_per_map(runs, len(names))) if c]
-
-
-def movingai_tasks(data: Path, runs: int) -> list[dict[str, Any]]:
-    """The MovingAI suite's tasks (fields of :class:`SuiteTask`), map by map."""
+def movingai_tasks(
+    paths: Sequence[Path], runs: int, resolution: float, vehicle: str, option: str
+) -> list[dict[str, Any]]:
+    """Tasks (fields of :class:`SuiteTask`) of the MovingAI rule on ``paths`` (each
+    with its ``.scen`` beside it), ``runs`` spread over them in order."""
     items: list[dict[str, Any]] = []
-    for name, count, path in _suite_maps(MOVINGAI_MAPS, runs, data / "movingai"):
-        scen = _data_file(data / "movingai" / f"{name}.scen")
-        grid = maps.load_map(path, resolution=MOVINGAI_RESOLUTION)
+    for path, count in zip(paths, tasks_per_map(runs, len(paths))):
+        if not count:
+            continue
+        name, file = path.name, _data_file(path, option)
+        scen = _data_file(path.with_name(f"{name}.scen"), option)
+        grid = maps.load_map(file, resolution=resolution)
         tasks = maps.load_scen(scen)
         top = max(t["bucket"] for t in tasks)
         if count > top + 1:
             raise ValueError(f"--runs: {name} would need {count} tasks but its .scen file has {top + 1} buckets")
-        sample = batch.fixed_sample(tasks, count, functools.partial(_movingai_qualifies, grid))
+        sample = batch.fixed_sample(tasks, count, functools.partial(_movingai_qualifies, grid, vehicle))
         if len(sample) < count:
             raise ValueError(
-                f"--runs: only {len(sample)} of the {count} sampled buckets of {name} hold a task the paper car fits"
+                f"--runs: only {len(sample)} of the {count} sampled buckets of {name} hold a task the {vehicle} fits"
             )
-        items += [{"map": name, "index": t["index"], "path": path, "scen": scen} for t in sample]
+        common = {"map": name, "path": file, "scen": scen, "resolution": resolution, "vehicle": vehicle}
+        items += [{"index": t["index"], **common} for t in sample]
     return items
 
 
-def _movingai_qualifies(grid: maps.GridMap, task: dict[str, Any]) -> bool:
+def _movingai_qualifies(grid: maps.GridMap, vehicle: str, task: dict[str, Any]) -> bool:
     try:
-        scn = grid.task_scenario(task, MOVINGAI_VEHICLE)
+        scn = grid.task_scenario(task, vehicle)
     except apapf.InvalidInputError:  # the car fits at the start at no heading, or a blocked cell
         return False
     return goal_region_fits(scn)
@@ -208,12 +259,16 @@ def ros_task(points: np.ndarray, min_distance: float, k: int) -> tuple[tuple[flo
     raise ValueError(f"no start-goal pair {min_distance:g} m apart in {ROS_DRAWS} draws")
 
 
-def ros_tasks(data: Path, runs: int) -> list[dict[str, Any]]:
-    """The ROS suite's tasks (fields of :class:`SuiteTask`), map by map."""
+def ros_tasks(paths: Sequence[Path], runs: int, vehicle: str, option: str) -> list[dict[str, Any]]:
+    """Tasks (fields of :class:`SuiteTask`) of the ROS rule on ``paths``, ``runs``
+    spread over them in order."""
     items: list[dict[str, Any]] = []
-    for name, count, path in _suite_maps(ROS_MAPS, runs, data / "rosmaps"):
-        points, min_distance = ros_endpoints(maps.load_map(path), ROS_VEHICLE)
+    for path, count in zip(paths, tasks_per_map(runs, len(paths))):
+        if not count:
+            continue
+        file = _data_file(path, option)
+        points, min_distance = ros_endpoints(maps.load_map(file), vehicle)
         for k in range(count):
             start, goal = ros_task(points, min_distance, k)
-            items.append({"map": name, "index": k, "path": path, "start": start, "goal": goal})
+            items.append({"map": path.name, "index": k, "path": file, "start": start, "goal": goal, "vehicle": vehicle})
     return items

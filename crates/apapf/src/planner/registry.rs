@@ -24,13 +24,14 @@ pub struct PlannerOptions {
     pub seed: u64,
     /// Worker threads for parallel evaluation (1 = deterministic single thread).
     pub threads: usize,
-    /// APA-APF's prior-path generator.
+    /// APA-APF's prior-path generator; `Auto` by default, as on the command line
+    /// (the paper's experiments ask for `Rrt`).
     pub prior: PriorKind,
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { seed: 0, threads: 1, prior: PriorKind::Rrt }
+        PlannerOptions { seed: 0, threads: 1, prior: PriorKind::Auto }
     }
 }
 
