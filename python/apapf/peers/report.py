@@ -18,7 +18,7 @@ import numpy as np
 import apapf
 
 from .runner import SNAPSHOT_TIMES
-from .suites import MOVINGAI_MAPS, MOVINGAI_RESOLUTION, MOVINGAI_VEHICLE, ROS_MAPS, ROS_VEHICLE, SuiteTask
+from .suites import MOVINGAI_MAPS, ROOMS_MAPS, ROS_MAPS, SuiteTask
 
 
 def _median(values: list[float]) -> float | None:
@@ -150,11 +150,16 @@ def _tasks_line(tasks: Sequence[SuiteTask]) -> str:
     per_map = {t.map: [] for t in tasks}
     for t in tasks:
         per_map[t.map].append(str(t.index))
-    if tasks[0].suite == "movingai":
-        what = f"MovingAI .scen task numbers at {MOVINGAI_RESOLUTION:g} m/cell, {MOVINGAI_VEHICLE}"
-    else:
-        what = f"ROS rule task numbers k, {ROS_VEHICLE}"
-    return f"Tasks ({what}): " + "; ".join(f"{m}: {', '.join(ks)}" for m, ks in per_map.items()) + "."
+
+    def what(t: SuiteTask) -> str:
+        if t.scen:
+            return f"MovingAI .scen task numbers at {t.resolution:g} m/cell, {t.vehicle}"
+        return f"ROS rule task numbers k, {t.vehicle}"
+
+    first = {}
+    for t in tasks:
+        first.setdefault(t.map, t)
+    return "Tasks: " + "; ".join(f"{m} ({what(first[m])}): {', '.join(ks)}" for m, ks in per_map.items()) + "."
 
 
 def summary_markdown(
@@ -244,18 +249,24 @@ _LOG_PROPERTIES: tuple[tuple[str, str, str], ...] = (
     ("task map", "ENUM", "map"),
     ("task index", "INTEGER", "task_index"),
 )
-#: Values of the ``task_map`` enum: every suite's maps, one fixed list, so logs of
-#: several suites share one enum table in the database.
-_TASK_MAPS = ["paper-city", *MOVINGAI_MAPS, *ROS_MAPS]
+#: Values of the ``task_map`` enum: every built-in suite's maps, one fixed list, so
+#: logs of several suites share one enum table in the database; a log of user maps
+#: (``--maps``) appends its own.
+_TASK_MAPS = ["paper-city", *MOVINGAI_MAPS, *ROOMS_MAPS, *ROS_MAPS]
 
 
-def _log_value(v: Any, kind: str, key: str) -> str:
+def _task_maps(rows: list[dict[str, Any]]) -> list[str]:
+    extra = [m for m in dict.fromkeys(r["map"] for r in rows) if m not in _TASK_MAPS]
+    return [*_TASK_MAPS, *extra]
+
+
+def _log_value(v: Any, kind: str, key: str, task_maps: list[str]) -> str:
     if v is None:
         return ""
     if kind == "BOOLEAN":
         return "1" if v else "0"
     if kind == "ENUM" and key == "map":
-        return str(_TASK_MAPS.index(v))
+        return str(task_maps.index(v))
     if kind == "ENUM":
         return str(_STATUS.index(v)) if v in _STATUS else ("6" if v == "reached" else "4" if v == "timeout" else "0")
     return number_text(v) if isinstance(v, (float, np.floating, int, np.integer)) else str(v)
@@ -277,6 +288,7 @@ def ompl_log_text(
     of ``time, best cost`` (valid plans as they improved)."""
     from .ompl_adapter import ompl_version
 
+    task_maps = _task_maps(rows)
     lines = [
         f"apapf version {apapf.__version__}+ompl-{ompl_version()}",
         f"Experiment {suite}",
@@ -297,7 +309,7 @@ def ompl_log_text(
         f"{total_s:.3f} seconds spent to collect the data",
         "2 enum types",
         "status|" + "|".join(_STATUS),
-        "task_map|" + "|".join(_TASK_MAPS),
+        "task_map|" + "|".join(task_maps),
         f"{len([p for p in planners if any(r['planner'] == p for r in rows)])} planners",
     ]
     for p in planners:
@@ -311,7 +323,7 @@ def ompl_log_text(
         lines += [f"{name} {kind}" for name, kind, _ in _LOG_PROPERTIES]
         lines.append(f"{len(rs)} runs")
         for r in rs:
-            lines.append("".join(_log_value(r[key], kind, key) + "; " for _, kind, key in _LOG_PROPERTIES))
+            lines.append("".join(_log_value(r[key], kind, key, task_maps) + "; " for _, kind, key in _LOG_PROPERTIES))
         lines.append("2 progress properties for each run")
         lines.append("time REAL")
         lines.append("best cost REAL")

@@ -330,25 +330,27 @@ impl ClearanceMap {
         let (w, h) = (src[2] - src[0], src[3] - src[1]);
         let cols = self.cols;
         let coverage = &self.coverage;
-        let values = &mut self.values;
         let (cell, origin, bounds, cap) = (self.cell, self.origin, self.bounds, self.max_distance);
         let limit = (cap / cell).powi(2) * (1.0 + 1e-9);
+        // The window's rows of the map, each `cols` values; the transform's row `r` is
+        // map row `src[1] + r`.
+        let rows_out = &mut self.values[window[1] * cols..window[3] * cols];
         squared_distances(
             w,
             h,
             limit,
             |c, r| coverage[(src[1] + r) * cols + src[0] + c] > 0,
-            |r, row| {
+            rows_out,
+            cols,
+            window[1] - src[1],
+            |r, row, values| {
                 let gr = src[1] + r;
-                if gr < window[1] || gr >= window[3] {
-                    return;
-                }
                 let y = origin.y + (gr as f64 + 0.5) * cell;
                 for gc in window[0]..window[2] {
                     let x = origin.x + (gc as f64 + 0.5) * cell;
                     let d = row[gc - src[0]].sqrt() * cell;
                     let v = d.min(bounds.inner_distance(vec2(x, y))).min(cap);
-                    values[gr * cols + gc] = f32_down(v);
+                    values[gc] = f32_down(v);
                 }
             },
         );

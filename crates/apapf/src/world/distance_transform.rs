@@ -19,6 +19,8 @@
 //! Every value is a multiple of 1/4 below 2^50, hence exact in `f64`: the result does
 //! not depend on the window it was computed in (local updates equal full rebuilds).
 
+use rayon::prelude::*;
+
 /// Vertical offset meaning "no blocked cell in this column".
 const NO_BLOCK: u32 = u32::MAX;
 
@@ -35,19 +37,26 @@ fn phi(k: u32) -> f64 {
 }
 
 /// Squared distances (in cell widths squared) from every cell centre of a
-/// `cols x rows` raster to the nearest cell with `blocked(col, row)`, by rows:
-/// `emit(row, distances)` is called once per row, in order. Distances beyond
-/// `limit` (squared, in cells squared) may be reported as `inf`: a column whose
-/// nearest blocked cell is farther than that cannot bring any cell below the
-/// limit, so its parabola is left out (most of them, in open space).
-pub(crate) fn squared_distances(
+/// `cols x rows` raster to the nearest cell with `blocked(col, row)`, for the rows
+/// `first_row ..` that `out` holds (`out` is `stride` entries per row):
+/// `emit(row, distances, out_row)` is called once per such row, rows in parallel
+/// (rayon; each row's values depend only on the column pass, so the result does not
+/// depend on the thread count). Distances beyond `limit` (squared, in cells squared)
+/// may be reported as `inf`: a column whose nearest blocked cell is farther than
+/// that cannot bring any cell below the limit, so its parabola is left out (most of
+/// them, in open space).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn squared_distances<T: Send>(
     cols: usize,
     rows: usize,
     limit: f64,
     blocked: impl Fn(usize, usize) -> bool,
-    mut emit: impl FnMut(usize, &[f64]),
+    out: &mut [T],
+    stride: usize,
+    first_row: usize,
+    emit: impl Fn(usize, &[f64], &mut [T]) + Sync,
 ) {
-    if cols == 0 || rows == 0 {
+    if cols == 0 || rows == 0 || stride == 0 {
         return;
     }
     // Column pass, row-major sweeps (cache-friendly): offset to the nearest blocked
@@ -72,21 +81,46 @@ pub(crate) fn squared_distances(
         }
     }
     // Row pass: lower envelope of parabolas, evaluated at the half-integers.
-    let mut g = vec![0.0; cols];
-    let mut out = vec![0.0; cols];
-    let mut half = vec![0.0; cols + 1];
-    let mut apex: Vec<usize> = Vec::with_capacity(cols);
-    let mut from: Vec<f64> = Vec::with_capacity(cols + 1);
-    for r in 0..rows {
-        for c in 0..cols {
-            let v = phi(vert[r * cols + c]);
-            g[c] = if v > limit { f64::INFINITY } else { v };
+    let vert = &vert;
+    out.par_chunks_mut(stride).enumerate().for_each_init(
+        || RowScratch::new(cols),
+        |scratch, (k, sink)| {
+            let r = first_row + k;
+            if r >= rows {
+                return;
+            }
+            let RowScratch { g, out: row, half, apex, from } = scratch;
+            for c in 0..cols {
+                let v = phi(vert[r * cols + c]);
+                g[c] = if v > limit { f64::INFINITY } else { v };
+            }
+            lower_envelope_at_half_integers(g, apex, from, half);
+            for c in 0..cols {
+                row[c] = g[c].min(half[c]).min(half[c + 1]);
+            }
+            emit(r, row, sink);
+        },
+    );
+}
+
+/// Buffers of one row of the row pass (one set per worker).
+struct RowScratch {
+    g: Vec<f64>,
+    out: Vec<f64>,
+    half: Vec<f64>,
+    apex: Vec<usize>,
+    from: Vec<f64>,
+}
+
+impl RowScratch {
+    fn new(cols: usize) -> Self {
+        RowScratch {
+            g: vec![0.0; cols],
+            out: vec![0.0; cols],
+            half: vec![0.0; cols + 1],
+            apex: Vec::with_capacity(cols),
+            from: Vec::with_capacity(cols + 1),
         }
-        lower_envelope_at_half_integers(&g, &mut apex, &mut from, &mut half);
-        for c in 0..cols {
-            out[c] = g[c].min(half[c]).min(half[c + 1]);
-        }
-        emit(r, &out);
     }
 }
 
@@ -160,16 +194,23 @@ mod tests {
         out
     }
 
-    fn transform(cols: usize, rows: usize, blocked: &[bool]) -> Vec<f64> {
+    fn transform_capped(cols: usize, rows: usize, blocked: &[bool], limit: f64) -> Vec<f64> {
         let mut got = vec![f64::NAN; cols * rows];
         squared_distances(
             cols,
             rows,
-            f64::INFINITY,
+            limit,
             |c, r| blocked[r * cols + c],
-            |r, row| got[r * cols..(r + 1) * cols].copy_from_slice(row),
+            &mut got,
+            cols,
+            0,
+            |_, row, sink| sink.copy_from_slice(row),
         );
         got
+    }
+
+    fn transform(cols: usize, rows: usize, blocked: &[bool]) -> Vec<f64> {
+        transform_capped(cols, rows, blocked, f64::INFINITY)
     }
 
     #[test]
@@ -179,14 +220,7 @@ mod tests {
         let (cols, rows) = (40, 30);
         let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < 0.01).collect();
         let full = transform(cols, rows, &blocked);
-        let mut capped = vec![f64::NAN; cols * rows];
-        squared_distances(
-            cols,
-            rows,
-            9.0,
-            |c, r| blocked[r * cols + c],
-            |r, row| capped[r * cols..(r + 1) * cols].copy_from_slice(row),
-        );
+        let capped = transform_capped(cols, rows, &blocked, 9.0);
         for (a, b) in full.iter().zip(&capped) {
             assert!(if *a <= 9.0 { a == b } else { *b > 9.0 }, "{a} vs {b}");
         }
