@@ -21,7 +21,8 @@ pub use weights::{Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
 
 use crate::geometry::{Footprint, Pose, Vec2};
 use crate::scenario::Scenario;
-use crate::world::World;
+use crate::world::{Neighbourhood, World};
+use std::cell::RefCell;
 
 /// Constants of the field that the optimiser does not tune.
 #[derive(Clone, Debug, PartialEq)]
@@ -111,6 +112,9 @@ pub struct ForceField<'a> {
     weights: &'a Weights,
     directive: Option<&'a DirectiveForce>,
     config: FieldConfig,
+    /// The obstacles near the last query, shared by the next ones (a rollout's
+    /// consecutive poses are 0.5 m apart); does not change any force.
+    hood: RefCell<Neighbourhood>,
 }
 
 impl<'a> ForceField<'a> {
@@ -122,7 +126,7 @@ impl<'a> ForceField<'a> {
         directive: Option<&'a DirectiveForce>,
         config: FieldConfig,
     ) -> Self {
-        ForceField { world, footprint, goal, weights, directive, config }
+        ForceField { world, footprint, goal, weights, directive, config, hood: RefCell::default() }
     }
 
     pub fn footprint(&self) -> &Footprint {
@@ -150,7 +154,8 @@ impl<'a> ForceField<'a> {
         let min_d = self.config.min_distance;
         let unit = self.config.length_scale;
         let weights = self.weights;
-        self.world.for_each_near(&self.footprint, pose, self.config.cutoff, |p| {
+        let mut hood = self.hood.borrow_mut();
+        self.world.for_each_near_in(&mut hood, &self.footprint, pose, self.config.cutoff, |p| {
             clearance = clearance.min(p.distance);
             let d = p.distance.max(min_d) / unit;
             // eq. 2: (s - s_ob) / |s - s_ob|^4 = unit * d^-3

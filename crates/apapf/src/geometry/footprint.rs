@@ -29,6 +29,16 @@ impl Footprint {
         PPose::new(self.center(pose), pose.theta)
     }
 
+    /// The rectangle at `pose`, for the closed-form distances of [`super::contact`].
+    pub fn oriented_box(&self, pose: &Pose) -> super::contact::OrientedBox {
+        let axis = pose.heading();
+        super::contact::OrientedBox {
+            center: pose.position() + axis * self.offset,
+            axis,
+            half: self.cuboid.half_extents,
+        }
+    }
+
     /// The parry shape (centred at the origin).
     pub fn shape(&self) -> &Cuboid {
         &self.cuboid

@@ -1,8 +1,11 @@
 //! Planar geometry: vectors, poses, obstacle shapes and the vehicle footprint.
 //!
-//! Collision and distance queries are delegated to `parry2d-f64`; this module only
-//! turns our user-facing shapes into parry shapes and validates them.
+//! Collision queries are delegated to `parry2d-f64`; the footprint-obstacle
+//! distances of the repulsive force have closed forms here ([`contact`]), checked
+//! against parry. This module also turns our user-facing shapes into parry shapes
+//! and validates them.
 
+pub mod contact;
 mod footprint;
 mod polygon;
 mod pose;

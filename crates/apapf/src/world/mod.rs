@@ -10,6 +10,6 @@ mod obstacle;
 mod update;
 
 pub use clearance::{ClearanceMap, ClearanceUpdate};
-pub use model::{Bounds, Proximity, World};
+pub use model::{Bounds, Neighbourhood, Proximity, World};
 pub use obstacle::{Obstacle, ObstacleId};
 pub use update::{MoveTarget, WorldUpdate, WorldUpdateSender};

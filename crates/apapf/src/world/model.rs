@@ -1,11 +1,12 @@
 use super::{Obstacle, ObstacleId};
 use crate::error::{Error, Result};
+use crate::geometry::contact::Solid;
 use crate::geometry::{Footprint, Pose, Vec2};
 use parry2d_f64::bounding_volume::Aabb;
 use parry2d_f64::math::Pose as PPose;
 use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d_f64::query;
-use parry2d_f64::shape::{Cuboid, SharedShape};
+use parry2d_f64::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
 /// Axis-aligned world limits in metres. Leaving them counts as a collision.
@@ -70,10 +71,23 @@ struct Collider {
     pose: PPose,
     shape: SharedShape,
     aabb: Aabb,
-    /// The shape if it is a rectangle: footprint-rectangle contacts then call parry's
-    /// GJK for two cuboids directly (statically dispatched, the same arithmetic as
-    /// `query::contact`, which reaches the same function through `dyn SupportMap`).
-    cuboid: Option<Cuboid>,
+    /// The shape for the closed-form footprint distances (every shape a scenario can
+    /// hold has one; parry's `query::contact` answers if not).
+    solid: Option<Solid>,
+}
+
+/// How much larger (relative) than one query the square of a [`Neighbourhood`] is:
+/// with the field's 10 m cutoff and the paper car, it is searched again every ~3 m.
+const NEIGHBOURHOOD_SLACK: f64 = 0.25;
+
+/// Obstacles near a place, kept between the neighbour queries of one rollout (see
+/// [`World::for_each_near_in`]). Belongs to one world: a fresh one for another.
+#[derive(Clone, Debug, Default)]
+pub struct Neighbourhood {
+    center: Vec2,
+    half: f64,
+    candidates: Vec<u32>,
+    searched: bool,
 }
 
 /// Bounds plus obstacles, with the spatial index used by all queries.
@@ -117,8 +131,8 @@ impl World {
     fn collider(o: &Obstacle) -> Result<Collider> {
         let (pose, shape) = o.shape.to_parry()?;
         let aabb = shape.compute_aabb(&pose);
-        let cuboid = shape.as_cuboid().copied();
-        Ok(Collider { pose, shape, aabb, cuboid })
+        let solid = Solid::from_parry(&pose, &shape);
+        Ok(Collider { pose, shape, aabb, solid })
     }
 
     fn rebuild_index(&mut self) {
@@ -261,43 +275,91 @@ impl World {
     /// Calls `f` for every obstacle within `radius` of the footprint at `pose`, with
     /// the signed distance and closest points (paper eq. 2's `s_ob_i`, measured from
     /// the footprint rather than a point).
+    ///
+    /// Distances are the closed forms of [`crate::geometry::contact`] (within 1e-6 m
+    /// of parry's GJK, which they replace here for speed).
     pub fn for_each_near(&self, fp: &Footprint, pose: &Pose, radius: f64, mut f: impl FnMut(Proximity)) {
-        let place = fp.placement(pose);
         let aabb = self.query_aabb(fp, pose, radius);
+        let rect = fp.oriented_box(pose);
         for i in self.bvh.intersect_aabb(&aabb) {
-            let c = &self.colliders[i as usize];
-            let contact = match &c.cuboid {
-                // What `query::contact` does for two cuboids, without the dynamic dispatch.
-                Some(cuboid) => {
-                    let pos12 = place.inv_mul(&c.pose);
-                    query::details::contact_support_map_support_map(&pos12, fp.shape(), cuboid, radius).map(|mut ct| {
-                        ct.transform_by_mut(&place, &c.pose);
-                        ct
-                    })
-                }
-                // parry panics on a composite shape (a non-convex polygon) with a
-                // negative prediction, which `clearance` passes for a footprint already
-                // outside the bounds: ask with 0 and keep only contacts that deep.
-                None if radius < 0.0 && c.shape.as_composite_shape().is_some() => {
-                    query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), 0.0)
-                        .ok()
-                        .flatten()
-                        .filter(|ct| ct.dist <= radius)
-                }
-                None => query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).ok().flatten(),
-            };
-            if let Some(ct) = contact {
-                let away = -ct.normal1;
-                let away = if away.is_finite() && away.length_squared() > 0.0 { away } else { Vec2::new(1.0, 0.0) };
-                f(Proximity {
-                    index: i as usize,
-                    distance: ct.dist,
-                    on_footprint: ct.point1,
-                    on_obstacle: ct.point2,
-                    away,
-                });
+            if let Some(p) = self.proximity(i as usize, fp, pose, &rect, radius) {
+                f(p);
             }
         }
+    }
+
+    /// As [`World::for_each_near`], with the index search shared by nearby queries:
+    /// `hood` keeps the obstacles whose bounding boxes meet a square somewhat larger
+    /// than one query needs, and is searched again only when a footprint leaves it.
+    /// Obstacles are visited in index order, so the result (and a force summed over
+    /// it) does not depend on what `hood` held before: every obstacle within `radius`
+    /// is a candidate, and the candidates beyond it fail the distance test.
+    pub fn for_each_near_in(
+        &self,
+        hood: &mut Neighbourhood,
+        fp: &Footprint,
+        pose: &Pose,
+        radius: f64,
+        mut f: impl FnMut(Proximity),
+    ) {
+        let c = fp.center(pose);
+        let need = fp.bounding_radius() + radius.max(0.0);
+        let off = (c - hood.center).abs().max_element();
+        let inside =
+            matches!((off + need).partial_cmp(&hood.half), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal));
+        if !hood.searched || !inside {
+            let half = need * (1.0 + NEIGHBOURHOOD_SLACK);
+            hood.center = c;
+            hood.half = half;
+            hood.candidates.clear();
+            hood.candidates.extend(self.bvh.intersect_aabb(&Aabb::new(c - Vec2::splat(half), c + Vec2::splat(half))));
+            hood.candidates.sort_unstable();
+            hood.searched = true;
+        }
+        let rect = fp.oriented_box(pose);
+        for &i in &hood.candidates {
+            if let Some(p) = self.proximity(i as usize, fp, pose, &rect, radius) {
+                f(p);
+            }
+        }
+    }
+
+    /// The proximity of obstacle `i` to the footprint `rect` (at `pose`), if within `radius`.
+    #[inline]
+    fn proximity(
+        &self,
+        i: usize,
+        fp: &Footprint,
+        pose: &Pose,
+        rect: &crate::geometry::contact::OrientedBox,
+        radius: f64,
+    ) -> Option<Proximity> {
+        let c = &self.colliders[i];
+        if let Some(solid) = &c.solid {
+            let ct = solid.contact(rect, radius)?;
+            return Some(Proximity {
+                index: i,
+                distance: ct.distance,
+                on_footprint: ct.on_footprint,
+                on_obstacle: ct.on_solid,
+                away: ct.away,
+            });
+        }
+        let place = fp.placement(pose);
+        // parry panics on a composite shape (a non-convex polygon) with a negative
+        // prediction, which `clearance` passes for a footprint already outside the
+        // bounds: ask with 0 and keep only contacts that deep.
+        let ct = if radius < 0.0 && c.shape.as_composite_shape().is_some() {
+            query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), 0.0)
+                .ok()
+                .flatten()
+                .filter(|ct| ct.dist <= radius)
+        } else {
+            query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).ok().flatten()
+        }?;
+        let away = -ct.normal1;
+        let away = if away.is_finite() && away.length_squared() > 0.0 { away } else { Vec2::new(1.0, 0.0) };
+        Some(Proximity { index: i, distance: ct.dist, on_footprint: ct.point1, on_obstacle: ct.point2, away })
     }
 
     /// Signed clearance of the footprint at `pose`: distance to the nearest obstacle or
@@ -400,38 +462,95 @@ mod tests {
     }
 
     #[test]
-    fn cuboid_contacts_are_query_contact_bit_for_bit() {
+    fn neighbour_distances_are_parrys_within_tolerance() {
         let obstacles = (0..40)
             .map(|i| {
                 let (x, y) = (5.0 + (i % 8) as f64 * 12.0, 5.0 + (i / 8) as f64 * 18.0);
-                let shape = match i % 3 {
+                let shape = match i % 4 {
                     0 => Shape::Rectangle { center: [x, y], size: [6.0, 3.0], angle: 0.0 },
                     1 => Shape::Rectangle { center: [x, y], size: [4.0, 7.0], angle: 0.1 * i as f64 },
-                    _ => Shape::Circle { center: [x, y], radius: 2.0 },
+                    2 => Shape::Circle { center: [x, y], radius: 2.0 },
+                    // A U: a compound of convex parts.
+                    _ => Shape::Polygon {
+                        points: vec![
+                            [x, y],
+                            [x + 6.0, y],
+                            [x + 6.0, y + 5.0],
+                            [x + 4.0, y + 5.0],
+                            [x + 4.0, y + 2.0],
+                            [x + 2.0, y + 2.0],
+                            [x + 2.0, y + 5.0],
+                            [x, y + 5.0],
+                        ],
+                    },
                 };
                 Obstacle::new(i, shape)
             })
             .collect();
         let w = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), obstacles).unwrap();
         let fp = Footprint::new(4.5, 2.0, 1.2);
+        let tol = |d: f64| 1e-6 * (1.0 + d.abs());
         for k in 0..3000 {
             let pose = Pose::new((k % 97) as f64 * 1.03, (k / 30) as f64 * 1.01, k as f64 * 0.61);
             let radius = [0.0, 2.0, 10.0][k % 3];
-            let mut got = vec![];
-            w.for_each_near(&fp, &pose, radius, |p| got.push(p));
+            let mut got = std::collections::HashMap::new();
+            w.for_each_near(&fp, &pose, radius, |p| {
+                got.insert(p.index, p);
+            });
             let place = fp.placement(&pose);
-            let mut i = 0;
             for j in w.bvh.intersect_aabb(&w.query_aabb(&fp, &pose, radius)) {
                 let c = &w.colliders[j as usize];
-                if let Ok(Some(ct)) = query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius) {
-                    let p = got[i];
-                    assert_eq!(p.index, j as usize);
-                    assert_eq!(p.distance.to_bits(), ct.dist.to_bits());
-                    assert_eq!((p.on_footprint, p.on_obstacle), (ct.point1, ct.point2));
-                    i += 1;
+                let theirs = query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).unwrap();
+                match (got.remove(&(j as usize)), theirs) {
+                    (Some(p), Some(ct)) => {
+                        assert!(
+                            (p.distance - ct.dist).abs() <= tol(ct.dist),
+                            "{} vs {} at {pose:?}",
+                            p.distance,
+                            ct.dist
+                        );
+                        if ct.dist > 1e-3 {
+                            assert!((p.away + ct.normal1).length() < 1e-5, "direction at {pose:?}");
+                        }
+                    }
+                    (Some(p), None) => assert!(p.distance >= radius - tol(radius), "{p:?}"),
+                    (None, Some(ct)) => assert!(ct.dist >= radius - tol(radius), "{ct:?}"),
+                    (None, None) => {}
                 }
             }
-            assert_eq!(i, got.len(), "pose {pose:?}");
+            assert!(got.is_empty(), "only obstacles the index returns: {pose:?}");
+        }
+    }
+
+    #[test]
+    fn a_shared_neighbourhood_finds_what_a_fresh_query_finds() {
+        let obstacles = (0..60)
+            .map(|i| {
+                let (x, y) = (4.0 + (i % 10) as f64 * 9.5, 4.0 + (i / 10) as f64 * 15.0);
+                Obstacle::new(i, Shape::Rectangle { center: [x, y], size: [5.0, 3.0], angle: 0.2 * i as f64 })
+            })
+            .collect();
+        let w = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), obstacles).unwrap();
+        let fp = Footprint::new(4.5, 2.0, 1.2);
+        let mut hood = Neighbourhood::default();
+        // A wandering walk with steps of 0.5 m and the odd jump.
+        let (mut x, mut y, mut th) = (10.0f64, 10.0f64, 0.0f64);
+        for k in 0..4000 {
+            th += ((k * 7919) % 13) as f64 * 0.05 - 0.3;
+            x = (x + 0.5 * th.cos()).rem_euclid(100.0);
+            y = (y + 0.5 * th.sin()).rem_euclid(100.0);
+            if k % 500 == 0 {
+                x = (x + 37.0) % 100.0;
+            }
+            let pose = Pose::new(x, y, th);
+            for radius in [10.0, 3.0] {
+                let mut fresh = vec![];
+                w.for_each_near(&fp, &pose, radius, |p| fresh.push((p.index, p.distance.to_bits())));
+                fresh.sort_unstable();
+                let mut shared = vec![];
+                w.for_each_near_in(&mut hood, &fp, &pose, radius, |p| shared.push((p.index, p.distance.to_bits())));
+                assert_eq!(shared, fresh, "at {pose:?}, radius {radius}");
+            }
         }
     }
 
