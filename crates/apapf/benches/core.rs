@@ -11,7 +11,7 @@
 use apapf::field::{DirectiveForce, FieldConfig, Weights};
 use apapf::geometry::{Pose, Vec2};
 use apapf::optimize::bank::PriorPathSource;
-use apapf::optimize::{evaluate, resample};
+use apapf::optimize::{evaluate, evaluate_known, resample, EvaluatorConfig, KnownClearances};
 use apapf::planner::rollout::{rollout, Rollout, RolloutConfig};
 use apapf::planner::rrt::{EllipticRrtSource, RrtConfig};
 use apapf::scenario::Scenario;
@@ -147,6 +147,12 @@ fn evaluation(c: &mut Criterion) {
         m.collision_free
     );
     c.bench_function("evaluate 300 m plan, paper-city", |b| b.iter(|| black_box(evaluate(black_box(&s), plan).cost)));
+    // As the GA scores a rollout: with the clearances the rollout measured at its poses.
+    let known = KnownClearances { values: &r.clearances[..n], below: RolloutConfig::default().field.cutoff };
+    let config = EvaluatorConfig::default();
+    c.bench_function("evaluate 300 m rollout with its clearances, paper-city", |b| {
+        b.iter(|| black_box(evaluate_known(&s.world, &s.problem, black_box(plan), Some(known), &config).cost))
+    });
 }
 
 criterion_group!(benches, naive_rollout, apa_rollout, footprint_queries, evaluation);

@@ -148,23 +148,25 @@ impl<'a> ForceField<'a> {
 
     /// Components at the vehicle pose.
     pub fn components(&self, pose: &Pose) -> ForceComponents {
-        let s = self.footprint.center(pose);
+        // The footprint at the pose, with its heading's cosine and sine computed once.
+        let rect = self.footprint.oriented_box(pose);
+        let s = rect.center;
         let mut rep = Vec2::ZERO;
         let mut clearance = self.config.cutoff;
         let min_d = self.config.min_distance;
         let unit = self.config.length_scale;
         let weights = self.weights;
         let mut hood = self.hood.borrow_mut();
-        self.world.for_each_near_in(&mut hood, &self.footprint, pose, self.config.cutoff, |p| {
+        self.world.for_each_near_box(&mut hood, &rect, self.config.cutoff, |p| {
             clearance = clearance.min(p.distance);
             let d = p.distance.max(min_d) / unit;
             // eq. 2: (s - s_ob) / |s - s_ob|^4 = unit * d^-3
             rep += p.away * (weights.repulsive(p.index) / (d * d * d));
         });
-        for c in self.footprint.corners(pose) {
+        for c in rect.corners() {
             clearance = clearance.min(self.world.bounds().inner_distance(c));
         }
-        let ahead = s + pose.heading() * self.config.directive_lookahead;
+        let ahead = s + rect.axis * self.config.directive_lookahead;
         let directive =
             self.directive.map(|d| d.converging_at(ahead, self.config.directive_lateral_length)).unwrap_or(Vec2::ZERO);
         ForceComponents { attractive: self.attractive_at(s), directive, repulsive: rep, clearance }

@@ -35,7 +35,13 @@ impl Pose {
 }
 
 /// Wraps an angle to (-pi, pi].
+#[inline]
 pub fn wrap_angle(a: f64) -> f64 {
+    // Most angles (headings, differences of nearby headings) are in range already,
+    // and `a % TAU` is then `a` itself: skip the (slow) remainder.
+    if a > -std::f64::consts::PI && a <= std::f64::consts::PI {
+        return a;
+    }
     let two_pi = std::f64::consts::TAU;
     let mut r = a % two_pi;
     if r <= -std::f64::consts::PI {
@@ -47,6 +53,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 /// Signed smallest difference `a - b`, wrapped to (-pi, pi].
+#[inline]
 pub fn angle_diff(a: f64, b: f64) -> f64 {
     wrap_angle(a - b)
 }

@@ -185,6 +185,43 @@ pub fn evaluate(scenario: &Scenario, poses: &[Pose]) -> Metrics {
 
 /// Scores `poses` for `problem` in `world` (e.g. after obstacles were added) with `config`.
 pub fn evaluate_in(world: &World, problem: &Problem, poses: &[Pose], config: &EvaluatorConfig) -> Metrics {
+    evaluate_known(world, problem, poses, None, config)
+}
+
+/// Footprint clearances a caller already measured at the input poses (a rollout
+/// measures one per step): `values[i]` is the clearance at `poses[i]` where it is
+/// below `below` (exact, the value [`World::clearance`] returns), and unknown where
+/// it is not (`NaN` or at least `below`).
+#[derive(Clone, Copy, Debug)]
+pub struct KnownClearances<'a> {
+    pub values: &'a [f64],
+    pub below: f64,
+}
+
+impl KnownClearances<'_> {
+    #[inline]
+    fn get(&self, i: usize) -> Option<f64> {
+        self.values.get(i).copied().filter(|&c| c < self.below)
+    }
+}
+
+/// A resampled pose this close (in the footprint-motion bound of
+/// [`clearance_lower_bound`], m) to an input pose of known clearance takes that
+/// clearance instead of a query; its error is at most this much.
+pub const KNOWN_CLEARANCE_MATCH: f64 = 1e-9;
+
+/// As [`evaluate_in`], taking the clearances `known` at the input poses instead of
+/// measuring them again: a resampled pose that lies (within [`KNOWN_CLEARANCE_MATCH`])
+/// on an input pose of known clearance is not queried, and input poses of known
+/// clearance count for the minimum as they are. The metrics are [`evaluate_in`]'s
+/// up to that tolerance (clearances within 1e-9 m).
+pub fn evaluate_known(
+    world: &World,
+    problem: &Problem,
+    poses: &[Pose],
+    known: Option<KnownClearances>,
+    config: &EvaluatorConfig,
+) -> Metrics {
     let v = &problem.vehicle;
     let fp = v.footprint();
     let spacing = config.spacing.unwrap_or_else(|| 0.5f64.min(v.length / 10.0));
@@ -198,8 +235,22 @@ pub fn evaluate_in(world: &World, problem: &Problem, poses: &[Pose], config: &Ev
     let mut resampled_c = Vec::with_capacity(rs.len());
     // First contact in path order, from the resampled poses (every 0.5 m or finer).
     let mut contact: Option<Vec2> = None;
+    let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
+    let known = known.filter(|k| k.values.len() == poses.len() && k.below <= cap);
+    let mut near = 0usize;
     for p in &rs {
-        let c = world.clearance(&fp, p, cap);
+        let mut c = None;
+        if let Some(k) = &known {
+            while near + 1 < poses.len() && squared_distance(&poses[near + 1], p) <= squared_distance(&poses[near], p) {
+                near += 1;
+            }
+            let q = &poses[near];
+            let moved = squared_distance(q, p).sqrt() + angle_diff(p.theta, q.theta).abs() * reach;
+            if moved <= KNOWN_CLEARANCE_MATCH {
+                c = k.get(near);
+            }
+        }
+        let c = c.unwrap_or_else(|| world.clearance(&fp, p, cap));
         if c <= 0.0 && contact.is_none() {
             contact = Some(p.position());
         }
@@ -210,9 +261,15 @@ pub fn evaluate_in(world: &World, problem: &Problem, poses: &[Pose], config: &Ev
     }
     // The input poses count for the minimum too. Most lie within a fraction of the
     // spacing of a resampled pose whose clearance already proves they cannot lower it.
-    let reach = (fp.offset.abs() + 0.5 * fp.length).hypot(0.5 * fp.width);
     let mut near = 0usize;
-    for p in poses {
+    for (i, p) in poses.iter().enumerate() {
+        if let Some(c) = known.as_ref().and_then(|k| k.get(i)) {
+            if c <= 0.0 && contact.is_none() {
+                contact = Some(p.position());
+            }
+            min_c = min_c.min(c);
+            continue;
+        }
         while near + 1 < rs.len() && squared_distance(&rs[near + 1], p) <= squared_distance(&rs[near], p) {
             near += 1;
         }
@@ -518,5 +575,39 @@ mod tests {
         assert!((rs[5].x - 2.5).abs() < 1e-12);
         assert!((len - 3.2).abs() < 1e-12);
         assert_eq!(rs.last().unwrap().x, 3.2);
+    }
+
+    #[test]
+    fn a_rollouts_own_clearances_give_the_measured_metrics() {
+        use crate::field::Weights;
+        use crate::optimize::bank::PriorPathSource;
+        use crate::planner::rollout::{rollout, RolloutConfig};
+        use crate::planner::rrt::{EllipticRrtSource, RrtConfig};
+        let mut compared = 0;
+        for (name, seed) in
+            [("paper-city:seed=0", 1u64), ("paper-city:seed=1", 2), ("paper-city:seed=2", 3), ("open", 4)]
+        {
+            let s = crate::scenario::builtin::load(name).unwrap();
+            let config = RrtConfig { margin: 1.0, ..Default::default() };
+            let mut source = EllipticRrtSource::for_scenario(&s, config, seed).unwrap();
+            let (start, goal) = (s.problem.task.start.position(), s.problem.task.goal.position());
+            let Some(path) = source.next_path(&s.world, start, goal) else { continue };
+            let cfg = RolloutConfig::default();
+            for beta in [5.0, 20.0, 80.0] {
+                let w = Weights::uniform(1.0, 200.0, beta, s.world.obstacles().len());
+                let r = rollout(&s, &w, Some(&path), &cfg);
+                let known = KnownClearances { values: &r.clearances, below: cfg.field.cutoff };
+                let a = evaluate_known(&s.world, &s.problem, &r.poses, Some(known), &EvaluatorConfig::default());
+                let b = evaluate_in(&s.world, &s.problem, &r.poses, &EvaluatorConfig::default());
+                let close = |x: f64, y: f64| (x - y).abs() <= 1e-8 * (1.0 + y.abs());
+                assert!(close(a.min_clearance, b.min_clearance), "{name}: {} vs {}", a.min_clearance, b.min_clearance);
+                assert!(
+                    close(a.mean_clearance, b.mean_clearance) && close(a.safety, b.safety) && close(a.cost, b.cost)
+                );
+                assert_eq!((a.valid, a.collision_free, a.length), (b.valid, b.collision_free, b.length));
+                compared += 1;
+            }
+        }
+        assert!(compared >= 9, "{compared}");
     }
 }

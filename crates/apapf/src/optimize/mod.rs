@@ -6,4 +6,4 @@ pub mod evaluator;
 pub mod ga;
 pub mod sweep;
 
-pub use evaluator::{evaluate, evaluate_in, resample, EvaluatorConfig, Metrics};
+pub use evaluator::{evaluate, evaluate_in, evaluate_known, resample, EvaluatorConfig, KnownClearances, Metrics};

@@ -48,6 +48,12 @@ impl Motion {
     /// The vehicle's pose at parameter `u`.
     pub fn pose_at(&self, u: f64) -> Pose {
         match *self {
+            // What `drive_arc` returns for no distance, without its trigonometry: the
+            // evaluator samples the start of every arc of a plan whose steps are as
+            // long as its spacing.
+            Motion::Arc { start, kappa, .. } if u == 0.0 && start.theta.is_finite() && kappa.is_finite() => {
+                Pose::new(start.x, start.y, self.heading_at(0.0))
+            }
             Motion::Arc { start, kappa, reverse, .. } => {
                 let mut p = drive_arc(&start, kappa, u);
                 if reverse {
@@ -56,6 +62,22 @@ impl Motion {
                 p
             }
             Motion::Turn { at, from, by } => Pose::new(at.x, at.y, wrap_angle(from + by * u)),
+        }
+    }
+
+    /// The vehicle's heading at parameter `u`: `pose_at(u).theta`, bit for bit.
+    pub fn heading_at(&self, u: f64) -> f64 {
+        match *self {
+            Motion::Arc { start, kappa, reverse, .. } => {
+                // As `drive_arc`: a straight arc keeps the heading as it is.
+                let th = if kappa.abs() < 1e-9 { start.theta } else { wrap_angle(start.theta + kappa * u) };
+                if reverse {
+                    wrap_angle(th + std::f64::consts::PI)
+                } else {
+                    th
+                }
+            }
+            Motion::Turn { from, by, .. } => wrap_angle(from + by * u),
         }
     }
 
@@ -110,7 +132,7 @@ pub fn motions(poses: &[Pose]) -> Vec<Motion> {
         };
         out.push(motion);
         if motion.extent().is_finite() {
-            heading = motion.pose_at(motion.extent()).theta;
+            heading = motion.heading_at(motion.extent());
         }
     }
     let last = poses[poses.len() - 1];

@@ -60,6 +60,11 @@ pub struct Rollout {
     pub status: Status,
     /// Smallest footprint clearance seen along the poses (capped at the cutoff).
     pub min_clearance: f64,
+    /// The footprint clearance at each pose as the field measured it: exact below the
+    /// field's cutoff (`config.field.cutoff`), the cutoff where nothing is nearer, NaN
+    /// for the poses of a prefix. The evaluator takes them instead of measuring again
+    /// ([`crate::optimize::KnownClearances`]).
+    pub clearances: Vec<f64>,
     /// Number of footprint queries made (each is one collision/clearance check).
     pub checks: u64,
 }
@@ -114,6 +119,7 @@ pub fn rollout_after(
             poses: Vec::new(),
             status: Status::InvalidStart,
             min_clearance: f64::NEG_INFINITY,
+            clearances: Vec::new(),
             checks: 0,
         };
     };
@@ -147,12 +153,15 @@ pub fn rollout_after(
     let mut state = VehicleState { pose: start, steer: steer.clamp(-vehicle.max_steer, vehicle.max_steer) };
     let mut poses = Vec::with_capacity(offset + max_steps.min(100_000) + 1);
     poses.extend_from_slice(prefix);
+    let mut clearances = Vec::with_capacity(poses.capacity());
+    clearances.resize(offset, f64::NAN);
     let mut checks = 0u64;
     let (mut force, mut clearance) = field.force(&start);
     checks += 1;
+    clearances.push(clearance);
     let mut min_clearance = clearance;
     if clearance <= 0.0 || !start.is_finite() {
-        return Rollout { poses, status: Status::InvalidStart, min_clearance, checks };
+        return Rollout { poses, status: Status::InvalidStart, min_clearance, clearances, checks };
     }
     let mut best_goal = (start.position() - goal.position()).length();
     let mut best_arc = arc_position(&reference, &cum, start.position());
@@ -160,7 +169,7 @@ pub fn rollout_after(
 
     for k in 1..=max_steps {
         if goal.contains(&state.pose) {
-            return Rollout { poses, status: Status::Reached, min_clearance, checks };
+            return Rollout { poses, status: Status::Reached, min_clearance, clearances, checks };
         }
         let next = tf.step(&state, force);
         let (f2, c2) = field.force(&next.pose);
@@ -175,13 +184,14 @@ pub fn rollout_after(
             } else {
                 Status::Collision { x: next.pose.x, y: next.pose.y }
             };
-            return Rollout { poses, status, min_clearance, checks };
+            return Rollout { poses, status, min_clearance, clearances, checks };
         }
         state = next;
         force = f2;
         clearance = c2;
         min_clearance = min_clearance.min(clearance);
         poses.push(state.pose);
+        clearances.push(clearance);
 
         // Local-minimum detection.
         let p = state.pose.position();
@@ -199,11 +209,17 @@ pub fn rollout_after(
         if stalled || oscillating {
             let from = offset + k.saturating_sub(osc_n);
             let m = poses[from..].iter().fold(Vec2::ZERO, |a, q| a + q.position()) / (poses.len() - from) as f64;
-            return Rollout { poses, status: Status::LocalMinimum { x: m.x, y: m.y }, min_clearance, checks };
+            return Rollout {
+                poses,
+                status: Status::LocalMinimum { x: m.x, y: m.y },
+                min_clearance,
+                clearances,
+                checks,
+            };
         }
     }
     let status = if goal.contains(&state.pose) { Status::Reached } else { Status::StepLimit };
-    Rollout { poses, status, min_clearance, checks }
+    Rollout { poses, status, min_clearance, clearances, checks }
 }
 
 #[cfg(test)]

@@ -1,12 +1,12 @@
 use super::{Obstacle, ObstacleId};
 use crate::error::{Error, Result};
-use crate::geometry::contact::Solid;
+use crate::geometry::contact::{OrientedBox, Solid};
 use crate::geometry::{Footprint, Pose, Vec2};
 use parry2d_f64::bounding_volume::Aabb;
 use parry2d_f64::math::Pose as PPose;
 use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d_f64::query;
-use parry2d_f64::shape::SharedShape;
+use parry2d_f64::shape::{Cuboid, SharedShape};
 use serde::{Deserialize, Serialize};
 
 /// Axis-aligned world limits in metres. Leaving them counts as a collision.
@@ -282,7 +282,7 @@ impl World {
         let aabb = self.query_aabb(fp, pose, radius);
         let rect = fp.oriented_box(pose);
         for i in self.bvh.intersect_aabb(&aabb) {
-            if let Some(p) = self.proximity(i as usize, fp, pose, &rect, radius) {
+            if let Some(p) = self.proximity(i as usize, &rect, radius) {
                 f(p);
             }
         }
@@ -300,10 +300,23 @@ impl World {
         fp: &Footprint,
         pose: &Pose,
         radius: f64,
+        f: impl FnMut(Proximity),
+    ) {
+        self.for_each_near_box(hood, &fp.oriented_box(pose), radius, f)
+    }
+
+    /// As [`World::for_each_near_in`] for the footprint rectangle `rect` itself (the
+    /// force field has it at hand, with its heading's sine and cosine).
+    pub fn for_each_near_box(
+        &self,
+        hood: &mut Neighbourhood,
+        rect: &OrientedBox,
+        radius: f64,
         mut f: impl FnMut(Proximity),
     ) {
-        let c = fp.center(pose);
-        let need = fp.bounding_radius() + radius.max(0.0);
+        let c = rect.center;
+        // The footprint's bounding radius, as `Footprint::bounding_radius` computes it.
+        let need = rect.half.length() + radius.max(0.0);
         let off = (c - hood.center).abs().max_element();
         let inside =
             matches!((off + need).partial_cmp(&hood.half), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal));
@@ -316,24 +329,22 @@ impl World {
             hood.candidates.sort_unstable();
             hood.searched = true;
         }
-        let rect = fp.oriented_box(pose);
+        let (lo, hi) = (c - Vec2::splat(need), c + Vec2::splat(need));
         for &i in &hood.candidates {
-            if let Some(p) = self.proximity(i as usize, fp, pose, &rect, radius) {
+            // The index's own test for this query's square: cheaper than a distance.
+            let b = &self.colliders[i as usize].aabb;
+            if b.mins.x > hi.x || b.mins.y > hi.y || b.maxs.x < lo.x || b.maxs.y < lo.y {
+                continue;
+            }
+            if let Some(p) = self.proximity(i as usize, rect, radius) {
                 f(p);
             }
         }
     }
 
-    /// The proximity of obstacle `i` to the footprint `rect` (at `pose`), if within `radius`.
+    /// The proximity of obstacle `i` to the footprint rectangle `rect`, if within `radius`.
     #[inline]
-    fn proximity(
-        &self,
-        i: usize,
-        fp: &Footprint,
-        pose: &Pose,
-        rect: &crate::geometry::contact::OrientedBox,
-        radius: f64,
-    ) -> Option<Proximity> {
+    fn proximity(&self, i: usize, rect: &OrientedBox, radius: f64) -> Option<Proximity> {
         let c = &self.colliders[i];
         if let Some(solid) = &c.solid {
             let ct = solid.contact(rect, radius)?;
@@ -345,17 +356,19 @@ impl World {
                 away: ct.away,
             });
         }
-        let place = fp.placement(pose);
+        let place = PPose {
+            rotation: parry2d_f64::math::Rotation::from_cos_sin_unchecked(rect.axis.x, rect.axis.y),
+            translation: rect.center,
+        };
+        let fp_shape = Cuboid::new(rect.half);
+        let fp = &fp_shape;
         // parry panics on a composite shape (a non-convex polygon) with a negative
         // prediction, which `clearance` passes for a footprint already outside the
         // bounds: ask with 0 and keep only contacts that deep.
         let ct = if radius < 0.0 && c.shape.as_composite_shape().is_some() {
-            query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), 0.0)
-                .ok()
-                .flatten()
-                .filter(|ct| ct.dist <= radius)
+            query::contact(&place, fp, &c.pose, c.shape.as_ref(), 0.0).ok().flatten().filter(|ct| ct.dist <= radius)
         } else {
-            query::contact(&place, fp.shape(), &c.pose, c.shape.as_ref(), radius).ok().flatten()
+            query::contact(&place, fp, &c.pose, c.shape.as_ref(), radius).ok().flatten()
         }?;
         let away = -ct.normal1;
         let away = if away.is_finite() && away.length_squared() > 0.0 { away } else { Vec2::new(1.0, 0.0) };

@@ -50,29 +50,34 @@ pub(super) fn contact(a: &OrientedBox, b: &OrientedBox, prediction: f64) -> Opti
         return Some(if k < 2 { overlap(s, n, b.support(-n), false) } else { overlap(s, n, a.support(n), true) });
     }
     // Separated: the closest pair has a vertex of one box in it. Corners of b in a's
-    // frame and of a in b's frame, compared by squared excess over the half extents.
+    // frame and of a in b's frame, compared by squared excess over the half extents
+    // (scalar code: this loop is most of a rollout step's distance work).
     let (u, v) = (Vec2::new(bx.dot(ax), bx.dot(ay)), Vec2::new(by.dot(ax), by.dot(ay)));
     let (bu, bv) = (u * b.half.x, v * b.half.y);
-    let (p, q) = (Vec2::new(u.x, v.x), Vec2::new(u.y, v.y)); // a's axes in b's frame
-    let (ap, aq) = (p * a.half.x, q * a.half.y);
-    let excess = |c: Vec2, half: Vec2| {
-        let e = (c.abs() - half).max(Vec2::ZERO);
-        e.length_squared()
-    };
+    // a's axes in b's frame are the rows of (u v).
+    let (ap, aq) = (Vec2::new(u.x, v.x) * a.half.x, Vec2::new(u.y, v.y) * a.half.y);
+    #[inline(always)]
+    fn excess(x: f64, y: f64, hx: f64, hy: f64) -> f64 {
+        let ex = x.abs() - hx;
+        let ey = y.abs() - hy;
+        let ex = if ex > 0.0 { ex } else { 0.0 };
+        let ey = if ey > 0.0 { ey } else { 0.0 };
+        ex * ex + ey * ey
+    }
     let mut best2 = f64::INFINITY;
     let mut which = (false, Vec2::ZERO); // (a corner?, the corner in the other box's frame)
     for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-        let cb = ta + bu * sx + bv * sy;
-        let e = excess(cb, a.half);
+        let (x, y) = (ta.x + sx * bu.x + sy * bv.x, ta.y + sx * bu.y + sy * bv.y);
+        let e = excess(x, y, a.half.x, a.half.y);
         if e < best2 {
             best2 = e;
-            which = (false, cb);
+            which = (false, Vec2::new(x, y));
         }
-        let ca = -tb + ap * sx + aq * sy;
-        let e = excess(ca, b.half);
+        let (x, y) = (-tb.x + sx * ap.x + sy * aq.x, -tb.y + sx * ap.y + sy * aq.y);
+        let e = excess(x, y, b.half.x, b.half.y);
         if e < best2 {
             best2 = e;
-            which = (true, ca);
+            which = (true, Vec2::new(x, y));
         }
     }
     let best = best2.sqrt();

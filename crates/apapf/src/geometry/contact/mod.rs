@@ -72,9 +72,9 @@ impl OrientedBox {
         self.axis * v.x + self.y_axis() * v.y
     }
 
-    /// Corners, counter-clockwise from (-x, -y).
+    /// Corners, counter-clockwise from (-x, -y) (as [`crate::geometry::Footprint::corners`]).
     #[inline]
-    fn corners(&self) -> [Vec2; 4] {
+    pub fn corners(&self) -> [Vec2; 4] {
         let (x, y) = (self.axis * self.half.x, self.y_axis() * self.half.y);
         [self.center - x - y, self.center + x - y, self.center + x + y, self.center - x + y]
     }

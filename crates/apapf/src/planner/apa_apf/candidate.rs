@@ -7,7 +7,7 @@ use crate::field::Weights;
 use crate::geometry::{Pose, Vec2};
 use crate::optimize::bank::PathId;
 use crate::optimize::ga::Evaluation;
-use crate::optimize::{evaluate_in, Metrics};
+use crate::optimize::{evaluate_known, KnownClearances, Metrics};
 use crate::planner::{Plan, Status};
 use crate::problem::Problem;
 use crate::world::World;
@@ -121,8 +121,13 @@ pub(super) fn evaluate_weights_after(
 ) -> Evaluation<Candidate> {
     let r = rollout_after(world, problem, prefix, steer, weights, Some(prior), &config.rollout);
     let goal = problem.task.goal.position();
-    let metrics =
-        if r.status.is_success() { Some(evaluate_in(world, problem, &r.poses, &config.evaluator)) } else { None };
+    // The evaluator takes the clearances the rollout measured at its poses.
+    let known = KnownClearances { values: &r.clearances, below: config.rollout.field.cutoff };
+    let metrics = if r.status.is_success() {
+        Some(evaluate_known(world, problem, &r.poses, Some(known), &config.evaluator))
+    } else {
+        None
+    };
     let valid = metrics.as_ref().is_some_and(|m| m.valid);
     let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
     Evaluation {
