@@ -80,7 +80,10 @@ fn same_seed_same_plan_whatever_the_thread_count() {
     let a = run(1);
     assert!(a.is_some());
     assert_eq!(a, run(1), "one thread, one seed: identical");
-    assert_eq!(a, run(2), "two threads give the one-thread result");
+    // One thread runs on the calling thread; two on a pool of two.
+    let b = run(2);
+    assert_eq!(b, run(2), "two threads, one seed: identical");
+    assert_eq!(a, b, "two threads give the one-thread result");
 }
 
 #[test]

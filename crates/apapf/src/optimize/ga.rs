@@ -17,6 +17,7 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// GA parameters (defaults from the paper, section V).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -216,7 +217,9 @@ pub struct GeneticAlgorithm<P> {
     rng: ChaCha8Rng,
     generation: u64,
     evaluations: u64,
-    population: Vec<Individual<P>>,
+    /// Shared, so that a snapshot of the GA (taken before each generation, to go back
+    /// to when the generation is abandoned) costs no copy of the plans it holds.
+    population: Arc<Vec<Individual<P>>>,
 }
 
 impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
@@ -228,7 +231,7 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
             rng: ChaCha8Rng::seed_from_u64(seed),
             generation: 0,
             evaluations: 0,
-            population: Vec::new(),
+            population: Arc::new(Vec::new()),
         })
     }
 
@@ -259,20 +262,16 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         F: Fn(&[f64], &mut ChaCha8Rng) -> Evaluation<P> + Sync,
     {
         let (seed, gen) = (self.seed, self.generation);
-        let run = || {
-            genomes
-                .into_par_iter()
-                .enumerate()
-                .map(|(i, g)| {
-                    let mut rng = ChaCha8Rng::seed_from_u64(individual_seed(seed, gen, i));
-                    let e = eval(&g, &mut rng);
-                    Individual { genes: g, eval: e, crowding: 0.0 }
-                })
-                .collect::<Vec<_>>()
+        let one = |(i, g): (usize, Vec<f64>)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(individual_seed(seed, gen, i));
+            let e = eval(&g, &mut rng);
+            Individual { genes: g, eval: e, crowding: 0.0 }
         };
-        let out = match pool {
-            Some(p) => p.install(run),
-            None => run(),
+        // Without a pool everything runs on the calling thread (not on rayon's global
+        // pool, which has a thread per core): one thread means one thread.
+        let out: Vec<Individual<P>> = match pool {
+            Some(p) => p.install(|| genomes.into_par_iter().enumerate().map(one).collect()),
+            None => genomes.into_iter().enumerate().map(one).collect(),
         };
         self.evaluations += out.len() as u64;
         out
@@ -297,15 +296,16 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         while genomes.len() < c.population {
             genomes.push((0..n_genes).map(|_| self.rng.random_range(c.gene_min..c.gene_max)).collect());
         }
-        self.population = self.evaluate_all(genomes, pool, eval);
-        crowding_distances(&mut self.population);
+        let mut population = self.evaluate_all(genomes, pool, eval);
+        crowding_distances(&mut population);
+        self.population = Arc::new(population);
         self.generation = 1;
     }
 
     /// Adds one gene with `value` to every individual (a new obstacle's weight); the
     /// evaluations are stale afterwards, so call [`GeneticAlgorithm::reevaluate`].
     pub fn append_gene(&mut self, value: f64) {
-        for ind in &mut self.population {
+        for ind in Arc::make_mut(&mut self.population) {
             ind.genes.push(value);
         }
     }
@@ -317,8 +317,9 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         F: Fn(&[f64], &mut ChaCha8Rng) -> Evaluation<P> + Sync,
     {
         let genomes: Vec<Vec<f64>> = self.population.iter().map(|i| i.genes.clone()).collect();
-        self.population = self.evaluate_all(genomes, pool, eval);
-        crowding_distances(&mut self.population);
+        let mut population = self.evaluate_all(genomes, pool, eval);
+        crowding_distances(&mut population);
+        self.population = Arc::new(population);
     }
 
     fn tournament(&mut self) -> usize {
@@ -364,7 +365,7 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         let mut next = elites;
         next.extend(self.evaluate_all(children, pool, eval));
         crowding_distances(&mut next);
-        self.population = next;
+        self.population = Arc::new(next);
         self.generation += 1;
     }
 }

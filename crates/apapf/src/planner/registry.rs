@@ -22,7 +22,8 @@ pub const PLANNERS: &[(&str, &str)] = &[
 pub struct PlannerOptions {
     /// Seed of every random choice.
     pub seed: u64,
-    /// Worker threads for parallel evaluation (1 = deterministic single thread).
+    /// Worker threads for parallel evaluation (by default one per core); a seeded plan
+    /// is the same with any number.
     pub threads: usize,
     /// APA-APF's prior-path generator.
     pub prior: PriorKind,
@@ -30,7 +31,7 @@ pub struct PlannerOptions {
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { seed: 0, threads: 1, prior: PriorKind::Rrt }
+        PlannerOptions { seed: 0, threads: crate::planner::apa_apf::default_threads(), prior: PriorKind::Rrt }
     }
 }
 

@@ -22,7 +22,9 @@ pub struct ApaApfConfig {
     /// near-shortest paths by then).
     pub max_rrt_iterations: usize,
     pub evaluator: EvaluatorConfig,
-    /// Worker threads for evaluations (1: everything on the calling thread).
+    /// Worker threads for evaluations (1: everything on the calling thread). The
+    /// default is one per available core ([`default_threads`]); the plan does not
+    /// depend on it (each individual has its own random stream).
     pub threads: usize,
 }
 
@@ -37,9 +39,14 @@ impl Default for ApaApfConfig {
             rrt_iterations_per_generation: 1,
             max_rrt_iterations: 30,
             evaluator: EvaluatorConfig::default(),
-            threads: 1,
+            threads: default_threads(),
         }
     }
+}
+
+/// One worker per core the process may use (1 if that cannot be told).
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// Prior-path margin per metre of the vehicle's half-width: the defaults' 1 m for the

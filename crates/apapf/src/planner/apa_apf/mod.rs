@@ -26,7 +26,7 @@ mod reroot;
 
 pub use candidate::{BestPlan, Candidate};
 pub use chromosome::{genes_from_weights, weights_for, weights_from_genes};
-pub use config::{ApaApfConfig, PRIOR_MARGIN_PER_HALF_WIDTH};
+pub use config::{default_threads, ApaApfConfig, PRIOR_MARGIN_PER_HALF_WIDTH};
 pub use replanning::{ReplanMethod, ReplanRecord};
 
 use super::{ImprovementListener, Plan, Planner, Progress, ProgressRecord, Status, Termination};
