@@ -21,7 +21,8 @@ pub use weights::{Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
 
 use crate::geometry::{Footprint, Pose, Vec2};
 use crate::scenario::Scenario;
-use crate::world::World;
+use crate::world::{Neighbourhood, World};
+use std::cell::RefCell;
 
 /// Constants of the field that the optimiser does not tune.
 #[derive(Clone, Debug, PartialEq)]
@@ -111,6 +112,9 @@ pub struct ForceField<'a> {
     weights: &'a Weights,
     directive: Option<&'a DirectiveForce>,
     config: FieldConfig,
+    /// The obstacles near the last query, shared by the next ones (a rollout's
+    /// consecutive poses are 0.5 m apart); does not change any force.
+    hood: RefCell<Neighbourhood>,
 }
 
 impl<'a> ForceField<'a> {
@@ -122,7 +126,7 @@ impl<'a> ForceField<'a> {
         directive: Option<&'a DirectiveForce>,
         config: FieldConfig,
     ) -> Self {
-        ForceField { world, footprint, goal, weights, directive, config }
+        ForceField { world, footprint, goal, weights, directive, config, hood: RefCell::default() }
     }
 
     pub fn footprint(&self) -> &Footprint {
@@ -144,22 +148,25 @@ impl<'a> ForceField<'a> {
 
     /// Components at the vehicle pose.
     pub fn components(&self, pose: &Pose) -> ForceComponents {
-        let s = self.footprint.center(pose);
+        // The footprint at the pose, with its heading's cosine and sine computed once.
+        let rect = self.footprint.oriented_box(pose);
+        let s = rect.center;
         let mut rep = Vec2::ZERO;
         let mut clearance = self.config.cutoff;
         let min_d = self.config.min_distance;
         let unit = self.config.length_scale;
         let weights = self.weights;
-        self.world.for_each_near(&self.footprint, pose, self.config.cutoff, |p| {
+        let mut hood = self.hood.borrow_mut();
+        self.world.for_each_near_box(&mut hood, &rect, self.config.cutoff, |p| {
             clearance = clearance.min(p.distance);
             let d = p.distance.max(min_d) / unit;
             // eq. 2: (s - s_ob) / |s - s_ob|^4 = unit * d^-3
             rep += p.away * (weights.repulsive(p.index) / (d * d * d));
         });
-        for c in self.footprint.corners(pose) {
+        for c in rect.corners() {
             clearance = clearance.min(self.world.bounds().inner_distance(c));
         }
-        let ahead = s + pose.heading() * self.config.directive_lookahead;
+        let ahead = s + rect.axis * self.config.directive_lookahead;
         let directive =
             self.directive.map(|d| d.converging_at(ahead, self.config.directive_lateral_length)).unwrap_or(Vec2::ZERO);
         ForceComponents { attractive: self.attractive_at(s), directive, repulsive: rep, clearance }
