@@ -120,6 +120,7 @@ fn benches(c: &mut Criterion) {
             preferred: radius + s.problem.vehicle.min_turning_radius(),
             weight: 1.0,
             turning_radius: s.problem.vehicle.min_turning_radius(),
+            goal_reach: 0.0,
         };
         let (a, g) = (s.problem.task.start.position(), s.problem.task.goal.position());
         let mut search = RouteSearch::default();

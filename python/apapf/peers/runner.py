@@ -147,14 +147,15 @@ def run_ours(
         progress = ap.progress()
     metrics = final.metrics if final is not None and len(final.poses) else None
     poses = final.poses if final is not None else np.zeros((0, 4))
-    if "time to first solution" in progress:
-        first_any = float(progress["time to first solution"])
+    timed = float(progress.get("time to first solution", math.inf))
+    if math.isfinite(timed):
+        first_any = timed
         if planner == "apa-apf":
             # APA-APF's own clock: it only ever takes a plan that is valid and drivable
             # by this evaluator, so its first solution is its first valid plan, timed
-            # inside solve as exactly as OMPL's (polling would add up to POLL_S).
-            first_valid = first_any if math.isfinite(first_any) else None
-            first_any = first_valid
+            # inside solve as exactly as OMPL's (polling would add up to POLL_S). A
+            # known answer (start in the goal region) has no such time: the poll's stays.
+            first_valid = first_any
     checks = int(progress.get("collision checks", 0))
     return {
         "library": "apapf",

@@ -20,9 +20,9 @@ pub struct RolloutConfig {
     pub field: FieldConfig,
     /// Hard cap on steps; `None` = `3 * (prior path length + 50 m) / step`.
     pub max_steps: Option<usize>,
-    /// Oscillation test: over the last `oscillation_window` metres travelled, a net
-    /// displacement below `oscillation_ratio` of it means the vehicle circles or
-    /// oscillates in place.
+    /// Oscillation test: over the last `oscillation_window` metres travelled, no
+    /// progress and a net displacement below `oscillation_ratio` of it mean the
+    /// vehicle circles or oscillates in place.
     pub oscillation_window: f64,
     pub oscillation_ratio: f64,
     /// Stall test: no progress (toward the goal, or along the prior path) of at
@@ -203,7 +203,11 @@ pub fn rollout_after(
             last_progress_step = k;
         }
         let stalled = k - last_progress_step >= stall_n;
+        // Circling in place: little net displacement over the window *and* no
+        // progress within it. A U-turn (a start facing away from the route) has the
+        // first but soon makes progress along the prior path, so it is not cut short.
         let oscillating = k >= osc_n
+            && k - last_progress_step >= osc_n
             && (p - poses[offset + k - osc_n].position()).length()
                 < config.oscillation_ratio * config.oscillation_window;
         if stalled || oscillating {

@@ -190,6 +190,10 @@ pub struct RouteCost {
     pub weight: f64,
     /// Turning radius used to ease corners (m; 0: no easing).
     pub turning_radius: f64,
+    /// When the disc does not fit at the goal point itself (a goal cell in a narrow
+    /// spot), the route may end at any passable cell within this distance of it: the
+    /// goal region's tolerance (m; 0: only at the goal point).
+    pub goal_reach: f64,
 }
 
 impl RouteCost {
@@ -250,8 +254,10 @@ fn anchors(
 /// A cheap route for `cost` from `start` to `goal` on `map` (built from `world`),
 /// with `penalty` added to the cells' weights (alternatives raise it near earlier
 /// routes): the cheapest within the corridor of the cheapest block route (module
-/// docs). `None` when no passable corridor joins them, or start or goal has no free
-/// segment to a passable cell within `2 radius + 2 s`.
+/// docs). The route ends at `goal`, or, when the disc does not fit there, at the
+/// passable cell within `cost.goal_reach` of it that the search reaches first.
+/// `None` when no passable corridor joins them, or the start (or a goal the disc
+/// fits at) has no free segment to a passable cell within `2 radius + 2 s`.
 pub fn find_route(
     map: &ClearanceMap,
     world: &World,
@@ -263,13 +269,32 @@ pub fn find_route(
 ) -> Option<Route> {
     search.expanded = (0, 0);
     search.fell_back = false;
-    if world.disc_collides(start, cost.radius) || world.disc_collides(goal, cost.radius) {
+    let goal_fits = !world.disc_collides(goal, cost.radius);
+    if world.disc_collides(start, cost.radius) || !(goal_fits || cost.goal_reach > 0.0) {
         return None;
     }
     let s = map.cell();
     let reach = 2.0 * (cost.radius + s);
     let starts = anchors(map, world, cost, penalty, start, reach, 32);
-    let targets = anchors(map, world, cost, penalty, goal, reach, 32);
+    let targets = if goal_fits {
+        anchors(map, world, cost, penalty, goal, reach, 32)
+    } else {
+        // Cells of the goal region the disc fits in, ended at (no segment to the goal).
+        let lo = map.nearest_cell(goal - Vec2::splat(cost.goal_reach));
+        let hi = map.nearest_cell(goal + Vec2::splat(cost.goal_reach));
+        let mut inside = Vec::new();
+        for r in lo.1..=hi.1 {
+            for c in lo.0..=hi.0 {
+                let i = r * map.cols() + c;
+                let fits = (cost.cell_weight(map, map.value(c, r)) + penalty.cell(i)).is_finite();
+                if fits && (map.cell_center(c, r) - goal).length() <= cost.goal_reach {
+                    inside.push((i, 0.0));
+                }
+            }
+        }
+        inside
+    };
+    let reach = if goal_fits { reach } else { reach.max(cost.goal_reach + s) };
     let goal_cell = map.cell_of(goal)?;
     let goal_index = goal_cell.1 * map.cols() + goal_cell.0;
     let values = map.values();
@@ -353,7 +378,10 @@ pub fn find_route(
     let centre = |i: usize| map.cell_center(i % map.cols(), i / map.cols());
     let mut cell_points = vec![start];
     cell_points.extend(path.cells.iter().map(|&i| centre(i)));
-    cell_points.push(goal);
+    if goal_fits {
+        cell_points.push(goal);
+    }
+    let end = *cell_points.last().expect("the start at least");
     // A shortcut keeps the clearance the cell route had along the part it replaces
     // (less a cell diagonal of quantisation), up to the preferred clearance.
     let bound: Vec<f64> = cell_points.iter().map(|&p| map.clearance_bound(p).unwrap_or(0.0)).collect();
@@ -380,8 +408,8 @@ pub fn find_route(
     } else {
         pulled
     };
-    let direct = !world.segment_collides(start, goal, cost.radius);
-    let points = if direct && polyline_length(&points) > (goal - start).length() { vec![start, goal] } else { points };
+    let direct = !world.segment_collides(start, end, cost.radius);
+    let points = if direct && polyline_length(&points) > (end - start).length() { vec![start, end] } else { points };
     let expanded = search.expanded.0 + search.expanded.1;
     Some(Route { length: polyline_length(&points), points, cell_points, expanded })
 }
@@ -403,7 +431,7 @@ mod tests {
     }
 
     fn cost(radius: f64, turn: f64) -> RouteCost {
-        RouteCost { radius, preferred: radius + turn, weight: 1.0, turning_radius: turn }
+        RouteCost { radius, preferred: radius + turn, weight: 1.0, turning_radius: turn, goal_reach: 0.0 }
     }
 
     #[test]
@@ -440,7 +468,7 @@ mod tests {
         let map = ClearanceMap::new(&w, 0.25, 12.0).unwrap();
         let (a, b) = (vec2(5.0, 20.0), vec2(55.0, 20.0));
         let mut search = RouteSearch::default();
-        let plain = RouteCost { radius: 1.0, preferred: 1.0, weight: 0.0, turning_radius: 0.0 };
+        let plain = RouteCost { radius: 1.0, preferred: 1.0, weight: 0.0, turning_radius: 0.0, goal_reach: 0.0 };
         let short = find_route(&map, &w, a, b, &plain, &Penalty::default(), &mut search).unwrap();
         // Taut string around the inflated pillar: 2 * hypot(20, 11) + 10 ~ 55.65 m.
         let taut = 2.0 * 20.0f64.hypot(11.0) + 10.0;
@@ -453,6 +481,28 @@ mod tests {
                 .fold(f64::INFINITY, f64::min)
         };
         assert!(min_clear(&wide.points) > min_clear(&short.points) + 1.0, "{:?}", wide.points);
+    }
+
+    #[test]
+    fn a_goal_where_the_disc_does_not_fit_is_reached_within_its_tolerance() {
+        // The goal point is 1 m from a box: a 1.3 m disc does not fit there.
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 60.0),
+            vec![Obstacle::new(0, Shape::aabb_rect(vec2(85.0, 0.0), vec2(95.0, 10.0)))],
+        )
+        .unwrap();
+        let map = ClearanceMap::new(&w, 0.25, 12.0).unwrap();
+        let (a, b) = (vec2(10.0, 30.0), vec2(90.0, 11.0));
+        let mut search = RouteSearch::default();
+        let exact = cost(1.3, 0.0);
+        assert!(find_route(&map, &w, a, b, &exact, &Penalty::default(), &mut search).is_none());
+        let within = RouteCost { goal_reach: 3.0, ..exact };
+        let r = find_route(&map, &w, a, b, &within, &Penalty::default(), &mut search).expect("into the goal region");
+        let end = *r.points.last().unwrap();
+        assert!((end - b).length() <= 3.0 && !w.disc_collides(end, 1.3), "{end:?}");
+        for seg in r.points.windows(2) {
+            assert!(!w.segment_collides(seg[0], seg[1], 1.3), "{seg:?}");
+        }
     }
 
     #[test]

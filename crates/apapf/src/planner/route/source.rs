@@ -89,6 +89,9 @@ pub struct GridRouteSource {
     ends: Option<(Vec2, Vec2)>,
     /// The disc radius the routes keep (the preferred one or the bare half-width).
     used_radius: Option<f64>,
+    /// The goal region's radius: a route may end within it where the disc does not
+    /// fit at the goal point.
+    goal_tolerance: f64,
     exhausted: bool,
 }
 
@@ -117,6 +120,7 @@ impl GridRouteSource {
             routes: Vec::new(),
             ends: None,
             used_radius: None,
+            goal_tolerance: 0.0,
             exhausted: false,
         })
     }
@@ -131,6 +135,7 @@ impl GridRouteSource {
         let radius = prior_path_radius(&scenario.world, &scenario.problem, config.margin)
             .max(0.5 * scenario.problem.vehicle.width);
         let mut source = Self::new(&scenario.problem.vehicle, radius, config)?;
+        source.goal_tolerance = scenario.problem.task.goal.tolerance;
         source.map = Some(ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle)?);
         Ok(source)
     }
@@ -156,6 +161,7 @@ impl GridRouteSource {
             preferred: radius + self.vehicle.min_turning_radius(),
             weight: self.config.clearance_weight,
             turning_radius: self.vehicle.min_turning_radius(),
+            goal_reach: self.goal_tolerance,
         }
     }
 
