@@ -1,0 +1,108 @@
+"""A long session against ``apapf serve``: obstacles added (at most 30 at a time), moved
+and removed and the task changed a few times a second for ``--seconds``, the server's resident memory read
+from /proc every ``--every`` seconds. Prints one line per sample and a summary (first,
+last, peak RSS), so a session that grows memory shows it.
+
+    python scripts/serve_soak.py --seconds 600 --scenario paper-city
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+
+#: Obstacles the session has added and not yet removed, at most.
+MAX_OBSTACLES = 30
+
+
+def rss_mb(pid: int) -> float:
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    raise RuntimeError(f"no VmRSS for process {pid}")
+
+
+def post(url: str, path: str, body: dict) -> dict:
+    req = urllib.request.Request(url + path, data=json.dumps(body).encode(), method="POST")
+    req.add_header("Content-Type", "application/json")
+    with urllib.request.urlopen(req, timeout=30) as resp:
+        return json.loads(resp.read())
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seconds", type=float, default=600.0)
+    p.add_argument("--every", type=float, default=30.0)
+    p.add_argument("--scenario", default="paper-city")
+    p.add_argument("--rate", type=float, default=5.0, help="changes per second (default 5)")
+    args = p.parse_args()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "apapf", "serve", args.scenario, "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    url = ""
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if " on http://" in line:
+            url = line.split(" on ", 1)[1].split()[0].rstrip("/")
+            break
+    if not url:
+        proc.kill()
+        print("apapf serve did not start", file=sys.stderr)
+        return 1
+    rng = random.Random(0)
+    with urllib.request.urlopen(url + "/api/state", timeout=30) as resp:
+        state = json.loads(resp.read())
+    x0, y0, x1, y1 = state["scenario"]["bounds"]
+    samples: list[tuple[float, float]] = []
+    added: list[int] = []
+    changes = 0
+    started = time.monotonic()
+    next_sample = 0.0
+    try:
+        while (now := time.monotonic() - started) < args.seconds:
+            if now >= next_sample:
+                samples.append((now, rss_mb(proc.pid)))
+                print(f"{now:7.1f} s  RSS {samples[-1][1]:7.1f} MB  changes {changes}", flush=True)
+                next_sample += args.every
+            pick = rng.random()
+            point = [rng.uniform(x0, x1), rng.uniform(y0, y1)]
+            try:
+                # At most MAX_OBSTACLES added ones at a time, so the world itself stays
+                # the same size and any growth is the server's.
+                if not added or (pick < 0.35 and len(added) < MAX_OBSTACLES):
+                    r = post(url, "/api/update", {"action": "add", "type": "circle", "center": point, "radius": 1.0})
+                    added.append(r["id"])
+                elif pick < 0.65:
+                    post(url, "/api/update", {"action": "move", "id": rng.choice(added), "to": point})
+                elif pick < 0.95:
+                    post(url, "/api/update", {"action": "remove", "id": added.pop(rng.randrange(len(added)))})
+                else:
+                    post(url, "/api/task", {"goal": point})
+            except urllib.error.HTTPError:
+                pass  # a change the server refused (e.g. an obstacle on the start) is fine
+            changes += 1
+            time.sleep(1.0 / args.rate)
+        samples.append((time.monotonic() - started, rss_mb(proc.pid)))
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    first, last = samples[0][1], samples[-1][1]
+    peak = max(s[1] for s in samples)
+    print(
+        f"{changes} changes in {samples[-1][0]:.0f} s: RSS first {first:.1f} MB, last {last:.1f} MB, peak {peak:.1f} MB"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
