@@ -10,6 +10,7 @@ import math
 import signal
 import threading
 import time
+import urllib.error
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 
@@ -183,8 +184,13 @@ def test_hostile_requests_get_400_naming_the_field_and_change_nothing(server):
     assert status == 405
     status, doc = server.request("GET", "/api/nothing-here")
     assert status == 404 and "error" in doc
-    status, doc = server.request("POST", "/api/update", raw=b"x" * (2 << 20))
-    assert status == 400 and doc["field"] == "body"
+    # An oversized body: the server answers 400 and may close the connection before the
+    # client has written all of it, which the client then sees as a broken pipe.
+    try:
+        status, doc = server.request("POST", "/api/update", raw=b"x" * (2 << 20))
+        assert status == 400 and doc["field"] == "body"
+    except urllib.error.URLError as e:
+        assert isinstance(e.reason, (BrokenPipeError, ConnectionResetError)), e
 
     assert server.alive()
     after = server.state()
