@@ -134,7 +134,7 @@ def _plan_row(scn, opts: dict[str, Any], row: dict[str, Any]) -> dict[str, Any]:
     import apapf
 
     result = apapf.plan(
-        scn, planner=opts["planner"], seed=opts["seed"], time=opts["time"], threads=1, prior=opts.get("prior", "auto")
+        scn, planner=opts["planner"], seed=opts["seed"], time=opts["time"], threads=1, prior=opts["prior"]
     )
     m = result.metrics
     clearance = m.get("min_clearance")

@@ -54,14 +54,14 @@ STATUS_REASONS: dict[str, str] = {
 }
 
 
-def _arrow_style(step: float) -> dict:
-    """Quiver settings of the field figures: unit arrows 0.85 of the grid step long."""
+def arrow_style(step: float, length: float = 0.85, width: float = 0.0035) -> dict:
+    """Quiver settings of the field figures: unit arrows ``length`` of the grid step long."""
     return dict(
         angles="xy",
         scale_units="xy",
-        scale=1.0 / (0.85 * step),
+        scale=1.0 / (length * step),
         pivot="mid",
-        width=0.0035,
+        width=width,
         headwidth=3.5,
         headlength=4.0,
         headaxislength=3.5,
@@ -312,7 +312,7 @@ def field_figure(scenario: Scenario, samples: dict[str, np.ndarray], *, streamli
             Vn[shown],
             logmag[shown],
             cmap="viridis",
-            **_arrow_style(step),
+            **arrow_style(step),
         )
         if np.any(shown):
             fig.colorbar(q, ax=ax, shrink=0.7, label="log10 |F|")
@@ -538,7 +538,7 @@ def directive_figure(scenario: Scenario, samples: dict[str, np.ndarray], prior: 
         U[shown] / mag[shown],
         V[shown] / mag[shown],
         color="#4c72b0",
-        **_arrow_style(step),
+        **arrow_style(step),
     )
     prior = np.asarray(prior, dtype=float)
     ax.plot(prior[:, 0], prior[:, 1], "-o", color="#c44e52", lw=2.0, ms=4, label="prior path")

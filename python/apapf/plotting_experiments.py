@@ -41,14 +41,7 @@ def _draw_field(ax: Any, scenario: Any, samples: Mapping[str, np.ndarray], key: 
         V,
         np.log10(mag[shown]),
         cmap="viridis",
-        angles="xy",
-        scale_units="xy",
-        scale=1.0 / (0.8 * step),
-        pivot="mid",
-        width=0.004,
-        headwidth=3.5,
-        headlength=4.0,
-        headaxislength=3.5,
+        **pl.arrow_style(step, length=0.8, width=0.004),
     )
 
 
