@@ -169,6 +169,7 @@ def replanning_trials(
     warm_generations: int = 1,
     threads: int = 1,
     population: int = 200,
+    first_trial: int = 0,
 ) -> list[dict[str, Any]]: ...
 
 # --- maps ---

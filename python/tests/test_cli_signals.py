@@ -134,6 +134,42 @@ def test_an_experiment_writes_the_runs_that_finished(tmp_path):
     assert not (out / "fig11.png").exists(), "no figure of a partial experiment"
 
 
+def csv_rows(path: Path) -> list[dict[str, str]]:
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_fig10_writes_the_trials_that_finished(tmp_path):
+    out = tmp_path / "fig10"
+    stdout = stopped_command(out, "experiment", "fig10", "--trials", "400")
+    assert "of 400 runs finished" in stdout
+    rows = csv_rows(out / "fig10.csv")
+    trials = {r["trial"] for r in rows}
+    assert 0 < len(trials) < 400
+    assert sorted(r["method"] for r in rows) == sorted(["apa-apf", "rrt"] * len(trials)), "whole trials only"
+    assert not (out / "fig10.png").exists()
+
+
+def test_fig7_writes_the_runs_that_finished(tmp_path):
+    out = tmp_path / "fig7"
+    stdout = stopped_command(out, "experiment", "fig7", "--runs", "2000", "--iterations", "4")
+    assert "of 2000 runs finished" in stdout
+    elliptic, restarts = csv_rows(out / "fig7.csv"), csv_rows(out / "fig7_restarts.csv")
+    runs = {r["run"] for r in elliptic}
+    assert 0 < len(runs) < 2000
+    assert {r["run"] for r in restarts} == runs, "a run is written with both kinds or not at all"
+    assert len(elliptic) == 4 * len(runs)
+    assert not (out / "fig7.png").exists() and not (out / "fig7_summary.md").exists()
+
+
+def test_fig8_writes_the_panels_that_finished(tmp_path):
+    out = tmp_path / "fig8"
+    # APA-APF's 60 s budget is running at the signal: panels c, d and e are done.
+    stopped_command(out, "experiment", "fig8", "--time", "60")
+    assert [r["panel"] for r in csv_rows(out / "fig8.csv")] == ["c", "d", "e"]
+    assert not (out / "fig8.png").exists()
+
+
 def test_a_benchmark_writes_the_runs_that_finished(tmp_path):
     out = tmp_path / "bench"
     stopped_command(

@@ -9,10 +9,12 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::{invalid, PyScenario};
 
-/// Runs the Fig. 10 protocol; one dict per (trial, method): `trial`, `method`
-/// (`apa-apf` / `rrt`), `latency_ms`, `valid`, `how`, `obstacle` (x, y, theta).
+/// Runs the Fig. 10 protocol for trials `first_trial .. first_trial + trials`; one
+/// dict per (trial, method): `trial`, `method` (`apa-apf` / `rrt`), `latency_ms`,
+/// `valid`, `how`, `obstacle` (x, y, theta).
 #[pyfunction]
-#[pyo3(signature = (scenario, trials=20, seed=0, warm_generations=1, threads=1, population=200))]
+#[pyo3(signature = (scenario, trials=20, seed=0, warm_generations=1, threads=1, population=200, first_trial=0))]
+#[allow(clippy::too_many_arguments)]
 fn replanning_trials<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
@@ -21,6 +23,7 @@ fn replanning_trials<'py>(
     warm_generations: u64,
     threads: usize,
     population: usize,
+    first_trial: usize,
 ) -> PyResult<Bound<'py, PyList>> {
     if trials == 0 {
         return Err(invalid("trials", "must be at least 1"));
@@ -29,8 +32,9 @@ fn replanning_trials<'py>(
         return Err(invalid("threads", "must be at least 1"));
     }
     let s = scenario.inner.clone();
+    let last = first_trial.checked_add(trials).ok_or_else(|| invalid("first_trial", "too large"))?;
     let config = ReplanTrialConfig {
-        trials,
+        trials: first_trial..last,
         seed,
         warm_generations,
         planner: ApaApfConfig {

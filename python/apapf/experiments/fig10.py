@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections import Counter
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -29,7 +30,7 @@ import apapf
 from apapf import _core
 
 from .._atomic import write_text_atomic
-from ._runs import csv_text, out_dir
+from ._runs import csv_text, gather, out_dir, progress, report_stop
 
 NAME = "fig10"
 HELP = "replanning latency after an obstacle lands on the plan: APA-APF vs RRT (paper Fig. 10)"
@@ -78,6 +79,21 @@ def summary_md(rows: list[dict[str, Any]], scenario: str, trials: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def trial_rows(scn: apapf.Scenario, args: argparse.Namespace) -> Iterator[list[dict[str, Any]]]:
+    """The rows of each trial (both methods), one trial per core call, so a stop
+    loses at most the trial running (a trial's randomness depends on its index alone)."""
+    for trial in progress(range(args.trials), "fig10"):
+        yield _core.replanning_trials(
+            scn._inner,
+            trials=1,
+            seed=args.seed,
+            warm_generations=args.warm_generations,
+            threads=args.threads,
+            population=args.population,
+            first_trial=trial,
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     for name in ("trials", "population", "threads"):
         if getattr(args, name) < 1:
@@ -86,15 +102,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--seed and --warm-generations: must be >= 0")
     out = out_dir(args.out)
     scn = apapf.load_scenario(args.scenario)
-    rows = _core.replanning_trials(
-        scn._inner,
-        trials=args.trials,
-        seed=args.seed,
-        warm_generations=args.warm_generations,
-        threads=args.threads,
-        population=args.population,
-    )
+    trials, stop = gather(trial_rows(scn, args))
+    rows = [row for trial in trials for row in trial]
     write_text_atomic(out / "fig10.csv", csv_text(CSV_HEADER, [[r[c] for c in CSV_HEADER] for r in rows]))
+    if stop is not None:
+        return report_stop(stop, len(trials), args.trials, str(out / "fig10.csv"))
     from .. import plotting_experiments as px
 
     px.save_fig10(rows, out / "fig10.png")

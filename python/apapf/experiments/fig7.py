@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +33,7 @@ import numpy as np
 import apapf
 from apapf import _core
 from apapf._atomic import write_text_atomic
-from apapf.cli_common import nonneg_int, positive_int
+from apapf.cli_common import SignalInterrupt, nonneg_int, positive_int
 from apapf.experiments import _runs
 
 NAME = "fig7"
@@ -98,41 +97,32 @@ def simulate(
     seed: int,
     limit_length: str = "raw",
     margin: float = 0.0,
-    progress: bool = False,
 ) -> dict[str, Any]:
     """Runs the experiment and returns ``{"elliptic": rows, "restarts": rows,
-    "trees": run 1's elliptic iterations (with trees)}``; rows are
-    ``(run, iteration, nodes, path_length, best_length, major_axis)`` tuples (1-based
-    counters; lengths None without a path, ``major_axis`` None for the whole bounds)."""
-    bar = _progress_bar(runs, progress)
+    "trees": run 1's elliptic iterations (with trees), "stop": the SignalInterrupt
+    that ended it early, or None}``; rows are ``(run, iteration, nodes, path_length,
+    best_length, major_axis)`` tuples (1-based counters; lengths None without a path,
+    ``major_axis`` None for the whole bounds) of the runs that finished, both kinds."""
+
+    def one_run(r: int) -> dict[str, list[dict[str, Any]]]:
+        s = run_seed(seed, r)
+        return {
+            key: _core.elliptic_rrt_iterations(
+                scenario._inner, iterations, s, limited, limit_length, margin, limited and r == 0
+            )
+            for key, limited in (("elliptic", True), ("restarts", False))
+        }
+
+    done, stop = _runs.gather(one_run(r) for r in _runs.progress(range(runs), "fig7"))
     rows: dict[str, list[tuple[Any, ...]]] = {"elliptic": [], "restarts": []}
-    trees: list[dict[str, Any]] = []
-    try:
-        for r in range(runs):
-            s = run_seed(seed, r)
-            for key, limited in (("elliptic", True), ("restarts", False)):
-                its = _core.elliptic_rrt_iterations(
-                    scenario._inner, iterations, s, limited, limit_length, margin, limited and r == 0
-                )
-                for it in its:
-                    rows[key].append(
-                        (
-                            r + 1,
-                            it["index"] + 1,
-                            int(it["nodes"]),
-                            it["path_length"],
-                            it["best_length"],
-                            it["major_axis"],
-                        )
-                    )
-                if limited and r == 0:
-                    trees = its
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-    return {"elliptic": rows["elliptic"], "restarts": rows["restarts"], "trees": trees}
+    for r, kinds in enumerate(done):
+        for key, its in kinds.items():
+            rows[key].extend(
+                (r + 1, it["index"] + 1, int(it["nodes"]), it["path_length"], it["best_length"], it["major_axis"])
+                for it in its
+            )
+    trees = done[0]["elliptic"] if done else []
+    return {"elliptic": rows["elliptic"], "restarts": rows["restarts"], "trees": trees, "stop": stop}
 
 
 #: Smallest start-goal distance of a random task (m).
@@ -182,59 +172,52 @@ def random_tasks(
 
 
 def task_rows(
-    tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length: str, margin: float, progress: bool = False
-) -> list[dict[str, Any]]:
+    tasks: list[apapf.Scenario], *, runs: int, seed: int, limit_length: str, margin: float
+) -> tuple[list[dict[str, Any]], SignalInterrupt | None]:
     """Iterations 1 and 2 of ``runs`` runs (the run seeds of the main experiment) on
-    each task, elliptic and plain restarts: one row of :data:`TASK_COLUMNS` per task.
+    each task, elliptic and plain restarts: one row of :data:`TASK_COLUMNS` per task
+    that finished, and the SignalInterrupt that ended it early (or None).
     ``route_ratio`` = mean first path length / straight distance."""
-    bar = _progress_bar(len(tasks), progress)
-    rows = []
-    try:
-        for k, scn in enumerate(tasks):
-            nodes: dict[str, list[tuple[int, int]]] = {"elliptic": [], "restarts": []}
-            first_lengths = []
-            for r in range(runs):
-                for key, limited in (("elliptic", True), ("restarts", False)):
-                    its = _core.elliptic_rrt_iterations(
-                        scn._inner, 2, run_seed(seed, r), limited, limit_length, margin, False
-                    )
-                    if len(its) == 2 and its[0]["path_length"] is not None:
-                        nodes[key].append((int(its[0]["nodes"]), int(its[1]["nodes"])))
-                        if limited:
-                            first_lengths.append(float(its[0]["path_length"]))
 
-            def ratio(pairs):
-                m = np.mean(pairs, axis=0) if pairs else None
-                return (float(m[0]), float(m[1]), float(m[1] / m[0])) if m is not None and m[0] > 0 else (math.nan,) * 3
+    def one_task(k: int, scn: apapf.Scenario) -> dict[str, Any]:
+        nodes: dict[str, list[tuple[int, int]]] = {"elliptic": [], "restarts": []}
+        first_lengths = []
+        for r in range(runs):
+            for key, limited in (("elliptic", True), ("restarts", False)):
+                its = _core.elliptic_rrt_iterations(
+                    scn._inner, 2, run_seed(seed, r), limited, limit_length, margin, False
+                )
+                if len(its) == 2 and its[0]["path_length"] is not None:
+                    nodes[key].append((int(its[0]["nodes"]), int(its[1]["nodes"])))
+                    if limited:
+                        first_lengths.append(float(its[0]["path_length"]))
 
-            n1, n2, r21 = ratio(nodes["elliptic"])
-            sx, sy, _ = scn.start
-            gx, gy = scn.goal["x"], scn.goal["y"]
-            d = math.hypot(gx - sx, gy - sy)
-            mean_len = float(np.mean(first_lengths)) if first_lengths else math.nan
-            rows.append(
-                {
-                    "task": k,
-                    "start_x": sx,
-                    "start_y": sy,
-                    "goal_x": gx,
-                    "goal_y": gy,
-                    "distance": d,
-                    "mean_first_length": mean_len,
-                    "route_ratio": mean_len / d,
-                    "mean_nodes_1": n1,
-                    "mean_nodes_2": n2,
-                    "ratio_2_1": r21,
-                    "restarts_ratio_2_1": ratio(nodes["restarts"])[2],
-                    "runs_with_a_first_path": len(first_lengths),
-                }
-            )
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-    return rows
+        def ratio(pairs):
+            m = np.mean(pairs, axis=0) if pairs else None
+            return (float(m[0]), float(m[1]), float(m[1] / m[0])) if m is not None and m[0] > 0 else (math.nan,) * 3
+
+        n1, n2, r21 = ratio(nodes["elliptic"])
+        sx, sy, _ = scn.start
+        gx, gy = scn.goal["x"], scn.goal["y"]
+        d = math.hypot(gx - sx, gy - sy)
+        mean_len = float(np.mean(first_lengths)) if first_lengths else math.nan
+        return {
+            "task": k,
+            "start_x": sx,
+            "start_y": sy,
+            "goal_x": gx,
+            "goal_y": gy,
+            "distance": d,
+            "mean_first_length": mean_len,
+            "route_ratio": mean_len / d,
+            "mean_nodes_1": n1,
+            "mean_nodes_2": n2,
+            "ratio_2_1": r21,
+            "restarts_ratio_2_1": ratio(nodes["restarts"])[2],
+            "runs_with_a_first_path": len(first_lengths),
+        }
+
+    return _runs.gather(one_task(k, scn) for k, scn in _runs.progress(list(enumerate(tasks)), "fig7 tasks"))
 
 
 def tasks_markdown(rows: list[dict[str, Any]], runs: int) -> str:
@@ -260,16 +243,6 @@ def tasks_markdown(rows: list[dict[str, Any]], runs: int) -> str:
             f"median ratio {np.median(ok):.2f} (tasks without a first path: {len(rows) - len(ok)}).",
         ]
     return "\n".join(lines) + "\n"
-
-
-def _progress_bar(total: int, enabled: bool):
-    if not enabled:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # the `progress` extra is not installed
-        return None
-    return tqdm(total=total, unit="run", desc="fig7", leave=False)
 
 
 def csv_text(rows) -> str:
@@ -427,24 +400,25 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         limit_length=args.limit_length,
         margin=args.margin,
-        progress=sys.stderr.isatty(),
     )
     write_text_atomic(out / "fig7.csv", csv_text(result["elliptic"]))
     write_text_atomic(out / "fig7_restarts.csv", csv_text(result["restarts"]))
+    if result["stop"] is not None:
+        finished = len({row[0] for row in result["elliptic"]})
+        return _runs.report_stop(
+            result["stop"], finished, args.runs, f"{out / 'fig7.csv'}, {out / 'fig7_restarts.csv'}"
+        )
     s = summary(result, args.runs, args.iterations, scenario)
     text = summary_markdown(scenario, args, s)
     if args.random_tasks:
-        rows = task_rows(
-            random_tasks(scenario, args.random_tasks, args.seed),
-            runs=args.runs,
-            seed=args.seed,
-            limit_length=args.limit_length,
-            margin=args.margin,
-            progress=sys.stderr.isatty(),
+        tasks = random_tasks(scenario, args.random_tasks, args.seed)
+        rows, stop = task_rows(
+            tasks, runs=args.runs, seed=args.seed, limit_length=args.limit_length, margin=args.margin
         )
-        write_text_atomic(
-            out / "fig7_tasks.csv", _runs.csv_text(TASK_COLUMNS, [[r[c] for c in TASK_COLUMNS] for r in rows])
-        )
+        tasks_csv = out / "fig7_tasks.csv"
+        write_text_atomic(tasks_csv, _runs.csv_text(TASK_COLUMNS, [[r[c] for c in TASK_COLUMNS] for r in rows]))
+        if stop is not None:
+            return _runs.report_stop(stop, len(rows), len(tasks), f"{out / 'fig7.csv'}, {tasks_csv}")
         text += tasks_markdown(rows, args.runs)
     write_text_atomic(out / "fig7_summary.md", text)
 

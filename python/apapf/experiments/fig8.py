@@ -23,7 +23,8 @@ import apapf
 from apapf import _core
 
 from .._atomic import write_text_atomic
-from ._runs import csv_text, out_dir, polyline_poses, positive, progress
+from ..cli_common import SignalInterrupt
+from ._runs import csv_text, out_dir, polyline_poses, positive, progress, report_stop
 
 NAME = "fig8"
 HELP = "Fig. 8 on trap: attractive, repulsive, naive APF, RRT path, simplified path with directive field, APA-APF"
@@ -45,40 +46,46 @@ def _row(panel: str, status: str, metrics: dict[str, Any] | None) -> tuple[Any, 
     return (panel, status, m.get("length"), m.get("min_clearance"), m.get("smoothness"), m.get("cost"))
 
 
-def compute(seed: int, time_s: float, grid: int, threads: int) -> dict[str, Any]:
-    """Everything the panels show, computed with the core."""
+def compute(seed: int, time_s: float, grid: int, threads: int) -> tuple[dict[str, Any], SignalInterrupt | None]:
+    """Everything the panels show, computed with the core, step by step; the steps
+    done and the SignalInterrupt that ended the work early (or None)."""
     scn = apapf.load_scenario(SCENARIO)
     steps = ["fields", "naive", "rrt", "directive", "apa-apf"]
     res: dict[str, Any] = {"scenario": scn}
-    for step in progress(steps, "fig8"):
-        if step == "fields":
-            res["fields"] = apapf.sample_field(scn, grid, grid)
-        elif step == "naive":
-            res["naive"] = apapf.plan(scn, "naive-apf", seed=seed)
-        elif step == "rrt":
-            rrt = _core.rrt_prior_path(scn._inner, seed, 1.0)
-            if rrt["path"] is None:
-                raise RuntimeError(f"fig8: the RRT found no path on {SCENARIO} (seed {seed})")
-            res["rrt"] = rrt
-        elif step == "directive":
-            res["directive"] = apapf.sample_field(scn, grid, grid, prior=res["rrt"]["path"])
-        else:
-            res["apa"] = _core.apa_apf_result(scn._inner, seed, time_s, threads, seed)
     th = scn.start[2]
-    res["raw_metrics"] = apapf.evaluate(scn, polyline_poses(res["rrt"]["raw_path"], th))
-    res["simplified_metrics"] = apapf.evaluate(scn, polyline_poses(res["rrt"]["path"], th))
-    return res
+    try:
+        for step in progress(steps, "fig8"):
+            if step == "fields":
+                res["fields"] = apapf.sample_field(scn, grid, grid)
+            elif step == "naive":
+                res["naive"] = apapf.plan(scn, "naive-apf", seed=seed)
+            elif step == "rrt":
+                rrt = _core.rrt_prior_path(scn._inner, seed, 1.0)
+                if rrt["path"] is None:
+                    raise RuntimeError(f"fig8: the RRT found no path on {SCENARIO} (seed {seed})")
+                res["raw_metrics"] = apapf.evaluate(scn, polyline_poses(rrt["raw_path"], th))
+                res["simplified_metrics"] = apapf.evaluate(scn, polyline_poses(rrt["path"], th))
+                res["rrt"] = rrt
+            elif step == "directive":
+                res["directive"] = apapf.sample_field(scn, grid, grid, prior=res["rrt"]["path"])
+            else:
+                res["apa"] = _core.apa_apf_result(scn._inner, seed, time_s, threads, seed)
+    except SignalInterrupt as stop:
+        return res, stop
+    return res, None
 
 
 def rows(res: dict[str, Any]) -> list[tuple[Any, ...]]:
-    naive = res["naive"]
-    apa = res["apa"]
-    return [
-        _row("c", naive.status, naive.metrics),
-        _row("d", "reached", res["raw_metrics"]),
-        _row("e", "reached", res["simplified_metrics"]),
-        _row("f", apa["status"], apa["metrics"]),
-    ]
+    """The CSV rows of the panels with a result (those computed before a stop)."""
+    out = []
+    if "naive" in res:
+        out.append(_row("c", res["naive"].status, res["naive"].metrics))
+    if "rrt" in res:
+        out.append(_row("d", "reached", res["raw_metrics"]))
+        out.append(_row("e", "reached", res["simplified_metrics"]))
+    if "apa" in res:
+        out.append(_row("f", res["apa"]["status"], res["apa"]["metrics"]))
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -86,9 +93,11 @@ def run(args: argparse.Namespace) -> int:
     if args.grid < 2 or args.threads < 1 or args.seed < 0:
         raise ValueError("--grid must be >= 2, --threads >= 1, --seed >= 0")
     out = out_dir(args.out)
-    res = compute(args.seed, args.time, args.grid, args.threads)
+    res, stop = compute(args.seed, args.time, args.grid, args.threads)
     table = rows(res)
     write_text_atomic(out / "fig8.csv", csv_text(CSV_HEADER, table))
+    if stop is not None:
+        return report_stop(stop, len(table), len(PANELS) - 2, str(out / "fig8.csv"))
     from .. import plotting_experiments as px
 
     px.save_fig8(res, out / "fig8.png", {p: out / f"fig8{p}.png" for p in PANELS})

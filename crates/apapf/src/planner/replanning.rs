@@ -13,12 +13,15 @@ use crate::scenario::Scenario;
 use crate::world::{Obstacle, WorldUpdate};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::ops::Range;
 use std::time::Instant;
 
 /// Parameters of [`obstacle_on_plan_trials`].
 #[derive(Clone, Debug)]
 pub struct ReplanTrialConfig {
-    pub trials: usize,
+    /// The trials to run, by index: each trial's randomness follows from `seed` and
+    /// its index alone, so trials run one call at a time equal those of one call.
+    pub trials: Range<usize>,
     pub seed: u64,
     /// GA generations run before the obstacle is dropped (after the first plan).
     pub warm_generations: u64,
@@ -34,7 +37,7 @@ pub struct ReplanTrialConfig {
 impl Default for ReplanTrialConfig {
     fn default() -> Self {
         ReplanTrialConfig {
-            trials: 20,
+            trials: 0..20,
             seed: 0,
             warm_generations: 1,
             obstacle_size: [4.5, 2.0],
@@ -65,12 +68,12 @@ pub struct ReplanTrial {
 /// # Errors
 /// When the scenario is invalid or APA-APF finds no plan to drop an obstacle on.
 pub fn obstacle_on_plan_trials(scenario: &Scenario, config: &ReplanTrialConfig) -> Result<Vec<ReplanTrial>> {
-    let mut out = Vec::with_capacity(2 * config.trials);
+    let mut out = Vec::with_capacity(2 * config.trials.len());
     let (lo, hi) = config.plan_fraction;
     if !(0.0..=1.0).contains(&lo) || !(lo..=1.0).contains(&hi) {
         return Err(Error::argument("plan_fraction", "must satisfy 0 <= lo <= hi <= 1"));
     }
-    for trial in 0..config.trials {
+    for trial in config.trials.clone() {
         let seed = individual_seed(config.seed, trial as u64, 0);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut apa = ApaApf::new(scenario, seed, config.planner.clone())?;
@@ -127,7 +130,7 @@ mod tests {
     fn both_methods_measured_per_trial() {
         let s = builtin::load("paper-city:seed=1").unwrap();
         let config = ReplanTrialConfig {
-            trials: 2,
+            trials: 0..2,
             warm_generations: 0,
             planner: ApaApfConfig {
                 ga: GaConfig { population: 10, elites: 1, ..GaConfig::default() },
@@ -140,5 +143,16 @@ mod tests {
         assert_eq!(t.iter().filter(|r| r.method == "apa-apf").count(), 2);
         assert!(t.iter().all(|r| r.latency_ms.is_finite() && r.latency_ms >= 0.0));
         assert!(t.iter().filter(|r| r.method == "rrt").all(|r| r.valid));
+
+        // A trial run on its own is the trial of the longer run.
+        let alone = obstacle_on_plan_trials(&s, &ReplanTrialConfig { trials: 1..2, ..config }).unwrap();
+        let later: Vec<_> = t.iter().filter(|r| r.trial == 1).collect();
+        assert_eq!(alone.len(), 2);
+        for (a, b) in alone.iter().zip(later) {
+            assert_eq!(
+                (a.trial, a.method, a.obstacle, a.valid, a.how),
+                (b.trial, b.method, b.obstacle, b.valid, b.how)
+            );
+        }
     }
 }
