@@ -9,9 +9,10 @@
   and the goal region; the vehicle is CommonRoad's vehicle type 2 (BMW 320i).
 * :func:`to_trajectory` / :func:`write_solution` export a plan as a CommonRoad
   KS-model trajectory / solution file.
-* :func:`check` validates a trajectory with commonroad-drivability-checker:
-  collisions with static and dynamic obstacles and the road boundary, and kinematic
-  feasibility for the KS model.
+* :func:`check` judges a solution (file, ``Solution`` or trajectory) criterion by
+  criterion with commonroad-drivability-checker, as ``valid_solution`` does: each
+  part of the goal, the initial state, collisions with static and dynamic obstacles
+  and the road boundary, KS feasibility; and its CommonRoad cost.
 
 Reference points: CommonRoad states (initial state, KS trajectory) give the vehicle
 centre, which the drivability checker places half-way between front and rear bumper
@@ -24,7 +25,7 @@ which brings commonroad-vehicle-models) and shapely.
 
 from __future__ import annotations
 
-from .checker import check
+from .checker import CRITERIA, check, format_report, triangle_available
 from .common import VEHICLE_TYPE_ID, vehicle_parameters
 from .reader import (
     DEFAULT_MARGIN,
@@ -35,9 +36,11 @@ from .reader import (
     MIN_SPEED,
     load,
 )
-from .solution import to_trajectory, write_solution
+from .solution import DEFAULT_COST_FUNCTION, make_solution, to_trajectory, write_solution
 
 __all__ = [
+    "CRITERIA",
+    "DEFAULT_COST_FUNCTION",
     "DEFAULT_MARGIN",
     "DEFAULT_MAX_SPEED",
     "GAP_CLOSING",
@@ -46,8 +49,11 @@ __all__ = [
     "MIN_SPEED",
     "VEHICLE_TYPE_ID",
     "check",
+    "format_report",
     "load",
+    "make_solution",
     "to_trajectory",
+    "triangle_available",
     "vehicle_parameters",
     "write_solution",
 ]

@@ -13,6 +13,10 @@ from .. import InvalidInputError, PlanResult
 from .._atomic import write_text_atomic
 from .common import VEHICLE_TYPE_ID, read_scenario, require_extra, vehicle_parameters
 
+#: Cost function a solution names unless told otherwise: CommonRoad's JB1, the time
+#: to reach the goal, the one every planner here can be compared on.
+DEFAULT_COST_FUNCTION = "JB1"
+
 
 def _uniform_poses(poses: np.ndarray, dt: float) -> np.ndarray:
     """``[x, y, theta]`` rows at t = 0, dt, 2 dt, ... by linear interpolation (heading
@@ -40,7 +44,9 @@ def to_trajectory(
     """A plan as a CommonRoad trajectory of KS states (vehicle model KS, type 2).
 
     Each state has the vehicle-centre ``position`` (rear axle + ``b`` along the
-    heading), ``orientation``, ``velocity`` (step length / dt), ``steering_angle``
+    heading), ``orientation`` (continuous from the first pose's heading, not wrapped:
+    CommonRoad compares the first state with the initial state without wrapping, and
+    a 2 pi jump between states is no KS transition), ``velocity`` (step length / dt), ``steering_angle``
     ``atan(wheelbase * curvature)`` with the mean curvature of the steps before and after
     it and ``time_step`` from ``initial_time_step`` on.
 
@@ -73,7 +79,7 @@ def to_trajectory(
         states.append(
             KSState(
                 position=np.array([x + b * math.cos(th), y + b * math.sin(th)]),
-                orientation=float(math.atan2(math.sin(th), math.cos(th))),
+                orientation=float(th),
                 velocity=float(speed[k]),
                 steering_angle=float(steer[k]),
                 time_step=int(initial_time_step + k),
@@ -82,14 +88,29 @@ def to_trajectory(
     return Trajectory(initial_time_step=int(initial_time_step), state_list=states)
 
 
-def _solution(trajectory, scenario_id, planning_problem_id: int, computation_time: float | None = None):
+def make_solution(
+    trajectory,
+    scenario_id,
+    planning_problem_id: int,
+    computation_time: float | None = None,
+    *,
+    cost_function: str | None = None,
+):
+    """A CommonRoad ``Solution`` of one planning problem: the KS trajectory, vehicle
+    model KS, vehicle type 2 (the BMW 320i apapf plans with) and ``cost_function``
+    (a CommonRoad cost function name, default :data:`DEFAULT_COST_FUNCTION`)."""
     from commonroad.common.solution import CostFunction, PlanningProblemSolution, Solution, VehicleModel, VehicleType
 
+    name = DEFAULT_COST_FUNCTION if cost_function is None else str(cost_function).upper()
+    if name not in CostFunction.__members__:
+        raise InvalidInputError(
+            f"cost_function: expected one of {', '.join(CostFunction.__members__)}, got {cost_function!r}"
+        )
     pps = PlanningProblemSolution(
         planning_problem_id=int(planning_problem_id),
         vehicle_model=VehicleModel.KS,
         vehicle_type=VehicleType(VEHICLE_TYPE_ID),
-        cost_function=CostFunction.JB1,
+        cost_function=CostFunction[name],
         trajectory=trajectory,
     )
     return Solution(scenario_id, [pps], computation_time=computation_time)
@@ -101,15 +122,22 @@ def write_solution(
     trajectory,
     planning_problem_id: int | None = None,
     computation_time: float | None = None,
+    *,
+    cost_function: str | None = None,
 ) -> None:
-    """Writes a CommonRoad solution XML (KS model, vehicle type 2, cost JB1) for the
-    scenario at ``scenario_path``, whole or not at all."""
+    """Writes a CommonRoad solution XML for the scenario at ``scenario_path``, whole or
+    not at all: the solution names vehicle model KS, vehicle type 2 and the cost
+    function (default :data:`DEFAULT_COST_FUNCTION`), as :func:`make_solution`."""
     require_extra()
     from commonroad.common.solution import CommonRoadSolutionWriter
 
     scenario, problems = read_scenario(Path(scenario_path))
     pp_id = planning_problem_id if planning_problem_id is not None else sorted(problems.planning_problem_dict)[0]
-    solution = _solution(trajectory, scenario.scenario_id, pp_id, computation_time)
+    if pp_id not in problems.planning_problem_dict:
+        raise InvalidInputError(f"planning_problem_id: {scenario_path} has no planning problem {pp_id}")
+    if not getattr(trajectory, "state_list", None):
+        raise InvalidInputError("trajectory: expected a CommonRoad Trajectory with at least one state")
+    solution = make_solution(trajectory, scenario.scenario_id, pp_id, computation_time, cost_function=cost_function)
     text = CommonRoadSolutionWriter(solution).dump(pretty=True)
     write_text_atomic(target, text if isinstance(text, str) else text.decode("utf-8"))
 
