@@ -28,12 +28,14 @@ from __future__ import annotations
 from .checker import CRITERIA, check, format_report, triangle_available
 from .common import VEHICLE_TYPE_ID, vehicle_parameters
 from .reader import (
+    DEFAULT_GOAL_HEADING_TOLERANCE,
     DEFAULT_MARGIN,
     DEFAULT_MAX_SPEED,
     GAP_CLOSING,
-    MIN_GOAL_TOLERANCE,
     MIN_HOLE_AREA,
     MIN_SPEED,
+    START_FOOTPRINT_MARGIN,
+    START_SLACK,
     load,
 )
 from .solution import DEFAULT_COST_FUNCTION, make_solution, to_trajectory, write_solution
@@ -41,12 +43,14 @@ from .solution import DEFAULT_COST_FUNCTION, make_solution, to_trajectory, write
 __all__ = [
     "CRITERIA",
     "DEFAULT_COST_FUNCTION",
+    "DEFAULT_GOAL_HEADING_TOLERANCE",
     "DEFAULT_MARGIN",
     "DEFAULT_MAX_SPEED",
     "GAP_CLOSING",
-    "MIN_GOAL_TOLERANCE",
     "MIN_HOLE_AREA",
     "MIN_SPEED",
+    "START_FOOTPRINT_MARGIN",
+    "START_SLACK",
     "VEHICLE_TYPE_ID",
     "check",
     "format_report",

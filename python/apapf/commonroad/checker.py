@@ -124,7 +124,9 @@ def check(
         "boundary_method": boundary_method,
         "problems": per_problem,
         "collision_free": all(
-            c[k]["passed"] for c in per_problem.values() for k in ("static_collision", "dynamic_collision", "road_boundary")
+            c[k]["passed"]
+            for c in per_problem.values()
+            for k in ("static_collision", "dynamic_collision", "road_boundary")
         ),
         "feasible": criteria["feasibility"]["passed"],
         "details": {**fact, "check_s": time.perf_counter() - t0},
@@ -241,7 +243,9 @@ def _check_one(scenario, problems, sol, pps, boundary, boundary_method):
     if reached:
         criteria["goal_reached"] = _criterion(True, f"at time step {states[index].time_step}")
     else:
-        parts_met = all(criteria[k]["passed"] for k in ("goal_position", "goal_time", "goal_velocity", "goal_orientation"))
+        parts_met = all(
+            criteria[k]["passed"] for k in ("goal_position", "goal_time", "goal_velocity", "goal_orientation")
+        )
         criteria["goal_reached"] = _criterion(
             False, "each part is met by some state, never all by one" if parts_met else "no state meets the goal"
         )
@@ -295,7 +299,11 @@ def _check_one(scenario, problems, sol, pps, boundary, boundary_method):
         else:
             if not feasible:
                 infeasible_step = int(trajectory.initial_time_step + len(inputs.state_list) - 1)
-            detail = "" if feasible else f"no {pps.vehicle_model.name} input reaches the state after time step {infeasible_step}"
+            detail = (
+                ""
+                if feasible
+                else f"no {pps.vehicle_model.name} input reaches the state after time step {infeasible_step}"
+            )
             criteria["feasibility"] = _criterion(feasible, detail)
 
     fact = {
@@ -344,9 +352,9 @@ def _goal_parts(problem, trajectory) -> dict[str, dict[str, Any]]:
 def _miss(field: str, goals, states) -> str:
     """Why no state meets a goal part, in numbers."""
     if field == "position":
-        from .reader import _shapely
-
         from shapely.geometry import Point
+
+        from .reader import _shapely
 
         gap = min(_shapely(g.position).distance(Point(*np.asarray(s.position))) for g in goals for s in states)
         return f"the centre is never inside the goal area (closest {gap:.2f} m)"

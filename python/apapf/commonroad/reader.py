@@ -29,8 +29,18 @@ DEFAULT_MARGIN = 5.0
 GAP_CLOSING = 0.05
 #: Holes in the lanelet union smaller than this (m^2) are such slivers and dropped.
 MIN_HOLE_AREA = 0.5
-#: Smallest goal tolerance (m): goal shapes can be 15 cm thin (ZAM_Loading_Bay).
-MIN_GOAL_TOLERANCE = 0.5
+#: Heading tolerance (rad) of the planner's goal when the CommonRoad goal sets no
+#: orientation: some bound is needed to keep the car's centre inside the goal area.
+DEFAULT_GOAL_HEADING_TOLERANCE = math.pi / 4
+#: Share of the goal area's inscribed radius kept as the planner's goal tolerance; the
+#: rest bounds the heading tolerance. A constant-speed rollout samples a pose every
+#: ``speed * dt`` metres, so a goal disc narrower than that is easily driven through.
+GOAL_RADIUS_SHARE = 0.8
+#: How far (m) the start's reference point may lie outside the lanelets: a start on
+#: the border of the first lanelet is on the road.
+START_SLACK = 0.05
+#: Margin (m) of the start footprint freed from the off-road obstacle.
+START_FOOTPRINT_MARGIN = 0.1
 
 
 def _points(vertices: np.ndarray) -> list[list[float]]:
@@ -138,9 +148,8 @@ def _drivable_area(scenario) -> Any:
 # ---------------------------------------------------------------------------
 
 
-def _mid_angle(interval) -> tuple[float, float]:
-    """Middle and half-width of an AngleInterval."""
-    start, end = float(interval.start), float(interval.end)
+def _mid_angle_of(start: float, end: float) -> tuple[float, float]:
+    """Middle and half-width of the angle interval from ``start`` to ``end``."""
     return math.atan2(math.sin((start + end) / 2), math.cos((start + end) / 2)), abs(end - start) / 2
 
 
@@ -209,8 +218,19 @@ def load(
         events; planners ignore them), ``lanelets`` (per lanelet: ``{"id", "left",
         "right"}`` border polylines, for drawing), ``document`` (the scenario-file dict with the
         events, for :meth:`Scenario.from_dict` or a ``.json`` file), ``goal_source``
-        (``"position"`` or ``"lane"`` when the goal has no position), ``initial_time_step``,
-        ``initial_velocity``, ``load_s``.
+        (``"position"`` or ``"lane"`` when the goal has no position), ``goal`` (below),
+        ``initial_time_step``, ``initial_velocity``, ``load_s``.
+
+        ``info["goal"]`` is the CommonRoad goal in full: ``{"states": [...], "region"}``.
+        Reaching any one state is the goal; each is ``{"position", "lanelets",
+        "time_step", "time", "velocity", "orientation"}``: ``position`` the area the
+        vehicle centre must be in as a scenario-file shape (``rectangle``, ``circle``,
+        ``polygon`` (may have ``holes``) or ``compound``; goal lanelets give their union
+        polygon and their ids in ``lanelets``), ``time_step`` ``[first, last]``
+        (inclusive), ``time`` the same in seconds after the start, ``velocity``
+        ``[low, high]`` m/s, ``orientation`` ``[start, end]`` rad (counter-clockwise,
+        modulo 2 pi); None where the goal sets nothing. ``region`` is the planner's goal
+        (the scenario's ``goal``), derived from the first state: see :func:`_goal`.
 
     Raises:
         InvalidInputError: missing or unreadable file, no lanelets, unknown planning
@@ -262,6 +282,15 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     minx, miny, maxx, maxy = road.bounds
     bounds = {"min": [minx - margin, miny - margin], "max": [maxx + margin, maxy + margin]}
     offroad_area = box(minx - margin, miny - margin, maxx + margin, maxy + margin).difference(road)
+    if offroad:
+        _require_start_on_road(road, centre0, start)
+        # Recorded traffic starts cars at the first lanelet's beginning, the body
+        # overhanging it. The scenario says the car is there, so the area its body
+        # covers is freed (and only that: the road's end stays closed everywhere else).
+        # CommonRoad's own road-boundary check still judges that overhang.
+        body = _footprint(vehicle, centre0, theta0, START_FOOTPRINT_MARGIN)
+        if offroad_area.intersects(body):
+            offroad_area = offroad_area.difference(body)
     obstacles: list[dict[str, Any]] = []
     ids: dict[int, Any] = {}
     road_parts = _polygon_parts(offroad_area) if offroad else []
@@ -281,16 +310,16 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     for d in dynamic:
         ids[d["id"]] = d["commonroad_id"]
 
-    goal, goal_source = _goal(scenario, problem, centre0, speed, dt, b)
+    goal, goal_source = _goal(scenario, problem, centre0, speed, dt, b, int(init.time_step))
     if offroad:
         from shapely.geometry import Point
 
-        for what, (x, y) in (("start", centre0), ("goal", _goal_centre(goal, b))):
-            if not road.contains(Point(x, y)):
-                raise ValueError(
-                    f"the {what} ({x:.2f}, {y:.2f}) is off the lanelets, inside the off-road obstacle; "
-                    "load with offroad=False to plan among the scenario's obstacles only"
-                )
+        x, y = _goal_centre(goal, b)
+        if not road.contains(Point(x, y)):
+            raise ValueError(
+                f"the goal ({x:.2f}, {y:.2f}) is off the lanelets, inside the off-road obstacle; "
+                "load with offroad=False to plan among the scenario's obstacles only"
+            )
     doc = {
         "name": str(scenario.scenario_id),
         "bounds": bounds,
@@ -324,9 +353,33 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
             for ln in scenario.lanelet_network.lanelets
         ],
         "goal_source": goal_source,
+        "goal": _goal_info(problem, dt, int(init.time_step), goal),
         "document": doc,
     }
     return doc, info
+
+
+def _require_start_on_road(road, centre: np.ndarray, rear: dict[str, float]) -> None:
+    """The start is on the road when its centre or its rear axle is (within ``START_SLACK``)."""
+    from shapely.geometry import Point
+
+    near = road.buffer(START_SLACK)
+    if near.covers(Point(*centre)) or near.covers(Point(rear["x"], rear["y"])):
+        return
+    raise ValueError(
+        f"the start ({centre[0]:.2f}, {centre[1]:.2f}) is off the lanelets, inside the off-road obstacle; "
+        "load with offroad=False to plan among the scenario's obstacles only"
+    )
+
+
+def _footprint(vehicle: dict[str, Any], centre: np.ndarray, theta: float, margin: float):
+    """The car body (a rectangle about its centre) grown by ``margin``, as shapely."""
+    from shapely import affinity
+    from shapely.geometry import box
+
+    half_l, half_w = vehicle["length"] / 2 + margin, vehicle["width"] / 2 + margin
+    body = box(-half_l, -half_w, half_l, half_w)
+    return affinity.translate(affinity.rotate(body, theta, origin=(0, 0), use_radians=True), *centre)
 
 
 def _goal_centre(goal: dict[str, Any], b: float) -> tuple[float, float]:
@@ -362,51 +415,135 @@ def _dynamic(scenario, dt: float, first_id: int) -> tuple[list[dict[str, Any]], 
     return dynamic, events
 
 
-def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: float):
-    """Goal region for the rear axle: centre of the first goal state's shape (moved back
-    by ``b`` along the goal heading), tolerance = radius of the largest circle about
-    that centre inside the shape (at least ``MIN_GOAL_TOLERANCE``)."""
-    from shapely.geometry import Point
+def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: float, t0: int):
+    """The planner's goal region for the rear axle, from the first goal state.
 
+    With a goal position: the disc of vehicle-centre positions the region allows lies
+    inside the goal area. Its centre is the area's centroid (a point with the largest
+    inscribed circle when the centroid is outside or near the border); the region's
+    point is moved back by ``b`` along the goal heading. The heading the car arrives
+    with moves its centre by up to ``2 b sin(heading_tolerance / 2)``, so the region
+    always has a heading (the orientation interval's middle, else the lane's) and
+    ``tolerance = radius - 2 b sin(heading_tolerance / 2)``, the heading tolerance
+    being at most the goal's half-width and at most what leaves ``GOAL_RADIUS_SHARE``
+    of the radius.
+    Without a position (a goal by time only) the point is where the planning speed
+    reaches along the lane at the end of the goal's time interval, tolerance 2 m.
+    """
     state = problem.goal.state_list[0]
-    heading = heading_tol = None
-    if getattr(state, "orientation", None) is not None and hasattr(state.orientation, "start"):
-        heading, heading_tol = _mid_angle(state.orientation)
+    heading = half_width = None
+    if getattr(state, "orientation", None) is not None:
+        heading, half_width = _angle_interval(state.orientation)
     position = getattr(state, "position", None)
-    if position is not None:
-        area = _shapely(position)
-        centre = np.array(area.centroid.coords[0])
-        if not area.contains(Point(centre)):
-            centre = np.array(area.representative_point().coords[0])
-        tolerance = max(
-            MIN_GOAL_TOLERANCE,
-            float(area.exterior.distance(Point(centre)))
-            if area.geom_type == "Polygon"
-            else float(area.boundary.distance(Point(centre))),
-        )
-        source = "position"
-    else:
-        # Goal by time (and maybe velocity) only: drive along the lane at the planning
-        # speed until the end of the goal's time interval.
+    if position is None:
         ts = getattr(state, "time_step", None)
-        t_goal = (float(ts.end) if ts is not None else 50.0) * dt
+        t_goal = ((_interval(ts)[1] - t0) if ts is not None else 50.0) * dt
         centre = _goal_along_lane(scenario, centre0, speed * t_goal)
         if centre is None:
             raise ValueError("the goal has no position and the start is not on a lanelet to follow")
-        tolerance = 2.0
-        source = "lane"
-    direction = heading if heading is not None else _lane_heading(scenario, centre)
-    if direction is None:
-        direction = math.atan2(centre[1] - centre0[1], centre[0] - centre0[0])
+        direction = heading if heading is not None else _lane_heading(scenario, centre)
+        if direction is None:
+            direction = math.atan2(centre[1] - centre0[1], centre[0] - centre0[0])
+        goal = {
+            "x": float(centre[0] - b * math.cos(direction)),
+            "y": float(centre[1] - b * math.sin(direction)),
+            "tolerance": 2.0,
+        }
+        if heading is not None:
+            goal["heading"] = heading
+            goal["heading_tolerance"] = max(half_width, 1e-3)
+        return goal, "lane"
+
+    area = _shapely(position)
+    centre, radius = _inner_point(area)
+    if radius <= 0:
+        raise ValueError("the goal area has no interior")
+    if heading is None:
+        heading = _lane_heading(scenario, centre)
+    if heading is None:
+        heading = math.atan2(centre[1] - centre0[1], centre[0] - centre0[0])
+    limit = 2.0 * math.asin(min(1.0, (1.0 - GOAL_RADIUS_SHARE) * radius / (2.0 * b)))
+    heading_tol = min(limit, half_width if half_width is not None else DEFAULT_GOAL_HEADING_TOLERANCE)
+    heading_tol = max(heading_tol, 1e-3)
+    tolerance = radius - 2.0 * b * math.sin(heading_tol / 2.0)
     goal = {
-        "x": float(centre[0] - b * math.cos(direction)),
-        "y": float(centre[1] - b * math.sin(direction)),
-        "tolerance": tolerance,
+        "x": float(centre[0] - b * math.cos(heading)),
+        "y": float(centre[1] - b * math.sin(heading)),
+        "tolerance": float(tolerance),
+        "heading": float(heading),
+        "heading_tolerance": float(heading_tol),
     }
-    if heading is not None:
-        goal["heading"] = heading
-        goal["heading_tolerance"] = max(heading_tol, 1e-3)
-    return goal, source
+    return goal, "position"
+
+
+def _inner_point(area) -> tuple[np.ndarray, float]:
+    """A point well inside ``area`` and the radius of the largest circle about it
+    inside: the centroid when that circle is at least 90 % of the largest inscribed
+    one (for a long lane any point of its middle line is), else the latter's centre."""
+    import shapely
+    from shapely.geometry import Point
+
+    best = shapely.maximum_inscribed_circle(area, 0.01)
+    (cx, cy), _ = best.coords
+    best_centre = np.array([cx, cy])
+    best_radius = float(area.boundary.distance(Point(best_centre)))
+    centroid = area.centroid
+    if not centroid.is_empty and area.contains(centroid):
+        r = float(area.boundary.distance(centroid))
+        if r >= 0.9 * best_radius:
+            return np.array(centroid.coords[0]), r
+    return best_centre, best_radius
+
+
+def _interval(value) -> tuple[float, float]:
+    """An Interval or an exact value as ``(start, end)``."""
+    if hasattr(value, "start"):
+        return float(value.start), float(value.end)
+    return float(value), float(value)
+
+
+def _angle_interval(value) -> tuple[float, float]:
+    """Middle and half-width of an AngleInterval (or an exact angle)."""
+    start, end = _interval(value)
+    return _mid_angle_of(start, end)
+
+
+def _area_doc(geom) -> dict[str, Any]:
+    """A shapely (multi)polygon as a scenario-file shape: ``polygon`` (with ``holes``
+    when it has any) or a ``compound`` of them."""
+    parts = []
+    for poly in getattr(geom, "geoms", [geom]):
+        if poly.geom_type != "Polygon" or poly.is_empty:
+            continue
+        doc = {"type": "polygon", "points": _points(np.asarray(poly.exterior.coords))}
+        holes = [_points(np.asarray(h.coords)) for h in poly.interiors]
+        if holes:
+            doc["holes"] = holes
+        parts.append(doc)
+    return parts[0] if len(parts) == 1 else {"type": "compound", "parts": parts}
+
+
+def _goal_info(problem, dt: float, t0: int, region: dict[str, Any]) -> dict[str, Any]:
+    """``info["goal"]``: every CommonRoad goal state in plain numbers (see :func:`load`)."""
+    from shapely.ops import unary_union
+
+    lanelets = problem.goal.lanelets_of_goal_position or {}
+    states = []
+    for i, g in enumerate(problem.goal.state_list):
+        entry: dict[str, Any] = {"position": None, "lanelets": None}
+        if g.has_value("position"):
+            if i in lanelets:
+                entry["lanelets"] = [int(k) for k in lanelets[i]]
+                entry["position"] = _area_doc(unary_union([s.shapely_object for s in g.position.shapes]))
+            else:
+                entry["position"] = _shape_doc(g.position)
+        first, last = _interval(g.time_step)
+        entry["time_step"] = [int(first), int(last)]
+        entry["time"] = [(first - t0) * dt, (last - t0) * dt]
+        entry["velocity"] = list(_interval(g.velocity)) if g.has_value("velocity") else None
+        entry["orientation"] = list(_interval(g.orientation)) if g.has_value("orientation") else None
+        states.append(entry)
+    return {"states": states, "region": dict(region)}
 
 
 # ---------------------------------------------------------------------------
