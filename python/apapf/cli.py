@@ -145,11 +145,19 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--export",
         type=_export_formats,
-        metavar="csv,path,mcap",
-        help="also write DIR/plan.csv (x,y,theta,t), DIR/path.json (nav_msgs/Path shape), DIR/plan.mcap (ROS 2)",
+        metavar="csv,path,mcap,commonroad",
+        help="also write DIR/plan.csv (x,y,theta,t), DIR/path.json (nav_msgs/Path shape), DIR/plan.mcap (ROS 2), "
+        "DIR/solution.xml (CommonRoad solution; a CommonRoad scenario only)",
     )
     pl.add_argument("--frame", default="map", help="frame_id of path.json (default map)")
     _add_input_options(pl)
+
+    ck = sub.add_parser(
+        "check", help="judge a CommonRoad solution criterion by criterion, as CommonRoad's valid_solution; its cost"
+    )
+    ck.add_argument("scenario", metavar="SCENARIO.xml", help="the CommonRoad scenario")
+    ck.add_argument("solution", metavar="SOLUTION.xml", help="the CommonRoad solution (e.g. plan --export commonroad)")
+    ck.add_argument("--json", metavar="FILE", help="also write the verdict as JSON to FILE")
 
     d = sub.add_parser("demo", help="naive APF vs RRT vs APA-APF on paper-city; figures, summary.md, index.html")
     d.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
@@ -304,6 +312,11 @@ def cmd_vehicles(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     interruption = interruption_of(args)
     stop = interruption.graceful()
+    if args.export and "commonroad" in args.export:
+        from . import inputs
+
+        if inputs.input_kind(args.scenario) != "commonroad":
+            raise UsageError(f"--export commonroad: {args.scenario} is not a CommonRoad scenario (.xml)")
     scn = scenario_from_args(args)
     out = out_dir(args.out)
     result = _plan_with_progress(scn, args, stop)
@@ -318,7 +331,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.export:
         from .export import write_exports
 
-        write_exports(result, out, [f for f in args.export if f != "mcap"], frame=args.frame)
+        write_exports(result, out, [f for f in args.export if f not in ("mcap", "commonroad")], frame=args.frame)
+        if "commonroad" in args.export:
+            _write_commonroad_solution(args.scenario, scn, result, out / "solution.xml")
         if "mcap" in args.export:
             from .mcap_export import write_plan_mcap
 
@@ -342,6 +357,41 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if result.status_detail:
         print(f"  {result.status_detail}")
     return EXIT_OK if result.reached else EXIT_PLANNING_FAILED
+
+
+def _write_commonroad_solution(spec: str, scn: apapf.Scenario, result: apapf.PlanResult, path: Path) -> None:
+    """DIR/solution.xml: the plan as a CommonRoad solution of the scenario's planning problem."""
+    from . import commonroad
+
+    if len(result.poses) < 2:
+        print(f"  no {path.name}: the plan has {len(result.poses)} pose(s), a CommonRoad trajectory needs two")
+        return
+    _, info = commonroad.load(spec)
+    trajectory = commonroad.to_trajectory(
+        result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scn.vehicle
+    )
+    commonroad.write_solution(
+        path, spec, trajectory, info["planning_problem_id"], computation_time=result.timing.get("solve_s")
+    )
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from . import commonroad
+
+    verdict = commonroad.check(args.scenario, args.solution)
+    print(f"{args.solution} for {args.scenario}:")
+    print(commonroad.format_report(verdict))
+    if args.json:
+        write_text_atomic(args.json, json.dumps(verdict, indent=1, default=_json_default) + "\n")
+    return EXIT_OK if verdict["valid"] else EXIT_PLANNING_FAILED
+
+
+def _json_default(value):
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 def _save_plan_png(spec: str, scn: apapf.Scenario, result: apapf.PlanResult, path: Path) -> None:
@@ -473,6 +523,7 @@ COMMANDS = {
     "experiment": cmd_experiment,
     "sim": cmd_sim,
     "bench": cmd_bench,
+    "check": cmd_check,
 }
 
 

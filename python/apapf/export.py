@@ -32,8 +32,9 @@ import numpy as np
 from ._atomic import write_text_atomic
 from ._core import InvalidInputError
 
-#: Formats accepted by ``apapf plan --export`` and :func:`write_exports`, with their file names.
-EXPORT_FILES = {"csv": "plan.csv", "path": "path.json", "mcap": "plan.mcap"}
+#: Formats accepted by ``apapf plan --export``, with their file names; :func:`write_exports`
+#: writes csv and path, the others need the scenario too.
+EXPORT_FILES = {"csv": "plan.csv", "path": "path.json", "mcap": "plan.mcap", "commonroad": "solution.xml"}
 
 
 def _poses(result: Any) -> np.ndarray:
@@ -105,8 +106,8 @@ def parse_formats(text: str) -> list[str]:
 
 def write_exports(result: Any, out: str | os.PathLike[str], formats: list[str], frame: str = "map") -> list[Path]:
     """Writes each format's file (:data:`EXPORT_FILES`) into ``out``, each whole or not
-    at all; returns the paths written. ``mcap`` needs the scenario too: it is written
-    by :func:`apapf.mcap_export.write_plan_mcap`."""
+    at all; returns the paths written. ``mcap`` and ``commonroad`` need the scenario
+    too: :func:`apapf.mcap_export.write_plan_mcap`, :func:`apapf.commonroad.write_solution`."""
     out = Path(out)
     texts = {"csv": lambda: plan_csv(result), "path": lambda: nav_path_json(result, frame)}
     written = []

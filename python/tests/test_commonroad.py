@@ -224,9 +224,9 @@ def test_offroad_area_with_a_hole_touching_its_border_is_decomposed():
 
 
 @needs_data
-def test_check_of_a_one_state_trajectory_does_not_raise_index_error():
-    """Regression: commonroad-drivability-checker's feasibility check indexes a second
-    state; a one-state trajectory has no transition and is feasible."""
+def test_check_of_a_one_state_trajectory_gives_a_clear_result():
+    """commonroad-drivability-checker's feasibility check indexes a second state and
+    valid_solution never accepts one state: check says so instead of raising."""
     from commonroad.scenario.trajectory import Trajectory
 
     path = _file("ZAM_Tutorial-1_2_T-1.xml")
@@ -235,7 +235,339 @@ def test_check_of_a_one_state_trajectory_does_not_raise_index_error():
     poses = np.array([[x, y, th, 0.0], [x + 2.2, y, th, info["dt"]]])
     two = cr.to_trajectory(poses, info["dt"], vehicle=scn.vehicle)
     verdict = cr.check(path, Trajectory(two.initial_time_step, two.state_list[:1]))
-    assert verdict["feasible"] and verdict["details"]["infeasible_step"] is None
-    assert verdict["details"]["states"] == 1 and verdict["details"]["starts_at_initial_state"]
+    feasibility = verdict["criteria"]["feasibility"]
+    assert not feasibility["passed"] and "one state" in feasibility["detail"]
+    assert not verdict["valid"] and verdict["details"]["infeasible_step"] is None
+    assert verdict["details"]["states"] == 1 and verdict["criteria"]["starts_at_initial_state"]["passed"]
     with pytest.raises(apapf.InvalidInputError, match="trajectory"):
         cr.check(path, None)
+    with pytest.raises(apapf.InvalidInputError, match="trajectory: expected a CommonRoad Trajectory"):
+        cr.check(path, np.zeros((3, 4)))
+
+
+# ---------------------------------------------------------------------------
+# The goal in full, the planner's goal inside it, starts at the road's beginning
+
+
+def _variant(tmp_path, name: str, *, initial=None, goal_position=None) -> Path:
+    """ZAM_Tutorial-1_1 with the initial state's fields and / or the first goal
+    state's position replaced, written as a new scenario file."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+    from commonroad.common.file_writer import CommonRoadFileWriter, OverwriteExistingFile
+    from commonroad.planning.goal import GoalRegion
+
+    sc, pps = CommonRoadFileReader(str(_file("ZAM_Tutorial-1_1_T-1.xml"))).open()
+    pp = next(iter(pps.planning_problem_dict.values()))
+    for k, v in (initial or {}).items():
+        setattr(pp.initial_state, k, v)
+    if goal_position is not None:
+        state = pp.goal.state_list[0]
+        state.position = goal_position
+        pp.goal = GoalRegion([state])
+    out = tmp_path / f"{name}.xml"
+    CommonRoadFileWriter(sc, pps).write_to_file(str(out), OverwriteExistingFile.ALWAYS)
+    return out
+
+
+def _goal_area_holds_the_region(path, scn, info) -> None:
+    """Every vehicle centre the planner's goal allows (rear axle within the tolerance,
+    heading within the heading tolerance) is inside the CommonRoad goal area, by
+    CommonRoad's own test (``contains_point``)."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    _, pps = CommonRoadFileReader(str(path)).open()
+    goal_state = pps.planning_problem_dict[info["planning_problem_id"]].goal.state_list[0]
+    g = info["goal"]["region"]
+    assert g == scn.goal
+    b = scn.vehicle["length"] / 2 - scn.vehicle["rear_overhang"]
+    rng = np.random.default_rng(0)
+    edge = [(g["tolerance"], a) for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)]
+    inner = [(g["tolerance"] * math.sqrt(rng.random()), rng.random() * 2 * math.pi) for _ in range(200)]
+    for r, a in edge + inner:
+        for dh in (-g["heading_tolerance"], 0.0, g["heading_tolerance"]):
+            th = g["heading"] + dh
+            centre = np.array(
+                [g["x"] + r * math.cos(a) + b * math.cos(th), g["y"] + r * math.sin(a) + b * math.sin(th)]
+            )
+            assert goal_state.position.contains_point(centre), (r, a, dh, centre)
+
+
+@needs_data
+@pytest.mark.parametrize("name", sorted(EXPECTED_COUNTS))
+def test_goal_is_in_info_in_full(name):
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    path = _file(name)
+    kw = {"offroad": False} if "Loading_Bay" in name else {}
+    scn, info = cr.load(path, **kw)
+    _, pps = CommonRoadFileReader(str(path)).open()
+    goal = pps.planning_problem_dict[info["planning_problem_id"]].goal
+    states = info["goal"]["states"]
+    assert len(states) == len(goal.state_list)
+    lanelets = goal.lanelets_of_goal_position or {}
+    for i, (mine, theirs) in enumerate(zip(states, goal.state_list)):
+        assert mine["time_step"] == [theirs.time_step.start, theirs.time_step.end]
+        assert mine["time"] == pytest.approx([(k - info["initial_time_step"]) * info["dt"] for k in mine["time_step"]])
+        for field in ("velocity", "orientation"):
+            if theirs.has_value(field):
+                assert mine[field] == pytest.approx([getattr(theirs, field).start, getattr(theirs, field).end])
+            else:
+                assert mine[field] is None
+        assert mine["lanelets"] == (lanelets.get(i) or None)
+        if theirs.has_value("position"):
+            assert mine["position"]["type"] in ("rectangle", "circle", "polygon", "compound")
+        else:
+            assert mine["position"] is None
+    if goal.state_list[0].has_value("position"):
+        _goal_area_holds_the_region(path, scn, info)
+
+
+@needs_data
+def test_goal_lanelets_become_their_union_polygon():
+    import shapely
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    path = _file("USA_US101-3_3_T-1.xml")
+    _, info = cr.load(path)
+    sc, _ = CommonRoadFileReader(str(path)).open()
+    state = info["goal"]["states"][0]
+    assert state["lanelets"] == [31]
+    lanelet = sc.lanelet_network.find_lanelet_by_id(31).polygon.shapely_object
+    mine = shapely.Polygon(state["position"]["points"])
+    assert mine.symmetric_difference(lanelet).area < 1e-6 * lanelet.area
+
+
+@needs_data
+@pytest.mark.parametrize("kind", ["circle", "polygon", "shape_group", "thin_rectangle"])
+def test_goal_shapes_load_and_hold_the_planner_goal(kind, tmp_path):
+    """Every CommonRoad goal shape loads; the planner's goal stays inside it, also for a
+    shape thinner than a car (no minimum tolerance pushes it out)."""
+    from commonroad.geometry.shape import Circle, Polygon, Rectangle, ShapeGroup
+
+    shapes = {
+        "circle": Circle(3.0, np.array([120.0, 0.0])),
+        "polygon": Polygon(np.array([[110.0, -1.5], [130.0, -1.5], [130.0, 1.5], [120.0, 1.7], [110.0, 1.5]])),
+        "shape_group": ShapeGroup(
+            [Rectangle(6.0, 3.0, np.array([120.0, 0.0])), Rectangle(6.0, 3.0, np.array([150.0, 7.0]))]
+        ),
+        "thin_rectangle": Rectangle(13.0, 0.15, np.array([120.0, 0.0])),
+    }
+    path = _variant(tmp_path, kind, goal_position=shapes[kind])
+    scn, info = cr.load(path)
+    doc = info["goal"]["states"][0]["position"]
+    expected = {"circle": "circle", "polygon": "polygon", "shape_group": "compound", "thin_rectangle": "rectangle"}
+    assert doc["type"] == expected[kind]
+    assert info["goal"]["states"][0]["lanelets"] is None
+    assert 0 < scn.goal["tolerance"] <= (0.075 if kind == "thin_rectangle" else 3.0)
+    _goal_area_holds_the_region(path, scn, info)
+
+
+@needs_data
+def test_start_whose_body_overhangs_the_road_beginning_loads_and_plans(tmp_path):
+    """The tutorial road begins at x = 0; a car centred at x = 1 overhangs it by 1.25 m.
+    It loads, the planner may start there, and its plan reaches the goal."""
+    path = _variant(tmp_path, "overhang", initial={"position": np.array([1.0, 0.0])})
+    scn, info = cr.load(path)
+    b = scn.vehicle["length"] / 2 - scn.vehicle["rear_overhang"]
+    assert scn.start[0] == pytest.approx(1.0 - b)
+    result = apapf.plan(scn, "apa-apf", seed=0, time=2.0)
+    assert result.reached, result.status
+    # Only the body's place is freed: a car placed further back still overlaps the off-road obstacle.
+    assert not apapf.evaluate(scn, np.array([[1.0 - b - 1.0, 0.0, 0.0]]))["collision_free"]
+    # A centre on the border of the first lanelet is on the road too.
+    cr.load(_variant(tmp_path, "border", initial={"position": np.array([0.0, 0.0])}))
+    far = _variant(tmp_path, "far", initial={"position": np.array([1.0, 20.0])})
+    with pytest.raises(apapf.InvalidInputError, match=r"far\.xml: the start .* is off the lanelets"):
+        cr.load(far)
+
+
+# ---------------------------------------------------------------------------
+# check and CommonRoad's valid_solution agree, criterion by criterion
+
+needs_triangle = pytest.mark.skipif(
+    not cr.triangle_available(),
+    reason="valid_solution's road boundary needs the 'triangle' package (extra commonroad-check; non-commercial licence)",
+)
+
+
+def _commonroad_says(scenario_path, solution_path) -> dict[str, bool]:
+    """Each of valid_solution's checks on the solution file, run by CommonRoad itself."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+    from commonroad.common.solution import CommonRoadSolutionReader
+    from commonroad_dc.feasibility import solution_checker as sc
+
+    scenario, pps = CommonRoadFileReader(str(scenario_path)).open()
+    sol = CommonRoadSolutionReader.open(str(solution_path))
+
+    def ok(fn) -> bool:
+        try:
+            return bool(fn())
+        except Exception:  # each check raises when it fails
+            return False
+
+    return {
+        "goal_reached": ok(lambda: sc.goal_reached(scenario, pps, sol)),
+        "starts_at_initial_state": ok(lambda: sc.starts_at_correct_state(sol, pps)),
+        "obstacles": ok(lambda: not sc.obstacle_collision(scenario, pps, sol)),
+        "road_boundary": ok(lambda: not sc.boundary_collision(scenario, pps, sol)),
+        "feasibility": ok(lambda: all(r[0] for r in sc.solution_feasible(sol, scenario.dt, pps).values())),
+        "all_planning_problems": ok(lambda: sc.solved_all_problems(pps, sol)),
+        "valid": ok(lambda: sc.valid_solution(scenario, pps, sol)[0]),
+    }
+
+
+def _assert_agree(scenario_path, solution_path) -> dict:
+    verdict = cr.check(scenario_path, solution_path)
+    theirs = _commonroad_says(scenario_path, solution_path)
+    c = {k: v["passed"] for k, v in verdict["criteria"].items()}
+    mine = {
+        "goal_reached": c["goal_reached"],
+        "starts_at_initial_state": c["starts_at_initial_state"],
+        "obstacles": c["static_collision"] and c["dynamic_collision"],
+        "road_boundary": c["road_boundary"],
+        "feasibility": c["feasibility"],
+        "all_planning_problems": c["all_planning_problems"],
+        "valid": verdict["valid"],
+    }
+    assert mine == theirs, cr.format_report(verdict)
+    # A state that meets the whole goal meets each of its parts.
+    if c["goal_reached"]:
+        assert all(c[k] for k in ("goal_position", "goal_time", "goal_velocity", "goal_orientation"))
+    return verdict
+
+
+def _straight(path, info, scn, steps: int = 30):
+    """The initial state driven straight on at its velocity: a trajectory for every
+    scenario, planned or not, that meets some criteria and fails others."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    _, pps = CommonRoadFileReader(str(path)).open()
+    init = pps.planning_problem_dict[info["planning_problem_id"]].initial_state
+    v = max(float(getattr(init, "velocity", 0.0) or 0.0), 1.0)
+    x, y, th = scn.start
+    k = np.arange(steps)
+    s = v * info["dt"] * k
+    poses = np.column_stack([x + s * math.cos(th), y + s * math.sin(th), np.full(steps, th), info["dt"] * k])
+    return cr.to_trajectory(poses, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scn.vehicle)
+
+
+@needs_data
+@needs_triangle
+@pytest.mark.parametrize("name", sorted(EXPECTED_COUNTS))
+def test_check_agrees_with_valid_solution_criterion_by_criterion(name, tmp_path):
+    path = _file(name)
+    scn, info = cr.load(path, **({"offroad": False} if "Loading_Bay" in name else {}))
+    trajectories = {"straight": _straight(path, info, scn)}
+    result = apapf.plan(scn, "apa-apf", seed=0, time=2.0)
+    if len(result.poses) >= 2:
+        trajectories["plan"] = cr.to_trajectory(
+            result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scn.vehicle
+        )
+    for label, traj in trajectories.items():
+        out = tmp_path / f"{label}.xml"
+        cr.write_solution(out, path, traj, info["planning_problem_id"])
+        verdict = _assert_agree(path, out)
+        assert verdict["boundary_method"] == "triangulation"
+        if "Loading_Bay" in name:
+            assert not verdict["criteria"]["all_planning_problems"]["passed"]  # 12 problems, one solved
+
+
+@needs_data
+@needs_triangle
+def test_disagreements_found_before_now_agree(tmp_path):
+    """Each case where apapf's check and valid_solution used to disagree: an initial
+    orientation outside [-pi, pi], a trajectory starting one time step late, a car body
+    over the road's beginning (obb_rectangles leave road ends open), a single state."""
+    from commonroad.scenario.trajectory import Trajectory
+
+    # Initial orientation 2 pi: the trajectory keeps it (valid_solution does not wrap angles).
+    twopi = _variant(tmp_path, "twopi", initial={"orientation": 2 * math.pi})
+    scn, info = cr.load(twopi)
+    result = apapf.plan(scn, "apa-apf", seed=0, time=1.0)
+    traj = cr.to_trajectory(result, info["dt"], vehicle=scn.vehicle)
+    assert traj.state_list[0].orientation == pytest.approx(2 * math.pi, abs=1e-3)  # the file keeps 4 decimals
+    cr.write_solution(tmp_path / "twopi-sol.xml", twopi, traj)
+    assert _assert_agree(twopi, tmp_path / "twopi-sol.xml")["criteria"]["starts_at_initial_state"]["passed"]
+    wrapped = Trajectory(0, [traj.state_list[0]])
+    wrapped.state_list[0].orientation = 0.0
+    cr.write_solution(tmp_path / "wrapped-sol.xml", twopi, Trajectory(0, [wrapped.state_list[0], *traj.state_list[1:]]))
+    verdict = _assert_agree(twopi, tmp_path / "wrapped-sol.xml")
+    assert "orientation" in verdict["criteria"]["starts_at_initial_state"]["detail"]
+
+    # One time step late.
+    path = _file("ZAM_Tutorial-1_1_T-1.xml")
+    scn, info = cr.load(path)
+    result = apapf.plan(scn, "apa-apf", seed=0, time=1.0)
+    late = cr.to_trajectory(result, info["dt"], initial_time_step=1, vehicle=scn.vehicle)
+    on_time = cr.to_trajectory(result, info["dt"], vehicle=scn.vehicle)
+    cr.write_solution(tmp_path / "late-sol.xml", path, late)
+    verdict = _assert_agree(path, tmp_path / "late-sol.xml")
+    assert "time_step" in verdict["criteria"]["starts_at_initial_state"]["detail"]
+
+    # The body 0.25 m over the road's beginning at time step 0.
+    over = _variant(tmp_path, "over", initial={"position": np.array([2.0, 0.0]), "velocity": 10.0})
+    scn, info = cr.load(over)
+    cr.write_solution(tmp_path / "over-sol.xml", over, _straight(over, info, scn))
+    verdict = _assert_agree(over, tmp_path / "over-sol.xml")
+    assert verdict["criteria"]["road_boundary"]["detail"].startswith("leaves the road at time step 0")
+
+    # A single state.
+    one = tmp_path / "one-sol.xml"
+    cr.write_solution(one, path, Trajectory(0, on_time.state_list[:1]))
+    assert not _assert_agree(path, one)["criteria"]["feasibility"]["passed"]
+
+
+@needs_data
+def test_solution_names_model_type_and_cost_function_and_check_reports_the_cost(tmp_path):
+    from commonroad.common.solution import CommonRoadSolutionReader, CostFunction, VehicleModel, VehicleType
+
+    path = _file("ZAM_Tutorial-1_1_T-1.xml")
+    scn, info = cr.load(path)
+    result = apapf.plan(scn, "apa-apf", seed=0, time=1.0)
+    assert result.reached, result.status
+    traj = cr.to_trajectory(result, info["dt"], vehicle=scn.vehicle)
+    for name in ("JB1", "SM1"):
+        out = tmp_path / f"{name}.xml"
+        cr.write_solution(out, path, traj, cost_function=name)
+        pps = CommonRoadSolutionReader.open(str(out)).planning_problem_solutions[0]
+        assert (pps.vehicle_model, pps.vehicle_type, pps.cost_function) == (
+            VehicleModel.KS,
+            VehicleType.BMW_320i,
+            CostFunction[name],
+        )
+        verdict = cr.check(path, out)
+        assert verdict["cost_function"] == name and (verdict["vehicle_model"], verdict["vehicle_type"]) == ("KS", 2)
+        assert verdict["cost"] is not None and math.isfinite(verdict["cost"]), verdict["cost_error"]
+        if name == "JB1":  # JB1 is the time from the first to the last state
+            assert verdict["cost"] == pytest.approx((len(traj.state_list) - 1) * info["dt"])
+    with pytest.raises(apapf.InvalidInputError, match="cost_function: expected one of"):
+        cr.write_solution(tmp_path / "bad.xml", path, traj, cost_function="FAST")
+    assert not (tmp_path / "bad.xml").exists()
+
+
+@needs_data
+def test_cli_exports_a_solution_and_checks_it(tmp_path, capsys):
+    import json
+
+    from apapf import cli
+
+    path = _file("ZAM_Tutorial-1_1_T-1.xml")
+    out = tmp_path / "plan"
+    code = cli.main(["plan", str(path), "--time", "1", "--export", "commonroad", "--no-png", "--out", str(out)])
+    assert code == 0 and (out / "solution.xml").is_file()
+    capsys.readouterr()
+    code = cli.main(["check", str(path), str(out / "solution.xml"), "--json", str(tmp_path / "check.json")])
+    text = capsys.readouterr().out
+    verdict = json.loads((tmp_path / "check.json").read_text())
+    assert code == (0 if verdict["valid"] else 2)
+    for name in cr.CRITERIA:
+        assert name.replace("_", " ") in text
+    assert set(verdict["criteria"]) == set(cr.CRITERIA) and "cost JB1" in text
+    # A solution of another scenario's problem, a missing file, a scenario of another kind.
+    other = _file("USA_US101-3_3_T-1.xml")
+    assert cli.main(["check", str(other), str(out / "solution.xml")]) == 1
+    assert "planning problem 100 is not in the scenario" in capsys.readouterr().err
+    assert cli.main(["check", str(path), str(tmp_path / "nope.xml")]) == 1
+    assert "nope.xml: no such CommonRoad solution file" in capsys.readouterr().err
+    assert cli.main(["plan", "trap", "--export", "commonroad", "--out", str(tmp_path / "t")]) == 1
+    assert "not a CommonRoad scenario" in capsys.readouterr().err
