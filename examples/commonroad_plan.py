@@ -1,6 +1,7 @@
 """Plan on a CommonRoad scenario, export the CommonRoad solution, and let
-commonroad-drivability-checker judge it (collisions incl. moving traffic and the road
-boundary, KS-model feasibility).
+commonroad-drivability-checker judge it criterion by criterion, as CommonRoad's
+valid_solution does (goal, initial state, collisions incl. moving traffic, road
+boundary, KS-model feasibility), with its CommonRoad cost.
 
 Needs the `commonroad` extra and the scenario file: by default
 $APAPF_DATA/commonroad/ZAM_Tutorial-1_2_T-1.xml (APAPF_DATA defaults to ../shared/data
@@ -37,11 +38,7 @@ trajectory = commonroad.to_trajectory(
     result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scenario.vehicle
 )
 commonroad.write_solution(out / "solution.xml", xml, trajectory, computation_time=result.timing["solve_s"])
-verdict = commonroad.check(xml, trajectory)
-d = verdict["details"]
-print(
-    f"drivability checker: collision-free {verdict['collision_free']}, KS-feasible {verdict['feasible']}, "
-    f"CommonRoad goal reached {d['goal_reached']} (dynamic hits: {d['dynamic_hits'] or 'none'})"
-)
+verdict = commonroad.check(xml, out / "solution.xml")  # the file as written, as CommonRoad would read it
+print(commonroad.format_report(verdict))
 plotting_commonroad.save_commonroad_png(scenario, result, info, out / "commonroad_plan.png")  # roads, traffic over time
 print(f"solution.xml and commonroad_plan.png in {out}/")
