@@ -474,10 +474,11 @@ def test_check_agrees_with_valid_solution_criterion_by_criterion(name, tmp_path)
 
 @needs_data
 @needs_triangle
-def test_disagreements_found_before_now_agree(tmp_path):
-    """Each case where apapf's check and valid_solution used to disagree: an initial
-    orientation outside [-pi, pi], a trajectory starting one time step late, a car body
-    over the road's beginning (obb_rectangles leave road ends open), a single state."""
+def test_check_agrees_with_valid_solution_on_its_edge_cases(tmp_path):
+    """Where a looser check disagrees with valid_solution: an initial orientation
+    outside [-pi, pi] (compared without wrapping), a trajectory one time step late, a
+    car body over the road's beginning (obb_rectangles leave road ends open), a single
+    state (CommonRoad's feasibility check raises)."""
     from commonroad.scenario.trajectory import Trajectory
 
     # Initial orientation 2 pi: the trajectory keeps it (valid_solution does not wrap angles).
