@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import InvalidInputError
-from .common import read_scenario, require_extra
+from .common import read_scenario, require_extra, shapely_of
 
 #: The criteria of :func:`check`, in the order they are reported. A solution is valid
 #: (``valid_solution`` accepts it) when every one passes.
@@ -257,7 +257,8 @@ def _check_one(scenario, problems, sol, pps, boundary, boundary_method):
         criteria["starts_at_initial_state"] = _criterion(True)
     except sc.SolutionCheckerException as e:
         reason = _first_line(e)
-        criteria["starts_at_initial_state"] = _criterion(False, reason[reason.find("Expected") :] or reason)
+        at = reason.find("Expected")
+        criteria["starts_at_initial_state"] = _criterion(False, reason[at:] if at >= 0 else reason)
 
     ego = create_collision_object(TrajectoryPrediction(trajectory=trajectory, shape=dynamics.shape))
 
@@ -354,9 +355,7 @@ def _miss(field: str, goals, states) -> str:
     if field == "position":
         from shapely.geometry import Point
 
-        from .reader import _shapely
-
-        gap = min(_shapely(g.position).distance(Point(*np.asarray(s.position))) for g in goals for s in states)
+        gap = min(shapely_of(g.position).distance(Point(*np.asarray(s.position))) for g in goals for s in states)
         return f"the centre is never inside the goal area (closest {gap:.2f} m)"
     if field == "time_step":
         wanted = ", ".join(f"{g.time_step.start}-{g.time_step.end}" for g in goals)

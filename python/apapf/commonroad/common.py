@@ -37,6 +37,16 @@ def read_scenario(path: Path):
         raise InvalidInputError(f"{path}: not a readable CommonRoad scenario: {type(e).__name__}: {reason}") from None
 
 
+def shapely_of(shape: Any):
+    """A CommonRoad shape as a shapely geometry (a shape group as the union of its shapes)."""
+    from commonroad.geometry.shape import ShapeGroup
+    from shapely.ops import unary_union
+
+    if isinstance(shape, ShapeGroup):
+        return unary_union([shapely_of(s) for s in shape.shapes])
+    return shape.shapely_object
+
+
 def _friction_steer_limit(p, speed: float) -> float:
     """Largest steering angle whose lateral acceleration ``v^2 tan(delta) / L`` stays
     inside the friction circle ``a_max`` at constant speed (the drivability checker

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import InvalidInputError, Scenario, _core
-from .common import read_scenario, require_extra, vehicle_parameters
+from .common import read_scenario, require_extra, shapely_of, vehicle_parameters
 
 #: Upper clip of the planning speed (m/s). Keeping the scenario's own speed matters:
 #: traffic in the dynamic obstacles moves at it, and the drivability checker wants the
@@ -79,15 +79,6 @@ def _shape_doc(shape: Any) -> dict[str, Any]:
         flat = [q for p in parts for q in (p["parts"] if p["type"] == "compound" else [p])]
         return flat[0] if len(flat) == 1 else {"type": "compound", "parts": flat}
     raise ValueError(f"unsupported CommonRoad shape {type(shape).__name__}")
-
-
-def _shapely(shape: Any):
-    from commonroad.geometry.shape import ShapeGroup
-    from shapely.ops import unary_union
-
-    if isinstance(shape, ShapeGroup):
-        return unary_union([_shapely(s) for s in shape.shapes])
-    return shape.shapely_object
 
 
 def _polygon_parts(geom) -> list[dict[str, Any]]:
@@ -454,7 +445,7 @@ def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: fl
             goal["heading_tolerance"] = max(half_width, 1e-3)
         return goal, "lane"
 
-    area = _shapely(position)
+    area = shapely_of(position)
     centre, radius = _inner_point(area)
     if radius <= 0:
         raise ValueError("the goal area has no interior")
