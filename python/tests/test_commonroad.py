@@ -338,7 +338,7 @@ def test_goal_lanelets_become_their_union_polygon():
 
 
 @needs_data
-@pytest.mark.parametrize("kind", ["circle", "polygon", "shape_group", "thin_rectangle"])
+@pytest.mark.parametrize("kind", ["circle", "polygon", "shape_group", "thin_rectangle", "half_off_road"])
 def test_goal_shapes_load_and_hold_the_planner_goal(kind, tmp_path):
     """Every CommonRoad goal shape loads; the planner's goal stays inside it, also for a
     shape thinner than a car (no minimum tolerance pushes it out)."""
@@ -351,15 +351,22 @@ def test_goal_shapes_load_and_hold_the_planner_goal(kind, tmp_path):
             [Rectangle(6.0, 3.0, np.array([120.0, 0.0])), Rectangle(6.0, 3.0, np.array([150.0, 7.0]))]
         ),
         "thin_rectangle": Rectangle(13.0, 0.15, np.array([120.0, 0.0])),
+        # The tutorial road ends at y = 8.75: half of this rectangle is off it.
+        "half_off_road": Rectangle(10.0, 6.0, np.array([120.0, 9.0])),
     }
     path = _variant(tmp_path, kind, goal_position=shapes[kind])
     scn, info = cr.load(path)
     doc = info["goal"]["states"][0]["position"]
-    expected = {"circle": "circle", "polygon": "polygon", "shape_group": "compound", "thin_rectangle": "rectangle"}
+    expected = {"circle": "circle", "polygon": "polygon", "shape_group": "compound"}
+    expected.update(thin_rectangle="rectangle", half_off_road="rectangle")
     assert doc["type"] == expected[kind]
     assert info["goal"]["states"][0]["lanelets"] is None
     assert 0 < scn.goal["tolerance"] <= (0.075 if kind == "thin_rectangle" else 3.0)
     _goal_area_holds_the_region(path, scn, info)
+    if kind == "half_off_road":  # the planner's goal is the part on the road
+        g = scn.goal
+        b = scn.vehicle["length"] / 2 - scn.vehicle["rear_overhang"]
+        assert g["y"] + b * math.sin(g["heading"]) + g["tolerance"] < 8.75
 
 
 @needs_data

@@ -301,7 +301,7 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     for d in dynamic:
         ids[d["id"]] = d["commonroad_id"]
 
-    goal, goal_source = _goal(scenario, problem, centre0, speed, dt, b, int(init.time_step))
+    goal, goal_source = _goal(scenario, problem, centre0, speed, dt, b, int(init.time_step), road if offroad else None)
     if offroad:
         from shapely.geometry import Point
 
@@ -406,7 +406,7 @@ def _dynamic(scenario, dt: float, first_id: int) -> tuple[list[dict[str, Any]], 
     return dynamic, events
 
 
-def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: float, t0: int):
+def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: float, t0: int, road=None):
     """The planner's goal region for the rear axle, from the first goal state.
 
     With a goal position: the disc of vehicle-centre positions the region allows lies
@@ -418,6 +418,7 @@ def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: fl
     ``tolerance = radius - 2 b sin(heading_tolerance / 2)``, the heading tolerance
     being at most the goal's half-width and at most what leaves ``GOAL_RADIUS_SHARE``
     of the radius.
+    With ``road`` (the drivable area), only the goal area's part on it is used.
     Without a position (a goal by time only) the point is where the planning speed
     reaches along the lane at the end of the goal's time interval, tolerance 2 m.
     """
@@ -446,6 +447,14 @@ def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: fl
         return goal, "lane"
 
     area = shapely_of(position)
+    if road is not None:
+        # A goal area reaching off the road: only its part on the road can be driven to.
+        cut = area.intersection(road)
+        parts = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type in ("Polygon", "MultiPolygon") and g.area > 0]
+        if parts:
+            from shapely.ops import unary_union
+
+            area = unary_union(parts)
     centre, radius = _inner_point(area)
     if radius <= 0:
         raise ValueError("the goal area has no interior")
