@@ -579,3 +579,18 @@ def test_cli_exports_a_solution_and_checks_it(tmp_path, capsys):
     assert "nope.xml: no such CommonRoad solution file" in capsys.readouterr().err
     assert cli.main(["plan", "trap", "--export", "commonroad", "--out", str(tmp_path / "t")]) == 1
     assert "not a CommonRoad scenario" in capsys.readouterr().err
+
+
+@needs_data
+def test_check_without_triangle_says_its_road_boundary_is_approximate(monkeypatch):
+    """Without the 'triangle' package check still runs, on CommonRoad's obb_rectangles
+    boundary, and says that this boundary leaves the road's ends open."""
+    from apapf.commonroad import checker
+
+    monkeypatch.setattr(checker, "triangle_available", lambda: False)
+    path = _file("ZAM_Tutorial-1_1_T-1.xml")
+    scn, info = cr.load(path)
+    verdict = cr.check(path, _straight(path, info, scn))
+    assert verdict["boundary_method"] == "obb_rectangles"
+    assert "approximate" in verdict["criteria"]["road_boundary"]["detail"]
+    assert "obb_rectangles" in cr.format_report(verdict)
