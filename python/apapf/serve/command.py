@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import ctypes
 import sys
 from typing import Any
 
@@ -37,12 +38,39 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--record", metavar="FILE", help="record the session as ROS 2 MCAP into FILE (written at the end)")
 
 
+#: glibc's ``mallopt`` parameters: the most malloc arenas, the size from which
+#: allocations are mapped on their own (and unmapped when freed).
+_M_ARENA_MAX = -8
+_M_MMAP_THRESHOLD = -3
+#: Arenas and mmap threshold for a long-running server (see :func:`steady_malloc`).
+SERVER_ARENAS = 2
+SERVER_MMAP_THRESHOLD = 1 << 20
+
+
+def steady_malloc() -> bool:
+    """Keeps a long-running server's memory flat under glibc; True if it could (a
+    no-op elsewhere).
+
+    The server starts a planner per task while the old one winds down. glibc gives
+    each new thread an arena of its own and raises its mmap threshold after a large
+    block is freed, so a planner's big buffers (route search, clearance map) then
+    come from an arena and stay there when freed: a 10-minute session grew from 62
+    to ~230 MB. A fixed 1 MiB threshold maps them on their own (returned at once when
+    freed) and two arenas bound the rest (``scripts/serve_soak.py``, docs/cli.md)."""
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc
+        return False
+    return bool(mallopt(_M_MMAP_THRESHOLD, SERVER_MMAP_THRESHOLD)) and bool(mallopt(_M_ARENA_MAX, SERVER_ARENAS))
+
+
 def run(args: Any) -> int:
     """Serves until SIGINT / SIGTERM; exits 130 / 143 then (0 if the server ended by itself)."""
     interruption = interruption_of(args)
     # uvicorn handles the signals while it serves and raises the signal again once it
     # has stopped: that second delivery only sets the token here.
     interruption.graceful()
+    steady_malloc()
     try:
         from .app import serve
     except ImportError as e:
