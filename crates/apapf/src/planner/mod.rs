@@ -8,6 +8,7 @@
 //! - [`route`]: shortest routes on the clearance map, a prior-path source.
 //! - [`prior`]: choosing the prior-path source (`--prior auto|grid|rrt|rrt-connect`).
 //! - [`diagnosis`]: proving a goal unreachable, or the start blocked, before planning.
+//! - [`speed_profile`]: when the vehicle is where along a path, among moving obstacles.
 
 pub mod anytime;
 pub mod apa_apf;
@@ -21,6 +22,7 @@ pub mod replanning;
 pub mod rollout;
 pub mod route;
 pub mod rrt;
+pub mod speed_profile;
 
 mod plan;
 mod status;

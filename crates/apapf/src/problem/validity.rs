@@ -5,9 +5,40 @@
 //! facts it decides on.
 
 use super::Problem;
+use crate::geometry::Pose;
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
+use crate::planner::speed_profile::{speed_profile, GoalTiming, ProfileOutcome};
 use crate::planner::{Plan, Status};
 use crate::world::World;
+
+/// Latest arrival a speed profile looks for beyond the cruise time (s): room to wait
+/// for traffic.
+pub const PROFILE_SLACK_S: f64 = 60.0;
+
+/// Whether plans need a speed profile to be valid: the world has moving obstacles,
+/// or the goal a time window or a speed interval. Otherwise a plan is driven at the
+/// vehicle's speed throughout.
+pub fn needs_timing(world: &World, problem: &Problem) -> bool {
+    let goal = &problem.task.goal;
+    !world.moving().is_empty() || goal.time.is_some() || goal.speed.is_some()
+}
+
+/// The earliest speed profile along `poses` that meets every moving obstacle's
+/// trajectory and the goal's timing, starting at the vehicle's speed.
+pub fn time_path(world: &World, problem: &Problem, poses: &[Pose]) -> ProfileOutcome {
+    let v = &problem.vehicle;
+    let goal = &problem.task.goal;
+    let length: f64 = poses.windows(2).map(|w| (w[1].position() - w[0].position()).length()).sum();
+    let horizon = goal.time.map_or(0.0, |t| t[1]).max(length / v.speed + PROFILE_SLACK_S);
+    speed_profile(world, v, poses, v.speed, &GoalTiming { time: goal.time, speed: goal.speed }, horizon)
+}
+
+/// `metrics` of a path whose timing failed, blocked at `at`: not collision-free there.
+pub fn blocked_in_time(metrics: &mut Metrics, at: &Pose) {
+    metrics.collision_free = false;
+    metrics.valid = false;
+    metrics.collision_at = Some([at.x, at.y]);
+}
 
 /// The status a plan deserves: the planner's own status unless it claims `Reached`,
 /// in which case `Reached` only if the metrics say valid, else the first failed check
@@ -31,8 +62,18 @@ pub fn verdict(own: Status, metrics: &Metrics, plan: &Plan) -> Status {
 
 /// Scores `plan` in `world`, attaches the metrics and replaces its status by the
 /// [`verdict`]; returns that status.
+///
+/// Where plans need timing ([`needs_timing`]) a valid path is also timed: the plan's
+/// poses, times and speeds become its speed profile's, or, with none, it is not
+/// collision-free where the profile got stuck.
 pub fn check_plan(world: &World, problem: &Problem, plan: &mut Plan, config: &EvaluatorConfig) -> Status {
-    let metrics = evaluate_in(world, problem, &plan.poses, config);
+    let mut metrics = evaluate_in(world, problem, &plan.poses, config);
+    if metrics.valid && needs_timing(world, problem) {
+        match time_path(world, problem, &plan.poses) {
+            ProfileOutcome::Timed(timed) => plan.set_timing(timed),
+            ProfileOutcome::Blocked { at, .. } => blocked_in_time(&mut metrics, &at),
+        }
+    }
     plan.status = verdict(plan.status, &metrics, plan);
     plan.metrics = Some(metrics);
     plan.status

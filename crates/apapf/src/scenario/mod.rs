@@ -23,6 +23,12 @@ pub struct GoalRegion {
     pub heading: Option<f64>,
     #[serde(default = "default_heading_tolerance")]
     pub heading_tolerance: f64,
+    /// Arrival window `[earliest, latest]` (s after the start), if the goal has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<[f64; 2]>,
+    /// Arrival speed interval `[slowest, fastest]` (m/s), if the goal has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<[f64; 2]>,
 }
 
 fn default_tolerance() -> f64 {
@@ -35,7 +41,15 @@ fn default_heading_tolerance() -> f64 {
 
 impl GoalRegion {
     pub fn point(x: f64, y: f64, tolerance: f64) -> Self {
-        GoalRegion { x, y, tolerance, heading: None, heading_tolerance: default_heading_tolerance() }
+        GoalRegion {
+            x,
+            y,
+            tolerance,
+            heading: None,
+            heading_tolerance: default_heading_tolerance(),
+            time: None,
+            speed: None,
+        }
     }
 
     pub fn position(&self) -> Vec2 {
@@ -61,6 +75,18 @@ impl GoalRegion {
             require_finite("heading", h)?;
         }
         require_positive("heading_tolerance", self.heading_tolerance)?;
+        for (name, range) in [("time", self.time), ("speed", self.speed)] {
+            if let Some([lo, hi]) = range {
+                require_finite(&format!("{name}[0]"), lo)?;
+                require_finite(&format!("{name}[1]"), hi)?;
+                if lo < 0.0 || hi < lo {
+                    return Err(Error::argument(
+                        name,
+                        format!("must be [low, high] with 0 <= low <= high, got [{lo}, {hi}]"),
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 }

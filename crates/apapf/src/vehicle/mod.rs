@@ -27,14 +27,33 @@ pub struct Vehicle {
     pub max_steer: f64,
     /// Largest steering rate (rad/s).
     pub max_steer_rate: f64,
-    /// Planned speed (m/s).
+    /// Planned speed (m/s): the cruise speed, and the most a speed profile uses.
     pub speed: f64,
     /// Planning time step (s); one step travels `speed * dt` metres.
     pub dt: f64,
+    /// Largest acceleration of a speed profile (m/s^2).
+    #[serde(default = "default_max_accel")]
+    pub max_accel: f64,
+    /// Largest braking deceleration of a speed profile (m/s^2, positive).
+    #[serde(default = "default_max_brake")]
+    pub max_brake: f64,
 }
 
 fn default_name() -> String {
     "custom".to_string()
+}
+
+/// A comfortable car's acceleration (m/s^2), for vehicles that give none.
+pub const DEFAULT_MAX_ACCEL: f64 = 2.0;
+/// A comfortable car's firm braking (m/s^2), for vehicles that give none.
+pub const DEFAULT_MAX_BRAKE: f64 = 4.0;
+
+fn default_max_accel() -> f64 {
+    DEFAULT_MAX_ACCEL
+}
+
+fn default_max_brake() -> f64 {
+    DEFAULT_MAX_BRAKE
 }
 
 /// Names of the vehicle presets, for listings and error messages.
@@ -59,6 +78,8 @@ impl Vehicle {
             max_steer_rate: 1.5,
             speed: 5.0,
             dt: 0.1,
+            max_accel: DEFAULT_MAX_ACCEL,
+            max_brake: DEFAULT_MAX_BRAKE,
         }
     }
 
@@ -74,6 +95,8 @@ impl Vehicle {
             max_steer_rate: 2.0,
             speed: 0.5,
             dt: 0.1,
+            max_accel: 0.5,
+            max_brake: 1.0,
         }
     }
 
@@ -108,6 +131,8 @@ impl Vehicle {
         require_positive("max_steer_rate", self.max_steer_rate)?;
         require_positive("speed", self.speed)?;
         require_positive("dt", self.dt)?;
+        require_positive("max_accel", self.max_accel)?;
+        require_positive("max_brake", self.max_brake)?;
         Ok(())
     }
 

@@ -1,4 +1,4 @@
-use super::{Obstacle, ObstacleId};
+use super::{MovingObstacle, Obstacle, ObstacleId};
 use crate::error::{Error, Result};
 use crate::geometry::contact::{OrientedBox, Solid};
 use crate::geometry::{Footprint, Pose, Vec2};
@@ -101,6 +101,8 @@ pub struct World {
     colliders: Vec<Collider>,
     bvh: Bvh,
     next_id: u64,
+    /// Obstacles on trajectories in time; the static queries above ignore them.
+    moving: Vec<MovingObstacle>,
 }
 
 impl std::fmt::Debug for World {
@@ -123,7 +125,7 @@ impl World {
             colliders.push(Self::collider(o).map_err(|e| e.in_field(&format!("obstacles[{i}]")))?);
         }
         let next_id = obstacles.iter().map(|o| o.id.0 + 1).max().unwrap_or(0);
-        let mut w = World { bounds, obstacles, colliders, bvh: Bvh::new(), next_id };
+        let mut w = World { bounds, obstacles, colliders, bvh: Bvh::new(), next_id, moving: Vec::new() };
         w.rebuild_index();
         Ok(w)
     }
@@ -148,6 +150,31 @@ impl World {
         &self.obstacles
     }
 
+    /// The obstacles that move in time.
+    pub fn moving(&self) -> &[MovingObstacle] {
+        &self.moving
+    }
+
+    /// Replaces the moving obstacles; their ids must differ from each other and from
+    /// the static obstacles' (a weight or an event names one of them).
+    pub fn set_moving(&mut self, moving: Vec<MovingObstacle>) -> Result<()> {
+        let mut seen: std::collections::HashSet<ObstacleId> = self.obstacles.iter().map(|o| o.id).collect();
+        for (i, m) in moving.iter().enumerate() {
+            if !seen.insert(m.id) {
+                return Err(Error::argument(format!("moving[{i}].id"), format!("duplicate obstacle id {}", m.id)));
+            }
+        }
+        self.next_id = moving.iter().map(|m| m.id.0 + 1).fold(self.next_id, u64::max);
+        self.moving = moving;
+        Ok(())
+    }
+
+    /// True if the footprint at `pose` comes within `margin` of a moving obstacle at
+    /// time `t` (static obstacles are [`World::collides`]'s).
+    pub fn moving_collides(&self, fp: &Footprint, pose: &Pose, t: f64, margin: f64) -> bool {
+        self.moving.iter().any(|m| m.overlaps(fp, pose, t, margin))
+    }
+
     /// Index of the obstacle with `id`, if present.
     pub fn index_of(&self, id: ObstacleId) -> Option<usize> {
         self.obstacles.iter().position(|o| o.id == id)
@@ -160,7 +187,7 @@ impl World {
 
     /// Adds an obstacle (its id must be new).
     pub fn add(&mut self, obstacle: Obstacle) -> Result<()> {
-        if self.index_of(obstacle.id).is_some() {
+        if self.index_of(obstacle.id).is_some() || self.moving.iter().any(|m| m.id == obstacle.id) {
             return Err(Error::argument("id", format!("obstacle id {} already exists", obstacle.id)));
         }
         obstacle.shape.validate()?;

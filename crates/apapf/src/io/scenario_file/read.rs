@@ -6,8 +6,8 @@ use crate::error::{require_finite, Error, Result};
 use crate::geometry::{vec2, Pose};
 use crate::io::tree::Node;
 use crate::scenario::{Scenario, Task};
-use crate::vehicle::Vehicle;
-use crate::world::{Bounds, MoveTarget, Obstacle, ObstacleId, World, WorldUpdate};
+use crate::vehicle::{Vehicle, DEFAULT_MAX_ACCEL, DEFAULT_MAX_BRAKE};
+use crate::world::{Bounds, MoveTarget, MovingObstacle, Obstacle, ObstacleId, Trajectory, World, WorldUpdate};
 use std::path::Path;
 
 pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
@@ -35,12 +35,15 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
                 max_steer_rate: need(doc.max_steer_rate, "max_steer_rate")?,
                 speed: need(doc.speed, "speed")?,
                 dt: need(doc.dt, "dt")?,
+                max_accel: DEFAULT_MAX_ACCEL,
+                max_brake: DEFAULT_MAX_BRAKE,
             }
         }
     };
     let overridden =
         [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt]
             .iter()
+            .chain(&[doc.max_accel, doc.max_brake])
             .any(Option::is_some);
     if let Some(x) = doc.length {
         v.length = x;
@@ -65,6 +68,12 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
     }
     if let Some(x) = doc.dt {
         v.dt = x;
+    }
+    if let Some(x) = doc.max_accel {
+        v.max_accel = x;
+    }
+    if let Some(x) = doc.max_brake {
+        v.max_brake = x;
     }
     match doc.name {
         Some(n) => v.name = n,
@@ -215,6 +224,35 @@ pub(super) fn events_from_docs(docs: &[EventDoc], obstacles: &[Obstacle]) -> Res
     Ok(events.into_iter().map(|(_, e)| e).collect())
 }
 
+/// `[[moving]]` obstacles; an obstacle without an `id` gets the next one free after
+/// every static and hidden obstacle's.
+pub(super) fn moving_from_docs(docs: &[MovingDoc], taken: &[Obstacle]) -> Result<Vec<MovingObstacle>> {
+    let mut next = taken.iter().map(|o| o.id.0 + 1).max().unwrap_or(1);
+    let mut out: Vec<MovingObstacle> = Vec::with_capacity(docs.len());
+    for (i, d) in docs.iter().enumerate() {
+        let field = format!("moving[{i}]");
+        let shape = d.shape.to_shape(false).map_err(|e| e.in_field(&format!("{field}.shape")))?;
+        let trajectory =
+            match (&d.waypoints, d.start, d.velocity) {
+                (Some(w), None, None) => Trajectory::Waypoints(w.clone()),
+                (None, Some(start), Some(velocity)) => Trajectory::ConstantVelocity { start, velocity },
+                _ => return Err(Error::argument(
+                    field,
+                    "give either waypoints = [[t, x, y, theta], ...] or start = [x, y, theta] with velocity = [vx, vy]",
+                )),
+            };
+        let id = d.id.unwrap_or_else(|| {
+            next += 1;
+            next - 1
+        });
+        if taken.iter().any(|o| o.id.0 == id) || out.iter().any(|m| m.id.0 == id) {
+            return Err(Error::argument(format!("{field}.id"), format!("id {id} is already used by another obstacle")));
+        }
+        out.push(MovingObstacle::new(id, shape, trajectory).map_err(|e| e.in_field(&field))?);
+    }
+    Ok(out)
+}
+
 pub(super) fn default_name(origin: &str) -> String {
     Path::new(origin)
         .file_stem()
@@ -229,7 +267,10 @@ pub(super) fn doc_to_scenario_file(doc: ScenarioDoc, origin: &str) -> Result<Sce
     let events = events_from_docs(&doc.events, &obstacles)?;
     let hidden = hidden_from_docs(&doc.hidden, &obstacles, &events)?;
     let bounds = Bounds { min: doc.bounds.min, max: doc.bounds.max };
-    let world = World::new(bounds, obstacles)?;
+    let taken: Vec<Obstacle> = obstacles.iter().chain(&hidden).cloned().collect();
+    let moving = moving_from_docs(&doc.moving, &taken)?;
+    let mut world = World::new(bounds, obstacles)?;
+    world.set_moving(moving)?;
     let task = Task { start: Pose::new(doc.start.x, doc.start.y, doc.start.theta), goal: doc.goal };
     let name = doc.name.unwrap_or_else(|| default_name(origin));
     let scenario = Scenario::new(name, world, vehicle, task)?;

@@ -21,6 +21,24 @@ pub(super) struct ScenarioDoc {
     pub(super) events: Vec<EventDoc>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub(super) hidden: Vec<ShapeDoc>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) moving: Vec<MovingDoc>,
+}
+
+/// A moving obstacle: its shape in its own frame and either timed waypoints or a
+/// start pose with a constant velocity.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MovingDoc {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) id: Option<u64>,
+    pub(super) shape: ShapeDoc,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) waypoints: Option<Vec<[f64; 4]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) start: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) velocity: Option<[f64; 2]>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -62,6 +80,10 @@ pub(super) struct VehicleDoc {
     pub(super) speed: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) dt: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) max_accel: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) max_brake: Option<f64>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Copy, PartialEq, Eq, Debug)]

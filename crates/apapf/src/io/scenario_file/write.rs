@@ -5,7 +5,7 @@ use super::{Event, EventAction};
 use crate::scenario::Scenario;
 use crate::vehicle::Vehicle;
 use crate::world::MoveTarget;
-use crate::world::Obstacle;
+use crate::world::{MovingObstacle, Obstacle, Trajectory};
 
 pub(super) fn vehicle_doc(v: &Vehicle) -> Option<VehicleDoc> {
     if let Ok(p) = Vehicle::preset(&v.name) {
@@ -24,6 +24,8 @@ pub(super) fn vehicle_doc(v: &Vehicle) -> Option<VehicleDoc> {
         max_steer_rate: Some(v.max_steer_rate),
         speed: Some(v.speed),
         dt: Some(v.dt),
+        max_accel: Some(v.max_accel),
+        max_brake: Some(v.max_brake),
     })
 }
 
@@ -81,5 +83,14 @@ pub(super) fn to_doc(s: &Scenario, events: &[Event], hidden: &[Obstacle]) -> Sce
         obstacles: s.world.obstacles().iter().map(|o| ShapeDoc::from_shape(Some(o.id.0), &o.shape)).collect(),
         events: events.iter().map(event_doc).collect(),
         hidden: hidden.iter().map(|o| ShapeDoc::from_shape(Some(o.id.0), &o.shape)).collect(),
+        moving: s.world.moving().iter().map(moving_doc).collect(),
     }
+}
+
+fn moving_doc(m: &MovingObstacle) -> MovingDoc {
+    let (waypoints, start, velocity) = match &m.trajectory {
+        Trajectory::Waypoints(w) => (Some(w.clone()), None, None),
+        Trajectory::ConstantVelocity { start, velocity } => (None, Some(*start), Some(*velocity)),
+    };
+    MovingDoc { id: Some(m.id.0), shape: ShapeDoc::from_shape(None, &m.shape), waypoints, start, velocity }
 }

@@ -8,7 +8,9 @@ use crate::geometry::{Pose, Vec2};
 use crate::optimize::bank::PathId;
 use crate::optimize::ga::Evaluation;
 use crate::optimize::{evaluate_known, KnownClearances, Metrics};
+use crate::planner::speed_profile::{ProfileOutcome, TimedPath};
 use crate::planner::{Plan, Status};
+use crate::problem::validity::{blocked_in_time, needs_timing, time_path};
 use crate::problem::Problem;
 use crate::world::World;
 
@@ -22,6 +24,9 @@ pub struct Candidate {
     /// repaired one).
     pub prior: Option<PathId>,
     pub checks: u64,
+    /// The valid plan's speed profile, where plans need one
+    /// ([`crate::problem::validity::needs_timing`]).
+    pub timed: Option<TimedPath>,
 }
 
 /// The best plan so far with what produced it.
@@ -54,7 +59,7 @@ pub(super) fn unevaluated(status: Status) -> Evaluation<Candidate> {
         objectives: [f64::INFINITY; 3],
         cost: f64::INFINITY,
         shortfall: f64::INFINITY,
-        payload: Candidate { poses: vec![], status, metrics: None, prior: None, checks: 0 },
+        payload: Candidate { poses: vec![], status, metrics: None, prior: None, checks: 0, timed: None },
     }
 }
 
@@ -123,11 +128,22 @@ pub(super) fn evaluate_weights_after(
     let goal = problem.task.goal.position();
     // The evaluator takes the clearances the rollout measured at its poses.
     let known = KnownClearances { values: &r.clearances, below: config.rollout.field.cutoff };
-    let metrics = if r.status.is_success() {
+    let mut metrics = if r.status.is_success() {
         Some(evaluate_known(world, problem, &r.poses, Some(known), &config.evaluator))
     } else {
         None
     };
+    let mut timed = None;
+    let mut status = r.status;
+    if let Some(m) = metrics.as_mut().filter(|m| m.valid && needs_timing(world, problem)) {
+        match time_path(world, problem, &r.poses) {
+            ProfileOutcome::Timed(t) => timed = Some(t),
+            ProfileOutcome::Blocked { at, .. } => {
+                blocked_in_time(m, &at);
+                status = Status::Collision { x: at.x, y: at.y };
+            }
+        }
+    }
     let valid = metrics.as_ref().is_some_and(|m| m.valid);
     let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
     Evaluation {
@@ -135,6 +151,6 @@ pub(super) fn evaluate_weights_after(
         objectives,
         cost: metrics.as_ref().map_or(f64::INFINITY, |m| m.cost),
         shortfall: shortfall(&r.poses, goal),
-        payload: Candidate { poses: r.poses, status: r.status, metrics, prior: prior_id, checks: r.checks },
+        payload: Candidate { poses: r.poses, status, metrics, prior: prior_id, checks: r.checks, timed },
     }
 }

@@ -239,7 +239,10 @@ impl ApaApf {
         if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
             return false;
         }
-        let plan = Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.problem.vehicle.dt);
+        let plan = match &e.payload.timed {
+            Some(timed) => Plan::from_timed("apa-apf", Status::Reached, timed.clone()),
+            None => Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.problem.vehicle.dt),
+        };
         let weights = self.weights(genes);
         self.best = Some(BestPlan { plan, metrics: m.clone(), weights, genes: genes.to_vec(), prior });
         let rec = self.record(started);

@@ -1,0 +1,344 @@
+//! Speed profiles: when the vehicle is where along a path. Within its speed,
+//! acceleration and braking limits it slows, waits or speeds up so that it meets no
+//! moving obstacle, and arrives in the goal's time window at a speed in its interval.
+//!
+//! A* in the path-time plane over states (time step, distance along the path,
+//! speed), one step of the vehicle's `dt` per move, accelerations from full braking
+//! to full throttle. The first goal state popped has the earliest arrival.
+//!
+//! Between two steps the check is kept exact by a margin: the footprint at a step is
+//! kept `0.5 * dt * |v_ego - v_obstacle|` (their relative motion in half a step) plus
+//! [`TURN_MARGIN`] away from each moving obstacle, so no contact can happen between
+//! the checked instants either.
+
+use super::Status;
+use crate::geometry::{angle_diff, vec2, wrap_angle, Pose};
+use crate::vehicle::Vehicle;
+use crate::world::World;
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashSet};
+
+/// Room for the headings' change within half a step (m).
+pub const TURN_MARGIN: f64 = 0.1;
+/// Weight of the time-to-go bound in the search (weighted A*): it dives toward an
+/// answer instead of first trying every slower profile; the arrival found is then
+/// at most this factor later than the earliest.
+pub const HEURISTIC_WEIGHT: f64 = 2.0;
+/// Most states a profile search expands before it gives up.
+pub const MAX_EXPANSIONS: usize = 50_000;
+
+/// The goal's timing: arrival time window and speed interval, each optional.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GoalTiming {
+    /// Earliest and latest arrival (s after the start).
+    pub time: Option<[f64; 2]>,
+    /// Slowest and fastest arrival speed (m/s).
+    pub speed: Option<[f64; 2]>,
+}
+
+/// A path in time: one pose per step of `dt` (a waiting vehicle repeats its pose).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimedPath {
+    pub poses: Vec<Pose>,
+    pub times: Vec<f64>,
+    pub speeds: Vec<f64>,
+}
+
+/// What a profile search found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProfileOutcome {
+    Timed(TimedPath),
+    /// No profile within the limits: how far the best attempt got, and when.
+    Blocked {
+        at: Pose,
+        time: f64,
+    },
+}
+
+impl ProfileOutcome {
+    /// The status of a plan whose profile is this.
+    pub fn status(&self) -> Option<Status> {
+        match self {
+            ProfileOutcome::Timed(_) => None,
+            ProfileOutcome::Blocked { at, .. } => Some(Status::Collision { x: at.x, y: at.y }),
+        }
+    }
+}
+
+/// Distances along a polyline of poses, and the pose at any distance.
+struct Arc<'a> {
+    poses: &'a [Pose],
+    s: Vec<f64>,
+}
+
+impl<'a> Arc<'a> {
+    fn new(poses: &'a [Pose]) -> Self {
+        let mut s = Vec::with_capacity(poses.len());
+        let mut total = 0.0;
+        for (i, p) in poses.iter().enumerate() {
+            if i > 0 {
+                total += (p.position() - poses[i - 1].position()).length();
+            }
+            s.push(total);
+        }
+        Arc { poses, s }
+    }
+
+    fn length(&self) -> f64 {
+        self.s.last().copied().unwrap_or(0.0)
+    }
+
+    fn pose_at(&self, d: f64) -> Pose {
+        let j = self.s.partition_point(|&x| x < d).clamp(1, self.poses.len().max(2) - 1);
+        if self.poses.len() < 2 {
+            return self.poses[0];
+        }
+        let (a, b) = (self.poses[j - 1], self.poses[j]);
+        let span = self.s[j] - self.s[j - 1];
+        let u = if span > 0.0 { ((d - self.s[j - 1]) / span).clamp(0.0, 1.0) } else { 1.0 };
+        Pose::new(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), wrap_angle(a.theta + u * angle_diff(b.theta, a.theta)))
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    k: u32,
+    s: f64,
+    v: f64,
+    parent: u32,
+}
+
+#[derive(PartialEq)]
+struct Open {
+    f: f64,
+    k: u32,
+    node: u32,
+}
+
+impl Eq for Open {}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Smallest f first; among equals the deeper state (it is nearer an answer).
+        other.f.total_cmp(&self.f).then(self.k.cmp(&other.k))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Shortest time to drive `d` metres from speed `v` with acceleration `a` up to
+/// `v_max` (a lower bound on any profile's time to go).
+fn time_to_go(d: f64, v: f64, v_max: f64, a: f64) -> f64 {
+    if d <= 0.0 {
+        return 0.0;
+    }
+    let t_up = (v_max - v).max(0.0) / a;
+    let d_up = (v + v_max) * 0.5 * t_up;
+    if d_up >= d {
+        // Reaches d while still accelerating: d = v t + a t^2 / 2.
+        return (-v + (v * v + 2.0 * a * d).sqrt()) / a;
+    }
+    t_up + (d - d_up) / v_max
+}
+
+/// The earliest-arriving speed profile along `poses` from `start_speed`, meeting
+/// `goal`, for `vehicle` among `world`'s moving obstacles; no later than `horizon`
+/// seconds.
+pub fn speed_profile(
+    world: &World,
+    vehicle: &Vehicle,
+    poses: &[Pose],
+    start_speed: f64,
+    goal: &GoalTiming,
+    horizon: f64,
+) -> ProfileOutcome {
+    let Some(&first) = poses.first() else {
+        return ProfileOutcome::Blocked { at: Pose::new(0.0, 0.0, 0.0), time: 0.0 };
+    };
+    if poses.len() == 1 {
+        return ProfileOutcome::Timed(TimedPath { poses: vec![first], times: vec![0.0], speeds: vec![start_speed] });
+    }
+    let arc = Arc::new(poses);
+    let total = arc.length();
+    let fp = vehicle.footprint();
+    let dt = vehicle.dt;
+    let v_max = vehicle.speed.max(start_speed);
+    let (a_max, b_max) = (vehicle.max_accel, vehicle.max_brake);
+    let [t_lo, t_hi] = goal.time.unwrap_or([0.0, f64::INFINITY]);
+    let [v_lo, v_hi] = goal.speed.unwrap_or([0.0, f64::INFINITY]);
+    let last_step = (horizon.min(t_hi) / dt).floor().clamp(0.0, u32::MAX as f64 / 2.0) as u32;
+    let accels = [a_max, 0.5 * a_max, 0.0, -0.5 * b_max, -b_max];
+    // Buckets of the closed set: half a step's travel at full speed, half a step's
+    // speed change at full throttle.
+    let ds = (0.5 * v_max * dt).max(1e-3);
+    let dv = (0.5 * a_max * dt).max(1e-3);
+
+    let heading = |p: &Pose| vec2(p.theta.cos(), p.theta.sin());
+    let free = |s: f64, v: f64, k: u32| -> bool {
+        let t = k as f64 * dt;
+        let pose = arc.pose_at(s);
+        let ego_velocity = heading(&pose) * v;
+        world.moving().iter().all(|m| {
+            let margin = 0.5 * dt * (ego_velocity - m.velocity_at(t)).length() + TURN_MARGIN;
+            !m.overlaps(&fp, &pose, t, margin)
+        })
+    };
+    let is_goal =
+        |n: &Node| n.s >= total - 1e-9 && n.v >= v_lo - 1e-9 && n.v <= v_hi + 1e-9 && n.k as f64 * dt >= t_lo - 1e-9;
+
+    let mut nodes = vec![Node { k: 0, s: 0.0, v: start_speed, parent: u32::MAX }];
+    let mut open = BinaryHeap::new();
+    let mut closed = HashSet::new();
+    let f_of = |n: &Node| (n.k as f64 * dt + HEURISTIC_WEIGHT * time_to_go(total - n.s, n.v, v_max, a_max)).max(t_lo);
+    open.push(Open { f: f_of(&nodes[0]), k: 0, node: 0 });
+    let mut farthest = 0u32;
+    let mut expansions = 0;
+    while let Some(Open { node, .. }) = open.pop() {
+        let n = nodes[node as usize];
+        if is_goal(&n) {
+            return ProfileOutcome::Timed(timed_path(&arc, &nodes, node, dt));
+        }
+        if !closed.insert((n.k, (n.s / ds) as i64, (n.v / dv) as i64)) {
+            continue;
+        }
+        expansions += 1;
+        if expansions > MAX_EXPANSIONS || n.k >= last_step {
+            continue;
+        }
+        if n.s > nodes[farthest as usize].s {
+            farthest = node;
+        }
+        for a in accels {
+            let v = (n.v + a * dt).clamp(0.0, v_max);
+            // Distance covered in the step, exact for a speed that stops at 0 within it.
+            let stop = if a < 0.0 && n.v + a * dt < 0.0 { n.v / -a } else { dt };
+            let s = (n.s + 0.5 * (n.v + v) * stop.min(dt)).min(total);
+            if s >= total - 1e-9 && !(v >= v_lo - 1e-9 && v <= v_hi + 1e-9) {
+                continue;
+            }
+            if !free(s, v, n.k + 1) {
+                continue;
+            }
+            let child = Node { k: n.k + 1, s, v, parent: node };
+            nodes.push(child);
+            open.push(Open { f: f_of(&child), k: child.k, node: (nodes.len() - 1) as u32 });
+        }
+    }
+    let best = nodes[farthest as usize];
+    ProfileOutcome::Blocked { at: arc.pose_at(best.s), time: best.k as f64 * dt }
+}
+
+fn timed_path(arc: &Arc<'_>, nodes: &[Node], goal: u32, dt: f64) -> TimedPath {
+    let mut chain = Vec::new();
+    let mut i = goal;
+    while i != u32::MAX {
+        chain.push(nodes[i as usize]);
+        i = nodes[i as usize].parent;
+    }
+    chain.reverse();
+    TimedPath {
+        poses: chain.iter().map(|n| arc.pose_at(n.s)).collect(),
+        times: chain.iter().map(|n| n.k as f64 * dt).collect(),
+        speeds: chain.iter().map(|n| n.v).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+    use crate::world::{Bounds, MovingObstacle, Trajectory};
+
+    fn straight(len: f64) -> Vec<Pose> {
+        (0..=(len * 2.0) as usize).map(|i| Pose::new(10.0 + 0.5 * i as f64, 50.0, 0.0)).collect()
+    }
+
+    fn world(moving: Vec<MovingObstacle>) -> World {
+        let mut w = World::new(Bounds::new(0.0, 0.0, 200.0, 100.0), vec![]).unwrap();
+        w.set_moving(moving).unwrap();
+        w
+    }
+
+    fn car(id: u64, trajectory: Trajectory) -> MovingObstacle {
+        MovingObstacle::new(id, Shape::Rectangle { center: [0.0, 0.0], size: [4.5, 2.0], angle: 0.0 }, trajectory)
+            .unwrap()
+    }
+
+    fn timed(o: ProfileOutcome) -> TimedPath {
+        match o {
+            ProfileOutcome::Timed(t) => t,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// Every step of `path` keeps the footprint off every moving obstacle.
+    fn clear_of(w: &World, v: &Vehicle, path: &TimedPath) -> bool {
+        path.poses.iter().zip(&path.times).all(|(p, &t)| !w.moving_collides(&v.footprint(), p, t, 0.0))
+    }
+
+    #[test]
+    fn without_traffic_the_car_cruises_at_its_speed() {
+        let v = Vehicle::paper_car();
+        let p = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &GoalTiming::default(), 60.0));
+        let arrival = *p.times.last().unwrap();
+        assert!((arrival - 10.0).abs() <= v.dt + 1e-9, "50 m at 5 m/s: {arrival}");
+        assert!(p.speeds.iter().all(|&s| (s - v.speed).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_car_crossing_the_path_is_waited_for_or_passed_behind() {
+        let v = Vehicle::paper_car();
+        // Crosses x = 40 from below at 5 m/s, there at t = 6 s: the car would be at x = 40 then.
+        let crossing = car(
+            7,
+            Trajectory::ConstantVelocity { start: [40.0, 20.0, std::f64::consts::FRAC_PI_2], velocity: [0.0, 5.0] },
+        );
+        let w = world(vec![crossing]);
+        let path = timed(speed_profile(&w, &v, &straight(60.0), v.speed, &GoalTiming::default(), 60.0));
+        assert!(clear_of(&w, &v, &path));
+        assert!(*path.times.last().unwrap() > 12.0 + 1e-9, "it yields: later than the free 12 s");
+        // Where the crossing car is at x = 40 (t = 6 s) our car is not yet there.
+        let at_6 = path.times.iter().position(|&t| t >= 6.0).unwrap();
+        assert!(path.poses[at_6].x + 4.0 < 40.0 - 1.0, "x = {} at 6 s", path.poses[at_6].x);
+    }
+
+    #[test]
+    fn a_slower_lead_car_is_followed_not_rear_ended() {
+        let v = Vehicle::paper_car();
+        // 8 m ahead at 3 m/s, for 60 s.
+        let lead = car(3, Trajectory::ConstantVelocity { start: [22.0, 50.0, 0.0], velocity: [3.0, 0.0] });
+        let w = world(vec![lead]);
+        let path = timed(speed_profile(&w, &v, &straight(40.0), v.speed, &GoalTiming::default(), 60.0));
+        assert!(clear_of(&w, &v, &path));
+        let arrival = *path.times.last().unwrap();
+        assert!(arrival > 40.0 / 5.0 + 2.0, "it cannot pass the lead car on one lane: {arrival}");
+        assert!(path.speeds.iter().all(|&s| s <= v.speed + 1e-9));
+    }
+
+    #[test]
+    fn the_goal_window_and_speed_are_met() {
+        let v = Vehicle::paper_car();
+        let goal = GoalTiming { time: Some([15.0, 16.0]), speed: Some([0.0, 1.0]) };
+        let path = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &goal, 60.0));
+        let (t, s) = (*path.times.last().unwrap(), *path.speeds.last().unwrap());
+        assert!((15.0 - 1e-9..=16.0 + 1e-9).contains(&t), "arrives at {t}");
+        assert!(s <= 1.0 + 1e-9, "arrives at {s} m/s");
+        for w in path.speeds.windows(2) {
+            let a = (w[1] - w[0]) / v.dt;
+            assert!(a <= v.max_accel + 1e-9 && a >= -v.max_brake - 1e-9, "{a} m/s^2");
+        }
+    }
+
+    #[test]
+    fn a_car_parked_on_the_path_for_ever_blocks_it_where_it_stands() {
+        let v = Vehicle::paper_car();
+        let parked = car(1, Trajectory::ConstantVelocity { start: [40.0, 50.0, 0.0], velocity: [0.0, 0.0] });
+        let o = speed_profile(&world(vec![parked]), &v, &straight(60.0), v.speed, &GoalTiming::default(), 30.0);
+        let ProfileOutcome::Blocked { at, .. } = o else { panic!("{o:?}") };
+        assert!(at.x < 40.0 && at.x > 25.0, "stopped before it at x = {}", at.x);
+    }
+}
