@@ -19,6 +19,9 @@ class PlanResult:
     Attributes:
         poses: ``(N, 4)`` float64 array of ``[x, y, theta, t]`` rows (m, m, rad, s);
             empty ``(0, 4)`` when the planner produced no plan.
+        speeds: ``(N,)`` float64 array, the speed at each pose (m/s): the vehicle's
+            speed throughout, or the speed profile among moving obstacles and for a
+            timed goal; None where the source gives none.
         status: why the planner stopped, snake_case (``reached``, ``local_minimum``,
             ``collision``, ``step_limit``, ``timeout``, ``no_prior_path``, ``interrupted``
             (a stop token was set: the poses are the best plan so far), ``invalid_start``,
@@ -54,6 +57,7 @@ class PlanResult:
     tree: np.ndarray | None = None
     priors: list[np.ndarray] | None = None
     status_detail: str | None = None
+    speeds: np.ndarray | None = None
 
     @property
     def reached(self) -> bool:
@@ -74,6 +78,8 @@ class PlanResult:
             doc["status_location"] = list(self.status_location)
         if self.status_detail is not None:
             doc["status_detail"] = self.status_detail
+        if self.speeds is not None:
+            doc["speeds"] = json_safe(self.speeds.tolist())
         if self.progress:
             doc["progress"] = json_safe(self.progress)
         return doc
@@ -106,4 +112,5 @@ def plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing:
         tree=raw.get("tree"),
         priors=raw.get("priors"),
         status_detail=raw.get("status_detail"),
+        speeds=raw.get("speeds"),
     )

@@ -211,6 +211,7 @@ impl PyAnytimePlanner {
         d.set_item("status", plan.status.as_str())?;
         d.set_item("status_location", plan.status.location())?;
         d.set_item("poses", rows_to_array(py, &plan.rows())?)?;
+        d.set_item("speeds", numpy::PyArray1::from_slice(py, &plan.speeds))?;
         d.set_item("metrics", to_python(py, metrics.as_ref())?)?;
         d.set_item("progress", progress_dict(py, &snap.progress)?)?;
         d.set_item("solve_s", snap.elapsed_s)?;

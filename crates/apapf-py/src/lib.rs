@@ -23,7 +23,7 @@ use apapf::planner::{ProgressRecord, Termination};
 use apapf::scenario::{builtin, GoalRegion, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -455,6 +455,7 @@ fn plan<'py>(
     d.set_item("status_location", status.location())?;
     d.set_item("status_detail", detail)?;
     d.set_item("poses", rows_to_array(py, &rows)?)?;
+    d.set_item("speeds", PyArray1::from_slice(py, best.as_ref().map_or(&[][..], |b| &b.speeds[..])))?;
     d.set_item("progress", progress.into_iter().collect::<Vec<_>>().into_pyobject(py)?.into_any())?;
     d.set_item("solve_s", solve_s)?;
     d.set_item(
