@@ -70,7 +70,14 @@ def test_scenario_loads_with_its_obstacles(name):
     )
     kinds = [v for v in info["ids"].values()]
     assert len(scn.obstacles) == static + (1 if info["counts"]["road_parts"] else 0)
-    assert len(info["dynamic"]) == dynamic == len([k for k in kinds if k != "road"]) - static
+    # Each dynamic obstacle is a moving obstacle for the planners and events for the simulation.
+    moving = info["document"].get("moving", [])
+    assert len(info["dynamic"]) == dynamic == len(moving)
+    assert len([k for k in kinds if k != "road"]) == static + 2 * dynamic
+    for m, d in zip(moving, info["dynamic"]):
+        assert info["ids"][m["id"]] == d["commonroad_id"]
+        times = [w[0] for w in m["waypoints"]]
+        assert times == sorted(times) and len(times) == len(d["states"])
     # Every dynamic obstacle is an add, a move per later time step and a remove.
     for d in info["dynamic"]:
         actions = [e["action"] for e in info["events"] if e["id"] == d["id"]]
@@ -249,9 +256,9 @@ def test_check_of_a_one_state_trajectory_gives_a_clear_result():
 # The goal in full, the planner's goal inside it, starts at the road's beginning
 
 
-def _variant(tmp_path, name: str, *, initial=None, goal_position=None) -> Path:
+def _variant(tmp_path, name: str, *, initial=None, goal_position=None, goal_steps=None) -> Path:
     """ZAM_Tutorial-1_1 with the initial state's fields and / or the first goal
-    state's position replaced, written as a new scenario file."""
+    state's position or time-step window replaced, written as a new scenario file."""
     from commonroad.common.file_reader import CommonRoadFileReader
     from commonroad.common.file_writer import CommonRoadFileWriter, OverwriteExistingFile
     from commonroad.planning.goal import GoalRegion
@@ -260,9 +267,14 @@ def _variant(tmp_path, name: str, *, initial=None, goal_position=None) -> Path:
     pp = next(iter(pps.planning_problem_dict.values()))
     for k, v in (initial or {}).items():
         setattr(pp.initial_state, k, v)
-    if goal_position is not None:
+    if goal_position is not None or goal_steps is not None:
+        from commonroad.common.util import Interval
+
         state = pp.goal.state_list[0]
-        state.position = goal_position
+        if goal_position is not None:
+            state.position = goal_position
+        if goal_steps is not None:
+            state.time_step = Interval(*goal_steps)
         pp.goal = GoalRegion([state])
     out = tmp_path / f"{name}.xml"
     CommonRoadFileWriter(sc, pps).write_to_file(str(out), OverwriteExistingFile.ALWAYS)
@@ -372,12 +384,18 @@ def test_goal_shapes_load_and_hold_the_planner_goal(kind, tmp_path):
 @needs_data
 def test_start_whose_body_overhangs_the_road_beginning_loads_and_plans(tmp_path):
     """The tutorial road begins at x = 0; a car centred at x = 1 overhangs it by 1.25 m.
-    It loads, the planner may start there, and its plan reaches the goal."""
-    path = _variant(tmp_path, "overhang", initial={"position": np.array([1.0, 0.0])})
+    It loads, the planner may start there, and its plan reaches the goal (in a goal
+    window moved later by the 14 m the start moved back). The tutorial's other car,
+    which cuts in 3 m ahead of this moved-back start a second later (no speed profile
+    brakes that hard at 4 m/s^2, and the path does not move aside), is left out: the
+    start is what is under test."""
+    path = _variant(tmp_path, "overhang", initial={"position": np.array([1.0, 0.0])}, goal_steps=(35, 60))
     scn, info = cr.load(path)
     b = scn.vehicle["length"] / 2 - scn.vehicle["rear_overhang"]
     assert scn.start[0] == pytest.approx(1.0 - b)
-    result = apapf.plan(scn, "apa-apf", seed=0, time=2.0)
+    doc = scn.to_dict()
+    doc["moving"] = []
+    result = apapf.plan(apapf.Scenario.from_dict(doc, origin=str(path)), "apa-apf", seed=0, time=2.0)
     assert result.reached, result.status
     # Only the body's place is freed: a car placed further back still overlaps the off-road obstacle.
     assert not apapf.evaluate(scn, np.array([[1.0 - b - 1.0, 0.0, 0.0]]))["collision_free"]

@@ -54,6 +54,10 @@ def _friction_steer_limit(p, speed: float) -> float:
     return 0.95 * math.atan((p.a + p.b) * p.longitudinal.a_max / max(speed, 1e-9) ** 2)
 
 
+#: The most a speed profile drives, as a multiple of the planning (start) speed.
+PROFILE_SPEED_FACTOR = 1.25
+
+
 def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
     """The ego vehicle as an apapf vehicle dict: CommonRoad vehicle type 2 (BMW 320i)
     from commonroad-vehicle-models. Wheelbase is ``a + b``; the rear axle sits ``b``
@@ -72,6 +76,9 @@ def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
         "max_steer_rate": float(min(p.steering.v_max, -p.steering.v_min)),
         "speed": float(speed),
         "dt": float(dt),
+        # Speed profiles may drive a little faster than the start (a goal window
+        # earlier than the cruise arrival); the steering limit stays the start speed's.
+        "max_speed": float(speed * PROFILE_SPEED_FACTOR),
     }
 
 

@@ -300,8 +300,13 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
     dynamic, events = _dynamic(scenario, dt, next_id)
     for d in dynamic:
         ids[d["id"]] = d["commonroad_id"]
+    next_id += len(dynamic)
+    moving = _moving(scenario, dt, int(init.time_step), next_id)
+    for m in moving:
+        ids[m["id"]] = m.pop("commonroad_id")
 
     goal, goal_source = _goal(scenario, problem, centre0, speed, dt, b, int(init.time_step), road if offroad else None)
+    goal.update(_goal_timing(problem, dt, int(init.time_step)))
     if offroad:
         from shapely.geometry import Point
 
@@ -319,6 +324,7 @@ def _convert(scenario, problems, planning_problem, max_speed, margin, offroad):
         "goal": goal,
         "obstacles": obstacles,
         "events": events,
+        "moving": moving,
     }
     info = {
         "dt": dt,
@@ -404,6 +410,80 @@ def _dynamic(scenario, dt: float, first_id: int) -> tuple[list[dict[str, Any]], 
             events.append({"time": s["time"], "action": "move", "id": oid, **s["shape"]})
         events.append({"time": states[-1]["time"] + dt, "action": "remove", "id": oid})
     return dynamic, events
+
+
+def _moving(scenario, dt: float, t0: int, first_id: int) -> list[dict[str, Any]]:
+    """Dynamic obstacles with a trajectory prediction as scenario-file ``moving``
+    tables: the obstacle's shape in its own frame on its states as waypoints, times in
+    seconds after the planning problem's initial time step. Planners meet them where
+    they are when the car gets there; the simulation gets them as ``events``."""
+    from commonroad.prediction.prediction import TrajectoryPrediction
+
+    out = []
+    for k, obs in enumerate(scenario.dynamic_obstacles):
+        prediction = obs.prediction
+        states = [obs.initial_state]
+        if isinstance(prediction, TrajectoryPrediction):
+            states += list(prediction.trajectory.state_list)
+        waypoints = []
+        spread = [0.0, 0.0]  # the largest position uncertainty along and across
+        for st in states:
+            position = getattr(st, "position", None)
+            if position is None:
+                continue
+            # An uncertain state (a position shape, an orientation interval) is taken
+            # at its centre, the shape grown by the uncertainty below.
+            x, y = (float(c) for c in (position.center if hasattr(position, "center") else position))
+            if hasattr(position, "length"):
+                spread = [max(spread[0], float(position.length)), max(spread[1], float(position.width))]
+            elif hasattr(position, "radius"):
+                spread = [max(spread[0], 2.0 * float(position.radius)), max(spread[1], 2.0 * float(position.radius))]
+            orientation = getattr(st, "orientation", None)
+            theta = _mid_angle(orientation) if orientation is not None else 0.0
+            t = (int(st.time_step) - t0) * dt
+            if waypoints and t <= waypoints[-1][0]:
+                continue
+            waypoints.append([t, x, y, theta])
+        if not waypoints:
+            continue
+        out.append(
+            {
+                "id": first_id + k,
+                "commonroad_id": obs.obstacle_id,
+                "shape": _grown(_shape_doc(obs.obstacle_shape), spread),
+                "waypoints": waypoints,
+            }
+        )
+    return out
+
+
+def _grown(shape: dict[str, Any], spread: list[float]) -> dict[str, Any]:
+    """A moving obstacle's shape covering its occupancy where its position is uncertain
+    by ``spread`` (length, width) about the centre it is placed at."""
+    if shape["type"] == "rectangle":
+        return {**shape, "size": [shape["size"][0] + spread[0], shape["size"][1] + spread[1]]}
+    if shape["type"] == "circle":
+        return {**shape, "radius": shape["radius"] + 0.5 * max(spread)}
+    return shape
+
+
+def _mid_angle(value) -> float:
+    """An angle, or an angle interval's middle."""
+    return _angle_interval(value)[0]
+
+
+def _goal_timing(problem, dt: float, t0: int) -> dict[str, Any]:
+    """The first goal state's time window (s after the start) and velocity interval,
+    as the planner's goal ``time`` and ``speed``."""
+    state = problem.goal.state_list[0]
+    out: dict[str, Any] = {}
+    if getattr(state, "time_step", None) is not None:
+        first, last = _interval(state.time_step)
+        out["time"] = [max(0.0, (first - t0) * dt), max(0.0, (last - t0) * dt)]
+    if getattr(state, "velocity", None) is not None:
+        lo, hi = _interval(state.velocity)
+        out["speed"] = [max(0.0, float(lo)), max(0.0, float(hi))]
+    return out
 
 
 def _goal(scenario, problem, centre0: np.ndarray, speed: float, dt: float, b: float, t0: int, road=None):

@@ -46,7 +46,8 @@ def to_trajectory(
     Each state has the vehicle-centre ``position`` (rear axle + ``b`` along the
     heading), ``orientation`` (continuous from the first pose's heading, not wrapped:
     CommonRoad compares the first state with the initial state without wrapping, and
-    a 2 pi jump between states is no KS transition), ``velocity`` (step length / dt), ``steering_angle``
+    a 2 pi jump between states is no KS transition), ``velocity`` (the plan's speeds
+    where it is one pose per step, else step length / dt), ``steering_angle``
     ``atan(wheelbase * curvature)`` with the mean curvature of the steps before and after
     it and ``time_step`` from ``initial_time_step`` on.
 
@@ -74,6 +75,11 @@ def to_trajectory(
     kappa_at = np.concatenate([[kappa[0]], (kappa[:-1] + kappa[1:]) / 2, [kappa[-1]]])
     steer = np.arctan(v["wheelbase"] * kappa_at)
     speed = np.append(step / dt, step[-1] / dt)
+    profile = result.speeds if isinstance(result, PlanResult) else None
+    if profile is not None and len(profile) == len(xyz) and len(poses) == len(xyz):
+        # The plan is one pose per step already: its speed profile is the speeds (the
+        # steps' lengths are its trapezoids, as the KS model integrates them).
+        speed = np.asarray(profile, dtype=float)
     states = []
     for k, (x, y, th) in enumerate(xyz):
         states.append(

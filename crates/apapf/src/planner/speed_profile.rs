@@ -12,7 +12,7 @@
 //! the checked instants either.
 
 use super::Status;
-use crate::geometry::{angle_diff, vec2, wrap_angle, Pose};
+use crate::geometry::{angle_diff, vec2, Pose};
 use crate::vehicle::Vehicle;
 use crate::world::World;
 use std::cmp::Ordering;
@@ -96,7 +96,9 @@ impl<'a> Arc<'a> {
         let (a, b) = (self.poses[j - 1], self.poses[j]);
         let span = self.s[j] - self.s[j - 1];
         let u = if span > 0.0 { ((d - self.s[j - 1]) / span).clamp(0.0, 1.0) } else { 1.0 };
-        Pose::new(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), wrap_angle(a.theta + u * angle_diff(b.theta, a.theta)))
+        // Not wrapped: the headings stay continuous with the path's (a start heading of
+        // 2 pi stays 2 pi, as CommonRoad compares it).
+        Pose::new(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.theta + u * angle_diff(b.theta, a.theta))
     }
 }
 
@@ -112,6 +114,7 @@ struct Node {
 struct Open {
     f: f64,
     k: u32,
+    v: f64,
     node: u32,
 }
 
@@ -119,8 +122,9 @@ impl Eq for Open {}
 
 impl Ord for Open {
     fn cmp(&self, other: &Self) -> Ordering {
-        // Smallest f first; among equals the deeper state (it is nearer an answer).
-        other.f.total_cmp(&self.f).then(self.k.cmp(&other.k))
+        // Smallest f first; among equals (a goal window not open yet) the deeper, then
+        // the slower state: it has spent more of the time it must spend.
+        other.f.total_cmp(&self.f).then(self.k.cmp(&other.k)).then(other.v.total_cmp(&self.v))
     }
 }
 
@@ -166,7 +170,7 @@ pub fn speed_profile(
     let total = arc.length();
     let fp = vehicle.footprint();
     let dt = vehicle.dt;
-    let v_max = vehicle.speed.max(start_speed);
+    let v_max = vehicle.top_speed().max(start_speed);
     let (a_max, b_max) = (vehicle.max_accel, vehicle.max_brake);
     let [t_lo, t_hi] = goal.time.unwrap_or([0.0, f64::INFINITY]);
     let [v_lo, v_hi] = goal.speed.unwrap_or([0.0, f64::INFINITY]);
@@ -194,7 +198,7 @@ pub fn speed_profile(
     let mut open = BinaryHeap::new();
     let mut closed = HashSet::new();
     let f_of = |n: &Node| (n.k as f64 * dt + HEURISTIC_WEIGHT * time_to_go(total - n.s, n.v, v_max, a_max)).max(t_lo);
-    open.push(Open { f: f_of(&nodes[0]), k: 0, node: 0 });
+    open.push(Open { f: f_of(&nodes[0]), k: 0, v: start_speed, node: 0 });
     let mut farthest = 0u32;
     let mut expansions = 0;
     while let Some(Open { node, .. }) = open.pop() {
@@ -213,11 +217,30 @@ pub fn speed_profile(
             farthest = node;
         }
         for a in accels {
-            let v = (n.v + a * dt).clamp(0.0, v_max);
-            // Distance covered in the step, exact for a speed that stops at 0 within it.
-            let stop = if a < 0.0 && n.v + a * dt < 0.0 { n.v / -a } else { dt };
-            let s = (n.s + 0.5 * (n.v + v) * stop.min(dt)).min(total);
-            if s >= total - 1e-9 && !(v >= v_lo - 1e-9 && v <= v_hi + 1e-9) {
+            let mut v = (n.v + a * dt).clamp(0.0, v_max);
+            // Constant acceleration over the step (a stop brakes just enough to reach 0
+            // at its end, within the braking limit): the distance is the trapezoid.
+            let mut s = n.s + 0.5 * (n.v + v) * dt;
+            if s > total {
+                // Past the end: the acceleration that ends the step at the end exactly,
+                // if the limits allow it.
+                let landing = 2.0 * (total - n.s - n.v * dt) / (dt * dt);
+                v = n.v + landing * dt;
+                if !(landing >= -b_max - 1e-9 && landing <= a_max + 1e-9 && (0.0..=v_max + 1e-9).contains(&v)) {
+                    continue;
+                }
+                s = total;
+            }
+            // The path ends at the goal: a state there must meet the goal's timing (a
+            // car that would arrive too early has to slow down before, not stand at the
+            // end with speed).
+            let arrives = s >= total - 1e-9;
+            let on_time = (n.k + 1) as f64 * dt >= t_lo - 1e-9;
+            if arrives && !(on_time && v >= v_lo - 1e-9 && v <= v_hi + 1e-9) {
+                continue;
+            }
+            // Too fast to brake to the goal's top speed by the end: no answer beyond.
+            if v > v_hi && (v * v - v_hi * v_hi) / (2.0 * b_max) > total - s + 1e-9 {
                 continue;
             }
             if !free(s, v, n.k + 1) {
@@ -225,7 +248,7 @@ pub fn speed_profile(
             }
             let child = Node { k: n.k + 1, s, v, parent: node };
             nodes.push(child);
-            open.push(Open { f: f_of(&child), k: child.k, node: (nodes.len() - 1) as u32 });
+            open.push(Open { f: f_of(&child), k: child.k, v, node: (nodes.len() - 1) as u32 });
         }
     }
     let best = nodes[farthest as usize];
@@ -331,6 +354,21 @@ mod tests {
             let a = (w[1] - w[0]) / v.dt;
             assert!(a <= v.max_accel + 1e-9 && a >= -v.max_brake - 1e-9, "{a} m/s^2");
         }
+    }
+
+    #[test]
+    fn regression_an_early_car_slows_down_before_the_goal_instead_of_standing_there_at_speed() {
+        let v = Vehicle::paper_car();
+        // Cruising would arrive at 10 s; the window opens at 14 s and any speed will do.
+        let goal = GoalTiming { time: Some([14.0, 15.0]), speed: None };
+        let path = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &goal, 60.0));
+        // Each step's travel is its trapezoid: never a speed with no motion.
+        for k in 1..path.poses.len() {
+            let moved = (path.poses[k].position() - path.poses[k - 1].position()).length();
+            let trapezoid = 0.5 * (path.speeds[k] + path.speeds[k - 1]) * v.dt;
+            assert!((moved - trapezoid).abs() < 1e-6, "step {k}: moved {moved}, speeds say {trapezoid}");
+        }
+        assert!(*path.times.last().unwrap() >= 14.0 - 1e-9);
     }
 
     #[test]

@@ -47,6 +47,12 @@ pub fn simulate(
 ) -> Result<SimLog> {
     config.validate()?;
     scenario.validate()?;
+    // The drive replans from changing times, and a plan's clock starts at each replan:
+    // moving obstacles need the drive's clock, which the simulation does not give the
+    // planner yet. Traffic reaches the drive as scripted events instead.
+    let mut still = scenario.clone();
+    still.world.set_moving(Vec::new())?;
+    let scenario = &still;
     if events.windows(2).any(|w| w[1].time < w[0].time) || events.iter().any(|e| !(e.time.is_finite() && e.time >= 0.0))
     {
         return Err(Error::argument("events", "event times must be finite, >= 0 and in increasing order"));

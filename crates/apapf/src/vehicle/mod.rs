@@ -31,6 +31,10 @@ pub struct Vehicle {
     pub speed: f64,
     /// Planning time step (s); one step travels `speed * dt` metres.
     pub dt: f64,
+    /// The most a speed profile drives (m/s; default `speed`): room to arrive in a
+    /// goal window earlier than the cruise would.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
     /// Largest acceleration of a speed profile (m/s^2).
     #[serde(default = "default_max_accel")]
     pub max_accel: f64,
@@ -78,6 +82,7 @@ impl Vehicle {
             max_steer_rate: 1.5,
             speed: 5.0,
             dt: 0.1,
+            max_speed: None,
             max_accel: DEFAULT_MAX_ACCEL,
             max_brake: DEFAULT_MAX_BRAKE,
         }
@@ -95,6 +100,7 @@ impl Vehicle {
             max_steer_rate: 2.0,
             speed: 0.5,
             dt: 0.1,
+            max_speed: None,
             max_accel: 0.5,
             max_brake: 1.0,
         }
@@ -131,6 +137,15 @@ impl Vehicle {
         require_positive("max_steer_rate", self.max_steer_rate)?;
         require_positive("speed", self.speed)?;
         require_positive("dt", self.dt)?;
+        if let Some(top) = self.max_speed {
+            require_finite("max_speed", top)?;
+            if top < self.speed {
+                return Err(Error::argument(
+                    "max_speed",
+                    format!("must be at least speed ({}), got {top}", self.speed),
+                ));
+            }
+        }
         require_positive("max_accel", self.max_accel)?;
         require_positive("max_brake", self.max_brake)?;
         Ok(())
@@ -139,6 +154,11 @@ impl Vehicle {
     /// The footprint rectangle relative to the rear axle.
     pub fn footprint(&self) -> Footprint {
         Footprint::new(self.length, self.width, 0.5 * self.length - self.rear_overhang)
+    }
+
+    /// The most a speed profile drives (m/s).
+    pub fn top_speed(&self) -> f64 {
+        self.max_speed.unwrap_or(self.speed)
     }
 
     /// Distance travelled per step (m).

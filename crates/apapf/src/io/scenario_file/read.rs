@@ -35,6 +35,7 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
                 max_steer_rate: need(doc.max_steer_rate, "max_steer_rate")?,
                 speed: need(doc.speed, "speed")?,
                 dt: need(doc.dt, "dt")?,
+                max_speed: None,
                 max_accel: DEFAULT_MAX_ACCEL,
                 max_brake: DEFAULT_MAX_BRAKE,
             }
@@ -43,7 +44,7 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
     let overridden =
         [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt]
             .iter()
-            .chain(&[doc.max_accel, doc.max_brake])
+            .chain(&[doc.max_speed, doc.max_accel, doc.max_brake])
             .any(Option::is_some);
     if let Some(x) = doc.length {
         v.length = x;
@@ -68,6 +69,9 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
     }
     if let Some(x) = doc.dt {
         v.dt = x;
+    }
+    if doc.max_speed.is_some() {
+        v.max_speed = doc.max_speed;
     }
     if let Some(x) = doc.max_accel {
         v.max_accel = x;

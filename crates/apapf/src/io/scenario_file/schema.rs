@@ -81,6 +81,8 @@ pub(super) struct VehicleDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) dt: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) max_speed: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) max_accel: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) max_brake: Option<f64>,

@@ -24,6 +24,7 @@ pub(super) fn vehicle_doc(v: &Vehicle) -> Option<VehicleDoc> {
         max_steer_rate: Some(v.max_steer_rate),
         speed: Some(v.speed),
         dt: Some(v.dt),
+        max_speed: v.max_speed,
         max_accel: Some(v.max_accel),
         max_brake: Some(v.max_brake),
     })
