@@ -109,6 +109,11 @@ velocity = [0.0, 0.0]
     let mut p = registry::create("rrt", &s, &PlannerOptions::default()).unwrap();
     let status = p.solve(&Termination::FirstSolution.or(Termination::time_secs(3.0)));
     assert_ne!(status, Status::Reached, "a car standing in the only lane for ever blocks it");
+    let mut apa = registry::create("apa-apf", &s, &PlannerOptions::default()).unwrap();
+    let status = apa.solve(&Termination::time_secs(1.0));
+    let Status::Collision { x, .. } = status else { panic!("{status:?}: not no_prior_path nor timeout") };
+    assert!(x < 50.0, "stuck before the parked car at x = {x}");
+    assert!(apa.status_detail().unwrap().contains("speed profile"), "{:?}", apa.status_detail());
 }
 
 #[test]

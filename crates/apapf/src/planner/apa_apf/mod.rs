@@ -72,6 +72,9 @@ pub struct ApaApf {
     solve_time: f64,
     checks: u64,
     rrt_iterations: usize,
+    /// Where the latest rollout that reached the goal but found no speed profile among
+    /// the moving obstacles got stuck (before any valid plan).
+    blocked_in_time: Option<[f64; 2]>,
     first_solution_s: Option<f64>,
     on_improvement: Option<ImprovementListener>,
     plan_listener: Option<super::PlanListener>,
@@ -124,6 +127,7 @@ impl ApaApf {
             solve_time: 0.0,
             checks: 0,
             rrt_iterations: 0,
+            blocked_in_time: None,
             first_solution_s: None,
             on_improvement: None,
             plan_listener: None,
@@ -293,6 +297,15 @@ impl ApaApf {
 
     fn absorb_population(&mut self, started: Instant) {
         let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), b.genes.clone()));
+        if best.is_none() && self.best.is_none() {
+            // A rollout scored (it reached the goal in space) yet a collision: its timing failed.
+            let blocked =
+                self.ga.population().iter().find_map(|i| match (&i.eval.payload.metrics, i.eval.payload.status) {
+                    (Some(_), Status::Collision { x, y }) => Some([x, y]),
+                    _ => None,
+                });
+            self.blocked_in_time = blocked.or(self.blocked_in_time);
+        }
         self.checks += self.population_checks();
         self.offer_with_prior(best, started);
     }
@@ -461,6 +474,10 @@ impl Planner for ApaApf {
         }
         match &self.best {
             Some(_) => Status::Reached,
+            None if self.blocked_in_time.is_some() => {
+                let [x, y] = self.blocked_in_time.expect("checked");
+                Status::Collision { x, y }
+            }
             None if self.bank.paths().iter().all(|p| p.is_seed) && self.rrt_iterations > 0 => Status::NoPriorPath,
             None => Status::Timeout,
         }
@@ -512,6 +529,13 @@ impl Planner for ApaApf {
     }
 
     fn status_detail(&self) -> Option<String> {
+        if self.best.is_none() {
+            if let Some([x, y]) = self.blocked_in_time {
+                return Some(format!(
+                    "paths reach the goal, but no speed profile within the vehicle's limits keeps clear of the moving obstacles (stuck at ({x:.2}, {y:.2}))"
+                ));
+            }
+        }
         self.diagnosis.clone().flatten().map(|d| d.message())
     }
 
