@@ -553,3 +553,24 @@ def save_directive_png(
     scenario: Scenario, samples: dict[str, np.ndarray], prior: np.ndarray, path: str | os.PathLike[str]
 ) -> None:
     save_figure(directive_figure(scenario, samples, prior), path)
+
+
+def speed_profile_figure(result: PlanResult, *, title: str) -> Figure:
+    """A plan's speed over time (its ``speeds`` against the poses' times), with the
+    distance driven on a second axis: where it slows or waits for traffic shows."""
+    if result.speeds is None or len(result.speeds) != len(result.poses):
+        raise ValueError("speed_profile_figure: the plan has no speed per pose")
+    t = result.poses[:, 3]
+    driven = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(result.poses[:, :2], axis=0).T))])
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    ax.plot(t, result.speeds, color="tab:blue", lw=1.8, label="speed")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("speed (m/s)", color="tab:blue")
+    ax.set_ylim(bottom=0.0)
+    other = ax.twinx()
+    other.plot(t, driven, color="tab:gray", lw=1.2, ls="--", label="distance driven")
+    other.set_ylabel("distance driven (m)", color="tab:gray")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
