@@ -32,6 +32,7 @@ use crate::vehicle::Vehicle;
 use parry2d_f64::math::Pose as PPose;
 use parry2d_f64::query;
 use parry2d_f64::shape::Cuboid;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Largest number of cells a map built by [`ClearanceMap::cell_size_for`] holds:
@@ -335,6 +336,12 @@ impl ClearanceMap {
         // The window's rows of the map, each `cols` values; the transform's row `r` is
         // map row `src[1] + r`.
         let rows_out = &mut self.values[window[1] * cols..window[3] * cols];
+        let to_side: Vec<f64> = (window[0]..window[2])
+            .map(|gc| {
+                let x = origin.x + (gc as f64 + 0.5) * cell;
+                (x - bounds.min[0]).min(bounds.max[0] - x)
+            })
+            .collect();
         squared_distances(
             w,
             h,
@@ -344,13 +351,12 @@ impl ClearanceMap {
             cols,
             window[1] - src[1],
             |r, row, values| {
-                let gr = src[1] + r;
-                let y = origin.y + (gr as f64 + 0.5) * cell;
-                for gc in window[0]..window[2] {
-                    let x = origin.x + (gc as f64 + 0.5) * cell;
-                    let d = row[gc - src[0]].sqrt() * cell;
-                    let v = d.min(bounds.inner_distance(vec2(x, y))).min(cap);
-                    values[gc] = f32_down(v);
+                let y = origin.y + ((src[1] + r) as f64 + 0.5) * cell;
+                // `Bounds::inner_distance` split by axis (min is exact in any order).
+                let cap_y = (y - bounds.min[1]).min(bounds.max[1] - y).min(cap);
+                let row = &row[window[0] - src[0]..window[2] - src[0]];
+                for ((v, &sq), &dx) in values[window[0]..window[2]].iter_mut().zip(row).zip(&to_side) {
+                    *v = f32_down((sq.sqrt() * cell).min(dx).min(cap_y));
                 }
             },
         );
@@ -358,21 +364,25 @@ impl ClearanceMap {
         (window[2] - window[0]) * (window[3] - window[1])
     }
 
-    /// Recomputes [`Self::block_max`] of the blocks meeting `window`.
+    /// Recomputes [`Self::block_max`] of the blocks meeting `window`, block rows in
+    /// parallel (each block's maximum is computed alone: any thread count gives the
+    /// same result).
     fn refresh_blocks(&mut self, window: [usize; 4]) {
-        let (bcols, k) = (self.block_cols(), self.block);
-        for br in window[1] / k..window[3].div_ceil(k) {
-            for bc in window[0] / k..window[2].div_ceil(k) {
-                let mut best = f32::NEG_INFINITY;
-                for r in br * k..((br + 1) * k).min(self.rows) {
-                    let row = &self.values[r * self.cols..(r + 1) * self.cols];
-                    for &v in &row[bc * k..((bc + 1) * k).min(self.cols)] {
-                        best = best.max(v);
-                    }
+        let (bcols, k, cols, rows) = (self.block_cols(), self.block, self.cols, self.rows);
+        let (bc0, bc1) = (window[0] / k, window[2].div_ceil(k));
+        let (br0, br1) = (window[1] / k, window[3].div_ceil(k));
+        let values = &self.values;
+        self.block_max[br0 * bcols..br1 * bcols].par_chunks_mut(bcols).enumerate().for_each(|(i, maxima)| {
+            let br = br0 + i;
+            let maxima = &mut maxima[bc0..bc1];
+            maxima.fill(f32::NEG_INFINITY);
+            for r in br * k..((br + 1) * k).min(rows) {
+                let row = &values[r * cols + bc0 * k..r * cols + (bc1 * k).min(cols)];
+                for (best, part) in maxima.iter_mut().zip(row.chunks(k)) {
+                    *best = part.iter().copied().fold(*best, f32::max);
                 }
-                self.block_max[br * bcols + bc] = best;
             }
-        }
+        });
     }
 
     /// Block side in cells.

@@ -36,21 +36,25 @@ fn phi(k: u32) -> f64 {
     }
 }
 
+/// Columns per task of the column pass: a strip's offsets (`rows x STRIP` of them)
+/// stay in cache between its two sweeps.
+const STRIP: usize = 64;
+
 /// Squared distances (in cell widths squared) from every cell centre of a
 /// `cols x rows` raster to the nearest cell with `blocked(col, row)`, for the rows
 /// `first_row ..` that `out` holds (`out` is `stride` entries per row):
-/// `emit(row, distances, out_row)` is called once per such row, rows in parallel
-/// (rayon; each row's values depend only on the column pass, so the result does not
-/// depend on the thread count). Distances beyond `limit` (squared, in cells squared)
-/// may be reported as `inf`: a column whose nearest blocked cell is farther than
-/// that cannot bring any cell below the limit, so its parabola is left out (most of
-/// them, in open space).
+/// `emit(row, distances, out_row)` is called once per such row. Both passes run in
+/// parallel (rayon: strips of columns, then rows); each strip and each row is
+/// computed alone, so the result does not depend on the thread count. Distances
+/// beyond `limit` (squared, in cells squared) may be reported as `inf`: a column
+/// whose nearest blocked cell is farther than that cannot bring any cell below the
+/// limit, so its parabola is left out (most of them, in open space).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn squared_distances<T: Send>(
     cols: usize,
     rows: usize,
     limit: f64,
-    blocked: impl Fn(usize, usize) -> bool,
+    blocked: impl Fn(usize, usize) -> bool + Sync,
     out: &mut [T],
     stride: usize,
     first_row: usize,
@@ -59,27 +63,28 @@ pub(crate) fn squared_distances<T: Send>(
     if cols == 0 || rows == 0 || stride == 0 {
         return;
     }
-    // Column pass, row-major sweeps (cache-friendly): offset to the nearest blocked
-    // cell below, then the nearer of that and the one above.
-    let mut vert = vec![NO_BLOCK; cols * rows];
-    for r in 0..rows {
-        for c in 0..cols {
-            vert[r * cols + c] = if blocked(c, r) {
-                0
-            } else if r > 0 {
-                vert[(r - 1) * cols + c].saturating_add(1)
-            } else {
-                NO_BLOCK
-            };
+    // Column pass: offset to the nearest blocked cell below, then the nearer of that
+    // and the one above. Stored strip by strip (strip `s` holds columns
+    // `s * STRIP ..` as `rows x width`, row-major), so each task writes its own slice.
+    let mut vert = vec![0u32; cols * rows];
+    vert.par_chunks_mut(STRIP * rows).enumerate().for_each(|(s, strip)| {
+        let (c0, w) = (s * STRIP, strip.len() / rows);
+        for (k, v) in strip[..w].iter_mut().enumerate() {
+            *v = if blocked(c0 + k, 0) { 0 } else { NO_BLOCK };
         }
-    }
-    for r in (0..rows - 1).rev() {
-        for c in 0..cols {
-            let above = vert[(r + 1) * cols + c].saturating_add(1);
-            let here = &mut vert[r * cols + c];
-            *here = (*here).min(above);
+        for r in 1..rows {
+            let (below, here) = strip[(r - 1) * w..(r + 1) * w].split_at_mut(w);
+            for (k, (v, &b)) in here.iter_mut().zip(below.iter()).enumerate() {
+                *v = if blocked(c0 + k, r) { 0 } else { b.saturating_add(1) };
+            }
         }
-    }
+        for r in (0..rows - 1).rev() {
+            let (here, above) = strip[r * w..(r + 2) * w].split_at_mut(w);
+            for (v, &a) in here.iter_mut().zip(above.iter()) {
+                *v = (*v).min(a.saturating_add(1));
+            }
+        }
+    });
     // Row pass: lower envelope of parabolas, evaluated at the half-integers.
     let vert = &vert;
     out.par_chunks_mut(stride).enumerate().for_each_init(
@@ -90,13 +95,17 @@ pub(crate) fn squared_distances<T: Send>(
                 return;
             }
             let RowScratch { g, out: row, half, apex, from } = scratch;
-            for c in 0..cols {
-                let v = phi(vert[r * cols + c]);
-                g[c] = if v > limit { f64::INFINITY } else { v };
+            for (s, gs) in g.chunks_mut(STRIP).enumerate() {
+                let w = gs.len();
+                let at = s * STRIP * rows + r * w;
+                for (gc, &off) in gs.iter_mut().zip(&vert[at..at + w]) {
+                    let v = phi(off);
+                    *gc = if v > limit { f64::INFINITY } else { v };
+                }
             }
             lower_envelope_at_half_integers(g, apex, from, half);
-            for c in 0..cols {
-                row[c] = g[c].min(half[c]).min(half[c + 1]);
+            for (c, o) in row.iter_mut().enumerate() {
+                *o = g[c].min(half[c]).min(half[c + 1]);
             }
             emit(r, row, sink);
         },
@@ -235,6 +244,21 @@ mod tests {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < density).collect();
             prop_assert_eq!(transform(cols, rows, &blocked), brute(cols, rows, &blocked));
+        }
+    }
+
+    #[test]
+    fn strips_of_columns_join_exactly_and_any_thread_count_gives_the_same_values() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        // Three strips, the last one partial.
+        let (cols, rows) = (2 * STRIP + 9, 13);
+        let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < 0.02).collect();
+        let want = brute(cols, rows, &blocked);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let got = pool.install(|| transform(cols, rows, &blocked));
+            assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads");
         }
     }
 
