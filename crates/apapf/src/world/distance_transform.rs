@@ -24,15 +24,21 @@ use rayon::prelude::*;
 /// Vertical offset meaning "no blocked cell in this column".
 const NO_BLOCK: u32 = u32::MAX;
 
-/// `phi(k)` for a vertical offset `k` (in cells), `inf` for none.
-fn phi(k: u32) -> f64 {
-    match k {
-        NO_BLOCK => f64::INFINITY,
-        0 => 0.0,
-        k => {
-            let t = f64::from(k) - 0.5;
-            t * t
-        }
+/// A raster cell the transform reads: blocked or not.
+pub(crate) trait Blocked: Copy + Sync {
+    fn blocked(self) -> bool;
+}
+
+impl Blocked for bool {
+    fn blocked(self) -> bool {
+        self
+    }
+}
+
+/// A coverage count: blocked when any obstacle meets the cell.
+impl Blocked for u16 {
+    fn blocked(self) -> bool {
+        self > 0
     }
 }
 
@@ -41,20 +47,22 @@ fn phi(k: u32) -> f64 {
 const STRIP: usize = 64;
 
 /// Squared distances (in cell widths squared) from every cell centre of a
-/// `cols x rows` raster to the nearest cell with `blocked(col, row)`, for the rows
-/// `first_row ..` that `out` holds (`out` is `stride` entries per row):
-/// `emit(row, distances, out_row)` is called once per such row. Both passes run in
-/// parallel (rayon: strips of columns, then rows); each strip and each row is
-/// computed alone, so the result does not depend on the thread count. Distances
-/// beyond `limit` (squared, in cells squared) may be reported as `inf`: a column
-/// whose nearest blocked cell is farther than that cannot bring any cell below the
-/// limit, so its parabola is left out (most of them, in open space).
+/// `cols x rows` raster to the nearest blocked cell, for the rows `first_row ..`
+/// that `out` holds (`out` is `stride` entries per row). Row `r` of the raster is
+/// `raster[r * raster_stride..][..cols]`. `emit(row, distances, out_row)` is called
+/// once per output row. Both passes run in parallel (rayon: strips of columns, then
+/// rows); each strip and each row is computed alone, so the result does not depend
+/// on the thread count. Distances beyond `limit` (squared, in cells squared) may be
+/// reported as `inf`: a column whose nearest blocked cell is farther than that
+/// cannot bring any cell below the limit, so its parabola is left out (most of
+/// them, in open space).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn squared_distances<T: Send>(
+pub(crate) fn squared_distances<B: Blocked, T: Send>(
     cols: usize,
     rows: usize,
     limit: f64,
-    blocked: impl Fn(usize, usize) -> bool + Sync,
+    raster: &[B],
+    raster_stride: usize,
     out: &mut [T],
     stride: usize,
     first_row: usize,
@@ -64,29 +72,33 @@ pub(crate) fn squared_distances<T: Send>(
         return;
     }
     // Column pass: offset to the nearest blocked cell below, then the nearer of that
-    // and the one above. Stored strip by strip (strip `s` holds columns
-    // `s * STRIP ..` as `rows x width`, row-major), so each task writes its own slice.
-    let mut vert = vec![0u32; cols * rows];
-    vert.par_chunks_mut(STRIP * rows).enumerate().for_each(|(s, strip)| {
-        let (c0, w) = (s * STRIP, strip.len() / rows);
-        for (k, v) in strip[..w].iter_mut().enumerate() {
-            *v = if blocked(c0 + k, 0) { 0 } else { NO_BLOCK };
-        }
-        for r in 1..rows {
-            let (below, here) = strip[(r - 1) * w..(r + 1) * w].split_at_mut(w);
-            for (k, (v, &b)) in here.iter_mut().zip(below.iter()).enumerate() {
-                *v = if blocked(c0 + k, r) { 0 } else { b.saturating_add(1) };
+    // and the one above; strip `s` holds columns `s * STRIP ..` as `rows x width`,
+    // row-major.
+    let strips: Vec<Vec<u32>> = (0..cols.div_ceil(STRIP))
+        .into_par_iter()
+        .map(|s| {
+            let (c0, w) = (s * STRIP, STRIP.min(cols - s * STRIP));
+            let src = |r: usize| &raster[r * raster_stride + c0..r * raster_stride + c0 + w];
+            let mut strip = Vec::with_capacity(w * rows);
+            strip.extend(src(0).iter().map(|b| if b.blocked() { 0 } else { NO_BLOCK }));
+            for r in 1..rows {
+                let below = strip.len() - w;
+                for (k, b) in src(r).iter().enumerate() {
+                    let v = if b.blocked() { 0 } else { strip[below + k].saturating_add(1) };
+                    strip.push(v);
+                }
             }
-        }
-        for r in (0..rows - 1).rev() {
-            let (here, above) = strip[r * w..(r + 2) * w].split_at_mut(w);
-            for (v, &a) in here.iter_mut().zip(above.iter()) {
-                *v = (*v).min(a.saturating_add(1));
+            for r in (0..rows - 1).rev() {
+                let (here, above) = strip[r * w..(r + 2) * w].split_at_mut(w);
+                for (v, &a) in here.iter_mut().zip(above.iter()) {
+                    *v = (*v).min(a.saturating_add(1));
+                }
             }
-        }
-    });
+            strip
+        })
+        .collect();
     // Row pass: lower envelope of parabolas, evaluated at the half-integers.
-    let vert = &vert;
+    let strips = &strips;
     out.par_chunks_mut(stride).enumerate().for_each_init(
         || RowScratch::new(cols),
         |scratch, (k, sink)| {
@@ -95,12 +107,13 @@ pub(crate) fn squared_distances<T: Send>(
                 return;
             }
             let RowScratch { g, out: row, half, apex, from } = scratch;
-            for (s, gs) in g.chunks_mut(STRIP).enumerate() {
+            for (gs, strip) in g.chunks_mut(STRIP).zip(strips) {
                 let w = gs.len();
-                let at = s * STRIP * rows + r * w;
-                for (gc, &off) in gs.iter_mut().zip(&vert[at..at + w]) {
-                    let v = phi(off);
-                    *gc = if v > limit { f64::INFINITY } else { v };
+                for (gc, &off) in gs.iter_mut().zip(&strip[r * w..(r + 1) * w]) {
+                    // phi(off) = max(0, off - 1/2)^2: 0 on a blocked cell; exact.
+                    let t = (f64::from(off) - 0.5).max(0.0);
+                    let v = t * t;
+                    *gc = if v > limit || off == NO_BLOCK { f64::INFINITY } else { v };
                 }
             }
             lower_envelope_at_half_integers(g, apex, from, half);
@@ -205,16 +218,9 @@ mod tests {
 
     fn transform_capped(cols: usize, rows: usize, blocked: &[bool], limit: f64) -> Vec<f64> {
         let mut got = vec![f64::NAN; cols * rows];
-        squared_distances(
-            cols,
-            rows,
-            limit,
-            |c, r| blocked[r * cols + c],
-            &mut got,
-            cols,
-            0,
-            |_, row, sink| sink.copy_from_slice(row),
-        );
+        squared_distances(cols, rows, limit, blocked, cols, &mut got, cols, 0, |_, row, sink| {
+            sink.copy_from_slice(row)
+        });
         got
     }
 
