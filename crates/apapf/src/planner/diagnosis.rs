@@ -5,7 +5,6 @@
 use crate::error::Result;
 use crate::geometry::{Pose, Vec2};
 use crate::planner::Status;
-use crate::scenario::builtin::FreeSpaceRaster;
 use crate::scenario::Scenario;
 use crate::vehicle::drive_arc;
 use crate::world::ClearanceMap;
@@ -65,8 +64,25 @@ pub fn diagnose(scenario: &Scenario) -> Result<Option<Diagnosis>> {
     if !map_can_prove(&scenario.world, &scenario.problem.vehicle) {
         return Ok(None);
     }
-    let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle)?;
+    let map = proof_map(&scenario.world, &scenario.problem.vehicle)?;
     Ok(unreachable(scenario, &map))
+}
+
+/// The clearance map [`unreachable`] needs for `vehicle`: the cells of
+/// [`ClearanceMap::for_vehicle`], with values capped just above the proof's
+/// threshold. A cell is free for the proof on this map exactly when it is on the
+/// vehicle's full map (values up to the cap are the same, and the cap is above any
+/// threshold), and the transform is far cheaper with the lower cap.
+///
+/// # Errors
+/// As [`ClearanceMap::for_vehicle`].
+pub fn proof_map(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> Result<ClearanceMap> {
+    let cell = ClearanceMap::cell_size_for(world, vehicle);
+    let (r, h) = (0.5 * vehicle.length.min(vehicle.width), 0.5 * std::f64::consts::SQRT_2 * cell);
+    // At least the threshold of `unreachable` (r - h less a non-negative error),
+    // with a cell to spare so that f32 rounding at the cap cannot matter.
+    let cap = (r - h).max(0.0) + cell;
+    ClearanceMap::with_block(world, cell, cap, ClearanceMap::block_for(vehicle, cell))
 }
 
 /// Seconds the clearance-map proof is expected to take for this world and vehicle:
@@ -142,32 +158,117 @@ pub fn unreachable(scenario: &Scenario, map: &ClearanceMap) -> Option<Diagnosis>
     let r = 0.5 * v.length.min(v.width);
     // Slightly below the proven threshold: f32 rounding of the values.
     let threshold = r - h - map.overstatement() - 1e-4;
-    let raster = FreeSpaceRaster::from_clearance(map, threshold);
     let start = fp.center(&scenario.problem.task.start);
     let (sc, sr) = map.cell_of(start)?;
-    let start_label = raster.component_of_cell(sc, sr)?;
     let goal = scenario.problem.task.goal.position();
     let offset = (fp.center(&Pose::new(0.0, 0.0, 0.0)) - Vec2::ZERO).length();
     let reach = scenario.problem.task.goal.tolerance + offset + h;
-    let mut goal_labels = Vec::new();
     let lo = map.nearest_cell(goal - Vec2::splat(reach));
     let hi = map.nearest_cell(goal + Vec2::splat(reach));
+    let mut goal_cells = Vec::new();
     for row in lo.1..=hi.1 {
         for col in lo.0..=hi.0 {
-            if (map.cell_center(col, row) - goal).length() > reach {
-                continue;
-            }
-            if let Some(label) = raster.component_of_cell(col, row) {
-                if label == start_label {
-                    return None;
-                }
-                goal_labels.push(label);
+            if (map.cell_center(col, row) - goal).length() <= reach {
+                goal_cells.push(row * map.cols() + col);
             }
         }
     }
-    let sizes = raster.component_sizes();
-    let goal_component_cells = goal_labels.iter().map(|&l| sizes[l as usize]).max().unwrap_or(0);
-    Some(Diagnosis::Unreachable { start_component_cells: sizes[start_label as usize], goal_component_cells, cell: s })
+    let mut fill = FloodFill::new(map, threshold);
+    // Only the start's component and the goal's are needed, not a labelling of the
+    // whole map; the start's fill stops as soon as it meets a goal cell.
+    let start_component_cells = match fill.run(sr * map.cols() + sc, &goal_cells) {
+        Fill::Blocked => return None,
+        Fill::Met => return None,
+        Fill::Size(n) => n,
+    };
+    let mut goal_component_cells = 0;
+    for &g in &goal_cells {
+        if let Fill::Size(n) = fill.run(g, &[]) {
+            goal_component_cells = goal_component_cells.max(n);
+        }
+    }
+    Some(Diagnosis::Unreachable { start_component_cells, goal_component_cells, cell: s })
+}
+
+/// What one flood fill found.
+enum Fill {
+    /// The seed is not free, or already filled.
+    Blocked,
+    /// The fill reached one of the cells it was told to stop at.
+    Met,
+    /// The seed's 4-connected component has this many free cells.
+    Size(usize),
+}
+
+/// Span flood fills over the free cells of a map (value at least `threshold`),
+/// each cell filled at most once over all fills.
+struct FloodFill<'a> {
+    values: &'a [f32],
+    cols: usize,
+    threshold: f64,
+    filled: Vec<bool>,
+    /// Seeds of spans still to fill.
+    stack: Vec<usize>,
+}
+
+impl<'a> FloodFill<'a> {
+    fn new(map: &'a ClearanceMap, threshold: f64) -> Self {
+        let values = map.values();
+        FloodFill { values, cols: map.cols(), threshold, filled: vec![false; values.len()], stack: Vec::new() }
+    }
+
+    fn open(&self, i: usize) -> bool {
+        !self.filled[i] && f64::from(self.values[i]) >= self.threshold
+    }
+
+    /// Fills the component of `seed`; [`Fill::Met`] as soon as it fills one of `stop`.
+    fn run(&mut self, seed: usize, stop: &[usize]) -> Fill {
+        if !self.open(seed) {
+            return Fill::Blocked;
+        }
+        let (cols, rows) = (self.cols, self.values.len() / self.cols);
+        // Rows and columns holding `stop` cells, so most spans skip the list.
+        let (mut rows_lo, mut rows_hi, mut cols_lo, mut cols_hi) = (usize::MAX, 0, usize::MAX, 0);
+        for &t in stop {
+            (rows_lo, rows_hi) = (rows_lo.min(t / cols), rows_hi.max(t / cols));
+            (cols_lo, cols_hi) = (cols_lo.min(t % cols), cols_hi.max(t % cols));
+        }
+        let mut size = 0;
+        self.stack.clear();
+        self.stack.push(seed);
+        while let Some(i) = self.stack.pop() {
+            if !self.open(i) {
+                continue;
+            }
+            // The maximal run of open cells through `i` in its row.
+            let (row, base) = (i / cols, i / cols * cols);
+            let (mut a, mut b) = (i, i);
+            while a > base && self.open(a - 1) {
+                a -= 1;
+            }
+            while b + 1 < base + cols && self.open(b + 1) {
+                b += 1;
+            }
+            self.filled[a..=b].fill(true);
+            size += b - a + 1;
+            let near = (rows_lo..=rows_hi).contains(&row) && a - base <= cols_hi && b - base >= cols_lo;
+            if near && stop.iter().any(|&t| (a..=b).contains(&t)) {
+                return Fill::Met;
+            }
+            // One seed per run of open cells in the rows below and above.
+            for next in [row.checked_sub(1), (row + 1 < rows).then_some(row + 1)].into_iter().flatten() {
+                let mut inside = false;
+                for j in (a..=b).map(|k| k - base + next * cols) {
+                    let open = self.open(j);
+                    if open && !inside {
+                        self.stack.push(j);
+                    }
+                    inside = open;
+                }
+            }
+        }
+        Fill::Size(size)
+    }
 }
 
 #[cfg(test)]
@@ -204,6 +305,82 @@ mod tests {
         // allows for the map's cell diagonal of error).
         let slit = diagnose(&scenario(wall(1.0), Pose::new(10.0, 30.0, 0.0), vec2(90.0, 30.0))).unwrap();
         assert!(matches!(slit, Some(Diagnosis::Unreachable { .. })), "{slit:?}");
+    }
+
+    /// The proof by labelling every component of the vehicle's full map.
+    fn labelled(scenario: &Scenario) -> Option<Diagnosis> {
+        use crate::scenario::builtin::FreeSpaceRaster;
+        let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle).unwrap();
+        let v = &scenario.problem.vehicle;
+        let fp = v.footprint();
+        let s = map.cell();
+        let h = 0.5 * std::f64::consts::SQRT_2 * s;
+        let threshold = 0.5 * v.length.min(v.width) - h - map.overstatement() - 1e-4;
+        let raster = FreeSpaceRaster::from_clearance(&map, threshold);
+        let (sc, sr) = map.cell_of(fp.center(&scenario.problem.task.start))?;
+        let start_label = raster.component_of_cell(sc, sr)?;
+        let goal = scenario.problem.task.goal.position();
+        let offset = (fp.center(&Pose::new(0.0, 0.0, 0.0)) - Vec2::ZERO).length();
+        let reach = scenario.problem.task.goal.tolerance + offset + h;
+        let (lo, hi) = (map.nearest_cell(goal - Vec2::splat(reach)), map.nearest_cell(goal + Vec2::splat(reach)));
+        let mut goal_labels = Vec::new();
+        for row in lo.1..=hi.1 {
+            for col in lo.0..=hi.0 {
+                if (map.cell_center(col, row) - goal).length() > reach {
+                    continue;
+                }
+                if let Some(label) = raster.component_of_cell(col, row) {
+                    if label == start_label {
+                        return None;
+                    }
+                    goal_labels.push(label);
+                }
+            }
+        }
+        let sizes = raster.component_sizes();
+        let goal_component_cells = goal_labels.iter().map(|&l| sizes[l as usize]).max().unwrap_or(0);
+        Some(Diagnosis::Unreachable { start_component_cells: sizes[start_label as usize], goal_component_cells, cell: s })
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
+        /// Flood fills from the start and the goal on the capped proof map give what
+        /// labelling the whole full map gives.
+        #[test]
+        fn flood_fills_on_the_proof_map_equal_labelling_the_full_map(
+            posts in proptest::collection::vec((0.0f64..100.0, 0.0f64..60.0, 0.5f64..9.0, proptest::bool::ANY), 0..40),
+            start in (2.0f64..98.0, 2.0f64..58.0),
+            goal in (2.0f64..98.0, 2.0f64..58.0),
+            gap in 0.0f64..4.0,
+        ) {
+            // A wall across the middle with a door that may or may not let the car through.
+            let mut obstacles = wall(gap);
+            obstacles.extend(posts
+                .iter()
+                .enumerate()
+                .map(|(k, &(x, y, size, round))| {
+                    let shape = if round {
+                        Shape::Circle { center: [x, y], radius: 0.5 * size }
+                    } else {
+                        Shape::aabb_rect(vec2(x, y), vec2(x + size, y + 0.3 * size))
+                    };
+                    Obstacle::new(k as u64 + 2, shape)
+                }));
+            let w = World::new(Bounds::new(0.0, 0.0, 100.0, 60.0), obstacles).unwrap();
+            let task = Task { start: Pose::new(start.0, start.1, 0.0), goal: GoalRegion::point(goal.0, goal.1, 2.0) };
+            // Starts and goals inside an obstacle are not scenarios.
+            let Ok(s) = Scenario::new("t", w, Vehicle::paper_car(), task) else { return Ok(()) };
+            let map = proof_map(&s.world, &s.problem.vehicle).unwrap();
+            proptest::prop_assert_eq!(unreachable(&s, &map), labelled(&s));
+        }
+    }
+
+    #[test]
+    fn the_walled_off_goal_gives_the_labelled_sizes() {
+        let s = scenario(wall(0.0), Pose::new(10.0, 30.0, 0.0), vec2(90.0, 30.0));
+        let d = diagnose(&s).unwrap();
+        assert!(d.is_some());
+        assert_eq!(d, labelled(&s));
     }
 
     #[test]

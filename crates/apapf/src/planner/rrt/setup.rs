@@ -4,11 +4,11 @@
 
 use crate::geometry::{Pose, Vec2};
 use crate::optimize::EvaluatorConfig;
-use crate::planner::diagnosis::{estimated_proof_s, map_can_prove, unreachable, Diagnosis};
+use crate::planner::diagnosis::{estimated_proof_s, map_can_prove, proof_map, unreachable, Diagnosis};
 use crate::planner::{Plan, Status, TerminationState};
 use crate::problem::{check_plan, precheck, Precheck};
 use crate::scenario::Scenario;
-use crate::world::{ClearanceMap, World};
+use crate::world::World;
 
 /// What every RRT-family planner needs from a scenario: the scenario (its world
 /// snapshot, vehicle and goal region: plans are checked against them), start pose,
@@ -112,7 +112,7 @@ impl PlannerSetup {
                 if !map_can_prove(world, vehicle) {
                     return None;
                 }
-                let map = ClearanceMap::for_vehicle(world, vehicle).ok()?;
+                let map = proof_map(world, vehicle).ok()?;
                 unreachable(&self.scenario, &map)
             })
             .as_ref()
