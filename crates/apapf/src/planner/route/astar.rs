@@ -9,21 +9,31 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-const NONE: u32 = u32::MAX;
+/// Neighbour offsets `(dc, dr)`: four sides, then four diagonals.
+const STEPS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
+
+/// Parent step of a cell with none (a start cell).
+const NO_PARENT: u8 = 8;
 
 /// Reusable buffers of an A* search, so repeated searches on one raster do not
-/// allocate or clear: a cell's entries are valid only when its stamp is current.
+/// allocate or clear: a cell's entries are valid only when its state is current.
+/// 21 bytes a cell.
 #[derive(Clone, Debug, Default)]
 pub struct CellSearch {
     g: Vec<f64>,
-    parent: Vec<u32>,
-    stamp: Vec<u32>,
-    /// Equal to the generation once a cell was expanded: it is never expanded again
-    /// (weighted A* without reopening keeps its bound and its linear work).
-    done: Vec<u32>,
-    /// Target cost of each cell (valid with the stamp), infinite for non-targets.
-    exit: Vec<f64>,
+    /// Weight of each touched cell: computed once per search, read by every
+    /// neighbour (up to 16 reads a cell otherwise).
+    w: Vec<f64>,
+    /// Index into `STEPS` of the step that reached the cell, or `NO_PARENT`.
+    parent: Vec<u8>,
+    /// `generation`: touched by the current search; `generation + 1`: expanded (it
+    /// is never expanded again: weighted A* without reopening keeps its bound and
+    /// its linear work); anything else: stale.
+    state: Vec<u32>,
+    /// Even; advances by two per search.
     generation: u32,
+    /// Target cells with their final costs, sorted by cell.
+    exits: Vec<(usize, f64)>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     expanded: usize,
     /// Factor on the heuristic (1: exact A*; `w > 1`: weighted A*, whose path costs at
@@ -52,31 +62,32 @@ impl CellSearch {
         if self.g.len() != cells {
             *self = CellSearch {
                 g: vec![0.0; cells],
-                parent: vec![NONE; cells],
-                stamp: vec![0; cells],
-                done: vec![0; cells],
-                exit: vec![0.0; cells],
+                w: vec![0.0; cells],
+                parent: vec![NO_PARENT; cells],
+                state: vec![0; cells],
                 inflation: self.inflation,
                 ..Default::default()
             };
         }
-        self.generation = self.generation.wrapping_add(1);
+        self.generation = self.generation.wrapping_add(2);
         if self.generation == 0 {
-            self.stamp.fill(0);
-            self.done.fill(0);
-            self.generation = 1;
+            self.state.fill(0);
+            self.generation = 2;
         }
         self.heap.clear();
+        self.exits.clear();
         self.expanded = 0;
     }
 
-    fn touch(&mut self, i: usize) {
-        if self.stamp[i] != self.generation {
-            self.stamp[i] = self.generation;
+    /// Makes cell `i` current (unreached, its weight computed); returns the weight.
+    fn touch(&mut self, i: usize, weight: &impl Fn(usize) -> f64) -> f64 {
+        if self.state[i] != self.generation && self.state[i] != self.generation + 1 {
+            self.state[i] = self.generation;
             self.g[i] = f64::INFINITY;
-            self.parent[i] = NONE;
-            self.exit[i] = f64::INFINITY;
+            self.parent[i] = NO_PARENT;
+            self.w[i] = weight(i);
         }
+        self.w[i]
     }
 
     /// A search whose heuristic is multiplied by `inflation` (at least 1; see the field).
@@ -86,12 +97,17 @@ impl CellSearch {
 
     /// True if the last search found a finite cost to cell `i`.
     pub fn reached(&self, i: usize) -> bool {
-        self.stamp[i] == self.generation && self.g[i].is_finite()
+        (self.state[i] == self.generation || self.state[i] == self.generation + 1) && self.g[i].is_finite()
     }
 
     /// Cells popped from the queue by the last search.
     pub fn expanded(&self) -> usize {
         self.expanded
+    }
+
+    /// The final cost of target cell `i`, infinite for other cells.
+    fn exit(&self, i: usize) -> f64 {
+        self.exits.binary_search_by(|e| e.0.cmp(&i)).map_or(f64::INFINITY, |k| self.exits[k].1)
     }
 
     /// The cheapest path on a `cols x rows` raster with cell side `cell` (the unit of
@@ -119,21 +135,23 @@ impl CellSearch {
             (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale
         };
         for &(t, cost) in targets {
-            if weight(t).is_finite() {
-                self.touch(t);
-                self.exit[t] = self.exit[t].min(cost);
+            if self.touch(t, &weight).is_finite() {
+                self.exits.push((t, cost));
             }
         }
+        // The cheapest final cost of each target cell.
+        self.exits.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        self.exits.dedup_by_key(|e| e.0);
         for &(s, cost) in starts {
-            if !weight(s).is_finite() {
+            if !self.touch(s, &weight).is_finite() {
                 continue;
             }
-            self.touch(s);
             if cost < self.g[s] {
                 self.g[s] = cost;
                 self.heap.push(Reverse(((cost + h(s)).to_bits(), s as u32)));
             }
         }
+        let done_state = self.generation + 1;
         let mut best: Option<(f64, usize)> = None;
         while let Some(Reverse((f, i))) = self.heap.pop() {
             let f = f64::from_bits(f);
@@ -142,44 +160,48 @@ impl CellSearch {
             }
             let i = i as usize;
             let gi = self.g[i];
-            if f > gi + h(i) || self.done[i] == self.generation {
+            if f > gi + h(i) || self.state[i] == done_state {
                 continue; // a stale entry
             }
-            self.done[i] = self.generation;
+            self.state[i] = done_state;
             self.expanded += 1;
-            let done = gi + self.exit[i];
+            let done = gi + self.exit(i);
             if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
                 best = Some((done, i));
             }
-            let wi = weight(i);
+            let wi = self.w[i];
             let (c, r) = (i % cols, i / cols);
-            for (dc, dr) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+            // Weights of the eight neighbours (infinite off the raster), in `STEPS` order.
+            let mut around = [f64::INFINITY; 8];
+            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
                 let (nc, nr) = (c as isize + dc, r as isize + dr);
-                if nc < 0 || nr < 0 || nc >= cols as isize || nr >= rows as isize {
-                    continue;
+                if nc >= 0 && nr >= 0 && nc < cols as isize && nr < rows as isize {
+                    around[k] = self.touch(nr as usize * cols + nc as usize, &weight);
                 }
-                let j = nr as usize * cols + nc as usize;
-                if self.done[j] == self.generation {
-                    continue;
-                }
-                let wj = weight(j);
+            }
+            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
+                let wj = around[k];
                 if !wj.is_finite() {
                     continue;
                 }
+                let j = (r as isize + dr) as usize * cols + (c as isize + dc) as usize;
+                if self.state[j] == done_state {
+                    continue;
+                }
                 // A diagonal step needs both side cells passable: it must not cut a corner.
-                if dc != 0 && dr != 0 {
-                    let side_a = r * cols + nc as usize;
-                    let side_b = nr as usize * cols + c;
-                    if !weight(side_a).is_finite() || !weight(side_b).is_finite() {
+                // Side cells of diagonal k (4..8): the steps (dc, 0) and (0, dr).
+                if k >= 4 {
+                    let side_c = if dc < 0 { 0 } else { 1 };
+                    let side_r = if dr < 0 { 2 } else { 3 };
+                    if !around[side_c].is_finite() || !around[side_r].is_finite() {
                         continue;
                     }
                 }
-                let len = if dc != 0 && dr != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let len = if k >= 4 { std::f64::consts::SQRT_2 } else { 1.0 };
                 let gj = gi + len * cell * 0.5 * (wi + wj);
-                self.touch(j);
                 if gj < self.g[j] {
                     self.g[j] = gj;
-                    self.parent[j] = i as u32;
+                    self.parent[j] = k as u8;
                     self.heap.push(Reverse(((gj + h(j)).to_bits(), j as u32)));
                 }
             }
@@ -187,8 +209,9 @@ impl CellSearch {
         let (cost, end) = best?;
         let mut cells = vec![end];
         let mut at = end;
-        while self.parent[at] != NONE {
-            at = self.parent[at] as usize;
+        while self.parent[at] != NO_PARENT {
+            let (dc, dr) = STEPS[self.parent[at] as usize];
+            at = ((at / cols) as isize - dr) as usize * cols + ((at % cols) as isize - dc) as usize;
             cells.push(at);
         }
         cells.reverse();
