@@ -15,21 +15,29 @@ const STEPS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), 
 /// Parent step of a cell with none (a start cell).
 const NO_PARENT: u8 = 8;
 
-/// Reusable buffers of an A* search, so repeated searches on one raster do not
-/// allocate or clear: a cell's entries are valid only when its state is current.
-/// 21 bytes a cell.
-#[derive(Clone, Debug, Default)]
-pub struct CellSearch {
-    g: Vec<f64>,
-    /// Weight of each touched cell: computed once per search, read by every
-    /// neighbour (up to 16 reads a cell otherwise).
-    w: Vec<f64>,
-    /// Index into `STEPS` of the step that reached the cell, or `NO_PARENT`.
-    parent: Vec<u8>,
+/// What a search knows of one cell; valid only when `state` is current. Kept
+/// together so a step touches one cache line per neighbour.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    g: f64,
+    /// The cell's weight: computed once per search, read by every neighbour (up to
+    /// 16 reads a cell otherwise).
+    w: f64,
     /// `generation`: touched by the current search; `generation + 1`: expanded (it
     /// is never expanded again: weighted A* without reopening keeps its bound and
     /// its linear work); anything else: stale.
-    state: Vec<u32>,
+    state: u32,
+    /// Index into `STEPS` of the step that reached the cell, or `NO_PARENT`.
+    parent: u8,
+}
+
+const STALE: Node = Node { g: 0.0, w: 0.0, state: 0, parent: NO_PARENT };
+
+/// Reusable buffers of an A* search, so repeated searches on one raster do not
+/// allocate or clear. 24 bytes a cell.
+#[derive(Clone, Debug, Default)]
+pub struct CellSearch {
+    nodes: Vec<Node>,
     /// Even; advances by two per search.
     generation: u32,
     /// Target cells with their final costs, sorted by cell.
@@ -59,19 +67,12 @@ fn octile(dx: usize, dy: usize) -> f64 {
 
 impl CellSearch {
     fn begin(&mut self, cells: usize) {
-        if self.g.len() != cells {
-            *self = CellSearch {
-                g: vec![0.0; cells],
-                w: vec![0.0; cells],
-                parent: vec![NO_PARENT; cells],
-                state: vec![0; cells],
-                inflation: self.inflation,
-                ..Default::default()
-            };
+        if self.nodes.len() != cells {
+            *self = CellSearch { nodes: vec![STALE; cells], inflation: self.inflation, ..Default::default() };
         }
         self.generation = self.generation.wrapping_add(2);
         if self.generation == 0 {
-            self.state.fill(0);
+            self.nodes.fill(STALE);
             self.generation = 2;
         }
         self.heap.clear();
@@ -80,14 +81,14 @@ impl CellSearch {
     }
 
     /// Makes cell `i` current (unreached, its weight computed); returns the weight.
+    #[inline(always)]
     fn touch(&mut self, i: usize, weight: &impl Fn(usize) -> f64) -> f64 {
-        if self.state[i] != self.generation && self.state[i] != self.generation + 1 {
-            self.state[i] = self.generation;
-            self.g[i] = f64::INFINITY;
-            self.parent[i] = NO_PARENT;
-            self.w[i] = weight(i);
+        let generation = self.generation;
+        let node = &mut self.nodes[i];
+        if node.state != generation && node.state != generation + 1 {
+            *node = Node { g: f64::INFINITY, w: weight(i), state: generation, parent: NO_PARENT };
         }
-        self.w[i]
+        node.w
     }
 
     /// A search whose heuristic is multiplied by `inflation` (at least 1; see the field).
@@ -97,7 +98,8 @@ impl CellSearch {
 
     /// True if the last search found a finite cost to cell `i`.
     pub fn reached(&self, i: usize) -> bool {
-        (self.state[i] == self.generation || self.state[i] == self.generation + 1) && self.g[i].is_finite()
+        let node = &self.nodes[i];
+        (node.state == self.generation || node.state == self.generation + 1) && node.g.is_finite()
     }
 
     /// Cells popped from the queue by the last search.
@@ -130,10 +132,8 @@ impl CellSearch {
         self.begin(cols * rows);
         let (gc, gr) = (goal % cols, goal / cols);
         let scale = cell * self.inflation.max(1.0);
-        let h = |i: usize| {
-            let (c, r) = (i % cols, i / cols);
-            (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale
-        };
+        let h_at = |c: usize, r: usize| (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale;
+        let h = |i: usize| h_at(i % cols, i / cols);
         for &(t, cost) in targets {
             if self.touch(t, &weight).is_finite() {
                 self.exits.push((t, cost));
@@ -146,8 +146,8 @@ impl CellSearch {
             if !self.touch(s, &weight).is_finite() {
                 continue;
             }
-            if cost < self.g[s] {
-                self.g[s] = cost;
+            if cost < self.nodes[s].g {
+                self.nodes[s].g = cost;
                 self.heap.push(Reverse(((cost + h(s)).to_bits(), s as u32)));
             }
         }
@@ -159,18 +159,21 @@ impl CellSearch {
                 break;
             }
             let i = i as usize;
-            let gi = self.g[i];
-            if f > gi + h(i) || self.state[i] == done_state {
+            if self.nodes[i].state == done_state {
                 continue; // a stale entry
             }
-            self.state[i] = done_state;
+            let (c, r) = (i % cols, i / cols);
+            let gi = self.nodes[i].g;
+            if f > gi + h_at(c, r) {
+                continue; // a stale entry
+            }
+            self.nodes[i].state = done_state;
             self.expanded += 1;
             let done = gi + self.exit(i);
             if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
                 best = Some((done, i));
             }
-            let wi = self.w[i];
-            let (c, r) = (i % cols, i / cols);
+            let wi = self.nodes[i].w;
             // Weights of the eight neighbours (infinite off the raster), in `STEPS` order.
             let mut around = [f64::INFINITY; 8];
             for (k, &(dc, dr)) in STEPS.iter().enumerate() {
@@ -184,8 +187,9 @@ impl CellSearch {
                 if !wj.is_finite() {
                     continue;
                 }
-                let j = (r as isize + dr) as usize * cols + (c as isize + dc) as usize;
-                if self.state[j] == done_state {
+                let (nc, nr) = ((c as isize + dc) as usize, (r as isize + dr) as usize);
+                let j = nr * cols + nc;
+                if self.nodes[j].state == done_state {
                     continue;
                 }
                 // A diagonal step needs both side cells passable: it must not cut a corner.
@@ -199,18 +203,19 @@ impl CellSearch {
                 }
                 let len = if k >= 4 { std::f64::consts::SQRT_2 } else { 1.0 };
                 let gj = gi + len * cell * 0.5 * (wi + wj);
-                if gj < self.g[j] {
-                    self.g[j] = gj;
-                    self.parent[j] = k as u8;
-                    self.heap.push(Reverse(((gj + h(j)).to_bits(), j as u32)));
+                let node = &mut self.nodes[j];
+                if gj < node.g {
+                    node.g = gj;
+                    node.parent = k as u8;
+                    self.heap.push(Reverse(((gj + h_at(nc, nr)).to_bits(), j as u32)));
                 }
             }
         }
         let (cost, end) = best?;
         let mut cells = vec![end];
         let mut at = end;
-        while self.parent[at] != NO_PARENT {
-            let (dc, dr) = STEPS[self.parent[at] as usize];
+        while self.nodes[at].parent != NO_PARENT {
+            let (dc, dr) = STEPS[self.nodes[at].parent as usize];
             at = ((at / cols) as isize - dr) as usize * cols + ((at % cols) as isize - dc) as usize;
             cells.push(at);
         }
