@@ -42,7 +42,9 @@ pub struct CellSearch {
     generation: u32,
     /// Target cells with their final costs, sorted by cell.
     exits: Vec<(usize, f64)>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Open cells keyed by `f` (its bits: `f >= 0`) above the cell index, so one
+    /// integer comparison orders them as `(f, cell)`.
+    heap: BinaryHeap<Reverse<u128>>,
     expanded: usize,
     /// Factor on the heuristic (1: exact A*; `w > 1`: weighted A*, whose path costs at
     /// most `w` times the cheapest and which expands far fewer cells when the cell
@@ -57,6 +59,11 @@ pub struct CellPath {
     pub cells: Vec<usize>,
     /// Start cost + steps + target cost.
     pub cost: f64,
+}
+
+/// Heap key of cell `i` at `f`.
+fn key(f: f64, i: usize) -> u128 {
+    (u128::from(f.to_bits()) << 32) | i as u128
 }
 
 /// Octile distance in cells.
@@ -148,13 +155,13 @@ impl CellSearch {
             }
             if cost < self.nodes[s].g {
                 self.nodes[s].g = cost;
-                self.heap.push(Reverse(((cost + h(s)).to_bits(), s as u32)));
+                self.heap.push(Reverse(key(cost + h(s), s)));
             }
         }
         let done_state = self.generation + 1;
         let mut best: Option<(f64, usize)> = None;
-        while let Some(Reverse((f, i))) = self.heap.pop() {
-            let f = f64::from_bits(f);
+        while let Some(Reverse(entry)) = self.heap.pop() {
+            let (f, i) = (f64::from_bits((entry >> 32) as u64), entry as u32);
             if best.is_some_and(|(b, _)| f >= b) {
                 break;
             }
@@ -207,7 +214,7 @@ impl CellSearch {
                 if gj < node.g {
                     node.g = gj;
                     node.parent = k as u8;
-                    self.heap.push(Reverse(((gj + h_at(nc, nr)).to_bits(), j as u32)));
+                    self.heap.push(Reverse(key(gj + h_at(nc, nr), j)));
                 }
             }
         }
