@@ -339,7 +339,11 @@ mod tests {
         }
         let sizes = raster.component_sizes();
         let goal_component_cells = goal_labels.iter().map(|&l| sizes[l as usize]).max().unwrap_or(0);
-        Some(Diagnosis::Unreachable { start_component_cells: sizes[start_label as usize], goal_component_cells, cell: s })
+        Some(Diagnosis::Unreachable {
+            start_component_cells: sizes[start_label as usize],
+            goal_component_cells,
+            cell: s,
+        })
     }
 
     proptest::proptest! {
