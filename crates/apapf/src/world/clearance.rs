@@ -702,6 +702,28 @@ mod tests {
     }
 
     #[test]
+    fn any_thread_count_builds_the_same_map() {
+        // Several strips of columns and block rows; circles, rectangles and a polygon.
+        let shapes = [
+            Shape::Circle { center: [7.0, 6.0], radius: 2.5 },
+            Shape::aabb_rect(vec2(12.0, 2.0), vec2(13.0, 15.0)),
+            Shape::Polygon { points: vec![[20.0, 4.0], [27.0, 5.0], [22.0, 12.0]] },
+        ];
+        let w = world(&shapes);
+        let build = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| ClearanceMap::new(&w, 0.1, 4.0).unwrap())
+        };
+        let one = build(1);
+        assert!(one.cols() > 128, "{} columns", one.cols());
+        for threads in [2, 3] {
+            let many = build(threads);
+            assert!(one.values().iter().zip(many.values()).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(one.block_max(), many.block_max());
+        }
+    }
+
+    #[test]
     fn the_budget_caps_a_2048_m_map_at_1_m_cells() {
         let w = World::new(Bounds::new(0.0, 0.0, 2048.0, 2048.0), vec![]).unwrap();
         let cell = ClearanceMap::cell_size_for(&w, &Vehicle::paper_car());
