@@ -9,22 +9,42 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-const NONE: u32 = u32::MAX;
+/// Neighbour offsets `(dc, dr)`: four sides, then four diagonals.
+const STEPS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
+
+/// Parent step of a cell with none (a start cell).
+const NO_PARENT: u8 = 8;
+
+/// What a search knows of one cell; valid only when `state` is current. Kept
+/// together so a step touches one cache line per neighbour.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    g: f64,
+    /// The cell's weight: computed once per search, read by every neighbour (up to
+    /// 16 reads a cell otherwise).
+    w: f64,
+    /// `generation`: touched by the current search; `generation + 1`: expanded (it
+    /// is never expanded again: weighted A* without reopening keeps its bound and
+    /// its linear work); anything else: stale.
+    state: u32,
+    /// Index into `STEPS` of the step that reached the cell, or `NO_PARENT`.
+    parent: u8,
+}
+
+const STALE: Node = Node { g: 0.0, w: 0.0, state: 0, parent: NO_PARENT };
 
 /// Reusable buffers of an A* search, so repeated searches on one raster do not
-/// allocate or clear: a cell's entries are valid only when its stamp is current.
+/// allocate or clear. 24 bytes a cell.
 #[derive(Clone, Debug, Default)]
 pub struct CellSearch {
-    g: Vec<f64>,
-    parent: Vec<u32>,
-    stamp: Vec<u32>,
-    /// Equal to the generation once a cell was expanded: it is never expanded again
-    /// (weighted A* without reopening keeps its bound and its linear work).
-    done: Vec<u32>,
-    /// Target cost of each cell (valid with the stamp), infinite for non-targets.
-    exit: Vec<f64>,
+    nodes: Vec<Node>,
+    /// Even; advances by two per search.
     generation: u32,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Target cells with their final costs, sorted by cell.
+    exits: Vec<(usize, f64)>,
+    /// Open cells keyed by `f` (its bits: `f >= 0`) above the cell index, so one
+    /// integer comparison orders them as `(f, cell)`.
+    heap: BinaryHeap<Reverse<u128>>,
     expanded: usize,
     /// Factor on the heuristic (1: exact A*; `w > 1`: weighted A*, whose path costs at
     /// most `w` times the cheapest and which expands far fewer cells when the cell
@@ -41,6 +61,11 @@ pub struct CellPath {
     pub cost: f64,
 }
 
+/// Heap key of cell `i` at `f`.
+fn key(f: f64, i: usize) -> u128 {
+    (u128::from(f.to_bits()) << 32) | i as u128
+}
+
 /// Octile distance in cells.
 fn octile(dx: usize, dy: usize) -> f64 {
     let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
@@ -49,34 +74,28 @@ fn octile(dx: usize, dy: usize) -> f64 {
 
 impl CellSearch {
     fn begin(&mut self, cells: usize) {
-        if self.g.len() != cells {
-            *self = CellSearch {
-                g: vec![0.0; cells],
-                parent: vec![NONE; cells],
-                stamp: vec![0; cells],
-                done: vec![0; cells],
-                exit: vec![0.0; cells],
-                inflation: self.inflation,
-                ..Default::default()
-            };
+        if self.nodes.len() != cells {
+            *self = CellSearch { nodes: vec![STALE; cells], inflation: self.inflation, ..Default::default() };
         }
-        self.generation = self.generation.wrapping_add(1);
+        self.generation = self.generation.wrapping_add(2);
         if self.generation == 0 {
-            self.stamp.fill(0);
-            self.done.fill(0);
-            self.generation = 1;
+            self.nodes.fill(STALE);
+            self.generation = 2;
         }
         self.heap.clear();
+        self.exits.clear();
         self.expanded = 0;
     }
 
-    fn touch(&mut self, i: usize) {
-        if self.stamp[i] != self.generation {
-            self.stamp[i] = self.generation;
-            self.g[i] = f64::INFINITY;
-            self.parent[i] = NONE;
-            self.exit[i] = f64::INFINITY;
+    /// Makes cell `i` current (unreached, its weight computed); returns the weight.
+    #[inline(always)]
+    fn touch(&mut self, i: usize, weight: &impl Fn(usize) -> f64) -> f64 {
+        let generation = self.generation;
+        let node = &mut self.nodes[i];
+        if node.state != generation && node.state != generation + 1 {
+            *node = Node { g: f64::INFINITY, w: weight(i), state: generation, parent: NO_PARENT };
         }
+        node.w
     }
 
     /// A search whose heuristic is multiplied by `inflation` (at least 1; see the field).
@@ -86,12 +105,18 @@ impl CellSearch {
 
     /// True if the last search found a finite cost to cell `i`.
     pub fn reached(&self, i: usize) -> bool {
-        self.stamp[i] == self.generation && self.g[i].is_finite()
+        let node = &self.nodes[i];
+        (node.state == self.generation || node.state == self.generation + 1) && node.g.is_finite()
     }
 
     /// Cells popped from the queue by the last search.
     pub fn expanded(&self) -> usize {
         self.expanded
+    }
+
+    /// The final cost of target cell `i`, infinite for other cells.
+    fn exit(&self, i: usize) -> f64 {
+        self.exits.binary_search_by(|e| e.0.cmp(&i)).map_or(f64::INFINITY, |k| self.exits[k].1)
     }
 
     /// The cheapest path on a `cols x rows` raster with cell side `cell` (the unit of
@@ -114,81 +139,91 @@ impl CellSearch {
         self.begin(cols * rows);
         let (gc, gr) = (goal % cols, goal / cols);
         let scale = cell * self.inflation.max(1.0);
-        let h = |i: usize| {
-            let (c, r) = (i % cols, i / cols);
-            (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale
-        };
+        let h_at = |c: usize, r: usize| (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale;
+        let h = |i: usize| h_at(i % cols, i / cols);
         for &(t, cost) in targets {
-            if weight(t).is_finite() {
-                self.touch(t);
-                self.exit[t] = self.exit[t].min(cost);
+            if self.touch(t, &weight).is_finite() {
+                self.exits.push((t, cost));
             }
         }
+        // The cheapest final cost of each target cell.
+        self.exits.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        self.exits.dedup_by_key(|e| e.0);
         for &(s, cost) in starts {
-            if !weight(s).is_finite() {
+            if !self.touch(s, &weight).is_finite() {
                 continue;
             }
-            self.touch(s);
-            if cost < self.g[s] {
-                self.g[s] = cost;
-                self.heap.push(Reverse(((cost + h(s)).to_bits(), s as u32)));
+            if cost < self.nodes[s].g {
+                self.nodes[s].g = cost;
+                self.heap.push(Reverse(key(cost + h(s), s)));
             }
         }
+        let done_state = self.generation + 1;
         let mut best: Option<(f64, usize)> = None;
-        while let Some(Reverse((f, i))) = self.heap.pop() {
-            let f = f64::from_bits(f);
+        while let Some(Reverse(entry)) = self.heap.pop() {
+            let (f, i) = (f64::from_bits((entry >> 32) as u64), entry as u32);
             if best.is_some_and(|(b, _)| f >= b) {
                 break;
             }
             let i = i as usize;
-            let gi = self.g[i];
-            if f > gi + h(i) || self.done[i] == self.generation {
+            if self.nodes[i].state == done_state {
                 continue; // a stale entry
             }
-            self.done[i] = self.generation;
+            let (c, r) = (i % cols, i / cols);
+            let gi = self.nodes[i].g;
+            if f > gi + h_at(c, r) {
+                continue; // a stale entry
+            }
+            self.nodes[i].state = done_state;
             self.expanded += 1;
-            let done = gi + self.exit[i];
+            let done = gi + self.exit(i);
             if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
                 best = Some((done, i));
             }
-            let wi = weight(i);
-            let (c, r) = (i % cols, i / cols);
-            for (dc, dr) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+            let wi = self.nodes[i].w;
+            // Weights of the eight neighbours (infinite off the raster), in `STEPS` order.
+            let mut around = [f64::INFINITY; 8];
+            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
                 let (nc, nr) = (c as isize + dc, r as isize + dr);
-                if nc < 0 || nr < 0 || nc >= cols as isize || nr >= rows as isize {
-                    continue;
+                if nc >= 0 && nr >= 0 && nc < cols as isize && nr < rows as isize {
+                    around[k] = self.touch(nr as usize * cols + nc as usize, &weight);
                 }
-                let j = nr as usize * cols + nc as usize;
-                if self.done[j] == self.generation {
-                    continue;
-                }
-                let wj = weight(j);
+            }
+            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
+                let wj = around[k];
                 if !wj.is_finite() {
                     continue;
                 }
+                let (nc, nr) = ((c as isize + dc) as usize, (r as isize + dr) as usize);
+                let j = nr * cols + nc;
+                if self.nodes[j].state == done_state {
+                    continue;
+                }
                 // A diagonal step needs both side cells passable: it must not cut a corner.
-                if dc != 0 && dr != 0 {
-                    let side_a = r * cols + nc as usize;
-                    let side_b = nr as usize * cols + c;
-                    if !weight(side_a).is_finite() || !weight(side_b).is_finite() {
+                // Side cells of diagonal k (4..8): the steps (dc, 0) and (0, dr).
+                if k >= 4 {
+                    let side_c = if dc < 0 { 0 } else { 1 };
+                    let side_r = if dr < 0 { 2 } else { 3 };
+                    if !around[side_c].is_finite() || !around[side_r].is_finite() {
                         continue;
                     }
                 }
-                let len = if dc != 0 && dr != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let len = if k >= 4 { std::f64::consts::SQRT_2 } else { 1.0 };
                 let gj = gi + len * cell * 0.5 * (wi + wj);
-                self.touch(j);
-                if gj < self.g[j] {
-                    self.g[j] = gj;
-                    self.parent[j] = i as u32;
-                    self.heap.push(Reverse(((gj + h(j)).to_bits(), j as u32)));
+                let node = &mut self.nodes[j];
+                if gj < node.g {
+                    node.g = gj;
+                    node.parent = k as u8;
+                    self.heap.push(Reverse(key(gj + h_at(nc, nr), j)));
                 }
             }
         }
         let (cost, end) = best?;
         let mut cells = vec![end];
         let mut at = end;
-        while self.parent[at] != NONE {
-            at = self.parent[at] as usize;
+        while self.nodes[at].parent != NO_PARENT {
+            let (dc, dr) = STEPS[self.nodes[at].parent as usize];
+            at = ((at / cols) as isize - dr) as usize * cols + ((at % cols) as isize - dc) as usize;
             cells.push(at);
         }
         cells.reverse();
