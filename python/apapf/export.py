@@ -1,4 +1,4 @@
-"""Plan export for other tools: CSV (``x,y,theta,t``) and a JSON document shaped
+"""Plan export for other tools: CSV (``x,y,theta,t[,v]``) and a JSON document shaped
 like ROS ``nav_msgs/Path``.
 
 ``nav_msgs/Path`` is ``{header, poses: [geometry_msgs/PoseStamped]}``; each pose has
@@ -51,9 +51,17 @@ def _poses(result: Any) -> np.ndarray:
 
 
 def plan_csv(result: Any) -> str:
-    """CSV text ``x,y,theta,t`` (m, m, rad, s), one row per pose, full precision."""
-    lines = ["x,y,theta,t"]
-    lines += [",".join(repr(float(v)) for v in row) for row in _poses(result)]
+    """CSV text ``x,y,theta,t`` (m, m, rad, s), one row per pose, full precision; with
+    a column ``v`` (m/s) when ``result`` is a PlanResult with speeds."""
+    rows = _poses(result)
+    speeds = getattr(result, "speeds", None)
+    if speeds is not None and len(speeds) == len(rows):
+        rows = np.column_stack([rows, np.asarray(speeds, dtype=np.float64)])
+        header = "x,y,theta,t,v"
+    else:
+        header = "x,y,theta,t"
+    lines = [header]
+    lines += [",".join(repr(float(v)) for v in row) for row in rows]
     return "\n".join(lines) + "\n"
 
 

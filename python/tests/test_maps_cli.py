@@ -118,8 +118,8 @@ def test_export_csv_and_nav_path(open_scenario, tmp_path):
 
     result = apapf.plan(open_scenario, planner="naive-apf")
     rows = list(csv.reader(export.plan_csv(result).splitlines()))
-    assert rows[0] == ["x", "y", "theta", "t"] and len(rows) == len(result.poses) + 1
-    assert np.array_equal(np.array(rows[1:], dtype=float), result.poses)
+    assert rows[0] == ["x", "y", "theta", "t", "v"] and len(rows) == len(result.poses) + 1
+    assert np.array_equal(np.array(rows[1:], dtype=float), np.column_stack([result.poses, result.speeds]))
     doc = json.loads(export.nav_path_json(result, frame="odom"))
     assert doc["header"] == {"frame_id": "odom", "stamp": {"sec": 0, "nanosec": 0}}
     assert len(doc["poses"]) == len(result.poses)
@@ -160,7 +160,7 @@ def test_cli_plan_on_a_map_with_exports(street, tmp_path):
     assert "street bucket 0" in r.stdout
     plan = json.loads((out / "plan.json").read_text())
     csv_rows = (out / "plan.csv").read_text().splitlines()
-    assert csv_rows[0] == "x,y,theta,t" and len(csv_rows) == len(plan["poses"]) + 1
+    assert csv_rows[0] == "x,y,theta,t,v" and len(csv_rows) == len(plan["poses"]) + 1
     path = json.loads((out / "path.json").read_text())
     assert path["header"]["frame_id"] == "map" and len(path["poses"]) == len(plan["poses"])
     assert not [p for p in out.iterdir() if p.name.startswith(".")], "no temporary files left"
