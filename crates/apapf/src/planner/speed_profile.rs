@@ -25,7 +25,7 @@ pub const TURN_MARGIN: f64 = 0.1;
 /// at most this factor later than the earliest.
 pub const HEURISTIC_WEIGHT: f64 = 2.0;
 /// Most states a profile search expands before it gives up.
-pub const MAX_EXPANSIONS: usize = 50_000;
+pub const MAX_EXPANSIONS: usize = 20_000;
 
 /// The goal's timing: arrival time window and speed interval, each optional.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

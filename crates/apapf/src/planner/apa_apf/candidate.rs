@@ -63,7 +63,9 @@ pub(super) fn unevaluated(status: Status) -> Evaluation<Candidate> {
     }
 }
 
-/// Rolls out `weights` on `prior` and scores the plan.
+/// Rolls out `weights` on `prior` and scores the plan; where plans need timing, a
+/// valid plan cheaper than `time_below` gets its speed profile (a dearer one cannot
+/// become the best plan, and timing is the dear part of an evaluation among traffic).
 pub(super) fn evaluate_weights(
     world: &World,
     problem: &Problem,
@@ -71,8 +73,9 @@ pub(super) fn evaluate_weights(
     weights: &Weights,
     prior: &[Vec2],
     prior_id: Option<PathId>,
+    time_below: f64,
 ) -> Evaluation<Candidate> {
-    evaluate_weights_after(world, problem, config, weights, prior, prior_id, &[problem.task.start], 0.0)
+    evaluate_weights_after(world, problem, config, weights, prior, prior_id, &[problem.task.start], 0.0, time_below)
 }
 
 /// The longest prefix of `poses` whose footprints all stay farther than `margin`
@@ -123,6 +126,7 @@ pub(super) fn evaluate_weights_after(
     prior_id: Option<PathId>,
     prefix: &[Pose],
     steer: f64,
+    time_below: f64,
 ) -> Evaluation<Candidate> {
     let r = rollout_after(world, problem, prefix, steer, weights, Some(prior), &config.rollout);
     let goal = problem.task.goal.position();
@@ -135,7 +139,7 @@ pub(super) fn evaluate_weights_after(
     };
     let mut timed = None;
     let mut status = r.status;
-    if let Some(m) = metrics.as_mut().filter(|m| m.valid && needs_timing(world, problem)) {
+    if let Some(m) = metrics.as_mut().filter(|m| m.valid && m.cost < time_below && needs_timing(world, problem)) {
         match time_path(world, problem, &r.poses) {
             ProfileOutcome::Timed(t) => timed = Some(t),
             ProfileOutcome::Blocked { at, .. } => {

@@ -38,6 +38,7 @@ use crate::optimize::evaluate_in;
 use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
 use crate::planner::diagnosis::{blocked_start, diagnose, estimated_proof_s, Diagnosis};
 use crate::planner::prior::prior_source;
+use crate::problem::validity::needs_timing;
 use crate::problem::{precheck, Precheck, Problem};
 use crate::scenario::Scenario;
 use crate::world::{ObstacleId, World, WorldUpdateSender};
@@ -243,6 +244,9 @@ impl ApaApf {
         if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
             return false;
         }
+        if e.payload.timed.is_none() && needs_timing(&self.world, &self.problem) {
+            return false; // not timed: it was dearer than the best when it was evaluated
+        }
         let plan = match &e.payload.timed {
             Some(timed) => Plan::from_timed("apa-apf", Status::Reached, timed.clone()),
             None => Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.problem.vehicle.dt),
@@ -290,7 +294,8 @@ impl ApaApf {
             Some(p) => p.points.clone(),
             None => return,
         };
-        let e = evaluate_weights(&self.world, &self.problem, &self.config, &self.weights(&genes), &points, Some(id));
+        let weights = self.weights(&genes);
+        let e = evaluate_weights(&self.world, &self.problem, &self.config, &weights, &points, Some(id), f64::INFINITY);
         self.checks += e.payload.checks;
         self.offer(&e, &genes, points, started);
     }
@@ -332,6 +337,7 @@ impl ApaApf {
         let (world, problem, config, bank, inbox) = (&self.world, &self.problem, &self.config, &self.bank, &self.inbox);
         let gene_of_index = &self.gene_of_index;
         let k = self.gene_ids.len();
+        let time_below = self.best.as_ref().map_or(f64::INFINITY, |b| b.metrics.cost);
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
             if abort.load(Ordering::Relaxed)
                 || inbox.pending()
@@ -344,7 +350,7 @@ impl ApaApf {
             let w = weights_for(genes, gene_of_index);
             let chosen = bank.select(rng);
             match chosen {
-                Some(p) => evaluate_weights(world, problem, config, &w, &p.points, Some(p.id)),
+                Some(p) => evaluate_weights(world, problem, config, &w, &p.points, Some(p.id), time_below),
                 None => unevaluated(Status::NoPriorPath),
             }
         };

@@ -74,7 +74,17 @@ impl ApaApf {
     ) -> Option<Attempt> {
         for a in attempts {
             let w = self.weights(&a.genes);
-            let e = evaluate_weights_after(&self.world, &self.problem, &self.config, &w, &a.prior, a.id, prefix, steer);
+            let e = evaluate_weights_after(
+                &self.world,
+                &self.problem,
+                &self.config,
+                &w,
+                &a.prior,
+                a.id,
+                prefix,
+                steer,
+                f64::INFINITY,
+            );
             self.checks += e.payload.checks;
             if self.offer(&e, &a.genes, a.prior.clone(), t0) {
                 return Some(a);
