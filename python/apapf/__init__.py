@@ -148,7 +148,10 @@ def evaluate(scenario: Scenario | str, poses: Any) -> dict[str, Any]:
 
     Returns:
         ``{"length", "min_clearance", "mean_clearance", "smoothness", "max_curvature",
-        "drivable", "safety", "cost", ...}``.
+        "drivable", "safety", "cost", ...}``. With a time column and moving obstacles
+        in the scenario, ``collision_free`` (and ``valid``) also say whether any pose
+        meets a moving obstacle at its time (``collision_at`` where it first does);
+        only the given instants are checked.
 
     Raises:
         ValueError (InvalidInputError): ``poses`` has the wrong shape, dtype or a

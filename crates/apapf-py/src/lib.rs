@@ -16,10 +16,11 @@ use std::time::Instant;
 use apapf::field::{sample_field as core_sample_field, Weights};
 use apapf::geometry::{Pose, Vec2};
 use apapf::io::{self, ScenarioFormat};
-use apapf::optimize::evaluate as core_evaluate;
+use apapf::optimize::{evaluate as core_evaluate, EvaluatorConfig};
 use apapf::planner::prior::PriorKind;
 use apapf::planner::registry::{self, PlannerOptions, PLANNERS};
 use apapf::planner::{ProgressRecord, Termination};
+use apapf::problem::validity::evaluate_timed;
 use apapf::scenario::{builtin, GoalRegion, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
 use numpy::ndarray::{Array2, Array3};
@@ -507,7 +508,8 @@ fn history_rows(records: &[ProgressRecord]) -> Vec<[f64; 8]> {
         .collect()
 }
 
-/// Scores `poses` ((N, 3) or (N, 4) float64, finite) with the shared evaluator.
+/// Scores `poses` ((N, 3) or (N, 4) float64, finite) with the shared evaluator; with a
+/// time column, also against the moving obstacles at those times.
 /// Returns `{"metrics": dict, "evaluate_s": float}`.
 #[pyfunction]
 fn evaluate<'py>(
@@ -515,11 +517,14 @@ fn evaluate<'py>(
     scenario: PyRef<'py, PyScenario>,
     poses: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (poses, _times) = extract_poses("poses", poses)?;
+    let (poses, times) = extract_poses("poses", poses)?;
     let scn = Arc::clone(&scenario.inner);
     let (metrics, evaluate_s) = without_gil(py, move || {
         let started = Instant::now();
-        let m = core_evaluate(&scn, &poses);
+        let m = match &times {
+            Some(t) => evaluate_timed(&scn.world, &scn.problem, &poses, t, &EvaluatorConfig::default()),
+            None => core_evaluate(&scn, &poses),
+        };
         Ok((m, started.elapsed().as_secs_f64()))
     })?;
     let d = PyDict::new(py);

@@ -33,6 +33,26 @@ pub fn time_path(world: &World, problem: &Problem, poses: &[Pose]) -> ProfileOut
     speed_profile(world, v, poses, v.speed, &GoalTiming { time: goal.time, speed: goal.speed }, horizon)
 }
 
+/// Scores a plan whose poses carry their own `times` (any planner's, e.g. OMPL's or a
+/// file's): the evaluator's metrics, and among moving obstacles not collision-free
+/// from the first pose that meets one at its time. Only the given instants are
+/// checked: a plan of coarse steps can pass through a car between them (this crate's
+/// profiles keep a margin for that, [`crate::planner::speed_profile`]).
+pub fn evaluate_timed(
+    world: &World,
+    problem: &Problem,
+    poses: &[Pose],
+    times: &[f64],
+    config: &EvaluatorConfig,
+) -> Metrics {
+    let mut metrics = evaluate_in(world, problem, poses, config);
+    let fp = problem.vehicle.footprint();
+    if let Some(hit) = poses.iter().zip(times).find(|(p, &t)| world.moving_collides(&fp, p, t, 0.0)) {
+        blocked_in_time(&mut metrics, hit.0);
+    }
+    metrics
+}
+
 /// `metrics` of a path whose timing failed, blocked at `at`: not collision-free there.
 pub fn blocked_in_time(metrics: &mut Metrics, at: &Pose) {
     metrics.collision_free = false;
@@ -162,6 +182,25 @@ mod tests {
         let mut caught = straight(&s, 30.0);
         caught.status = Status::LocalMinimum { x: 30.0, y: 50.0 };
         assert_eq!(check_plan(&s.world, &s.problem, &mut caught, &EvaluatorConfig::default()), caught.status);
+    }
+
+    #[test]
+    fn a_timed_plan_through_a_moving_car_is_not_collision_free_but_the_same_path_later_is() {
+        use crate::world::{MovingObstacle, Trajectory};
+        let mut s = scenario(GoalRegion::point(40.0, 50.0, 2.0));
+        let car = Shape::Rectangle { center: [0.0, 0.0], size: [4.5, 2.0], angle: 0.0 };
+        // Crosses y = 50 at x = 25 at t = 5 s, gone from the road by t = 6 s.
+        let crossing =
+            Trajectory::ConstantVelocity { start: [25.0, 30.0, std::f64::consts::FRAC_PI_2], velocity: [0.0, 4.0] };
+        s.world.set_moving(vec![MovingObstacle::new(9, car, crossing).unwrap()]).unwrap();
+        let plan = straight(&s, 40.0);
+        let (poses, config) = (&plan.poses, EvaluatorConfig::default());
+        // At 5 m/s the car is at x = 25 at t = 3 s; 2 s later it meets the crossing car.
+        let late: Vec<f64> = plan.times.iter().map(|t| t + 2.0).collect();
+        let m = evaluate_timed(&s.world, &s.problem, poses, &late, &config);
+        assert!(!m.collision_free && !m.valid && m.collision_at.is_some());
+        let early: Vec<f64> = plan.times.iter().map(|t| t + 10.0).collect();
+        assert!(evaluate_timed(&s.world, &s.problem, poses, &early, &config).valid);
     }
 
     #[test]
