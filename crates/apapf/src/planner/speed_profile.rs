@@ -11,7 +11,6 @@
 //! [`TURN_MARGIN`] away from each moving obstacle, so no contact can happen between
 //! the checked instants either.
 
-use super::Status;
 use crate::geometry::{angle_diff, vec2, Pose};
 use crate::vehicle::Vehicle;
 use crate::world::World;
@@ -55,23 +54,13 @@ pub enum ProfileOutcome {
     },
 }
 
-impl ProfileOutcome {
-    /// The status of a plan whose profile is this.
-    pub fn status(&self) -> Option<Status> {
-        match self {
-            ProfileOutcome::Timed(_) => None,
-            ProfileOutcome::Blocked { at, .. } => Some(Status::Collision { x: at.x, y: at.y }),
-        }
-    }
-}
-
 /// Distances along a polyline of poses, and the pose at any distance.
-struct Arc<'a> {
+struct ArcLength<'a> {
     poses: &'a [Pose],
     s: Vec<f64>,
 }
 
-impl<'a> Arc<'a> {
+impl<'a> ArcLength<'a> {
     fn new(poses: &'a [Pose]) -> Self {
         let mut s = Vec::with_capacity(poses.len());
         let mut total = 0.0;
@@ -81,7 +70,7 @@ impl<'a> Arc<'a> {
             }
             s.push(total);
         }
-        Arc { poses, s }
+        ArcLength { poses, s }
     }
 
     fn length(&self) -> f64 {
@@ -89,10 +78,10 @@ impl<'a> Arc<'a> {
     }
 
     fn pose_at(&self, d: f64) -> Pose {
-        let j = self.s.partition_point(|&x| x < d).clamp(1, self.poses.len().max(2) - 1);
         if self.poses.len() < 2 {
             return self.poses[0];
         }
+        let j = self.s.partition_point(|&x| x < d).clamp(1, self.poses.len() - 1);
         let (a, b) = (self.poses[j - 1], self.poses[j]);
         let span = self.s[j] - self.s[j - 1];
         let u = if span > 0.0 { ((d - self.s[j - 1]) / span).clamp(0.0, 1.0) } else { 1.0 };
@@ -166,7 +155,7 @@ pub fn speed_profile(
     if poses.len() == 1 {
         return ProfileOutcome::Timed(TimedPath { poses: vec![first], times: vec![0.0], speeds: vec![start_speed] });
     }
-    let arc = Arc::new(poses);
+    let arc = ArcLength::new(poses);
     let total = arc.length();
     let fp = vehicle.footprint();
     let dt = vehicle.dt;
@@ -255,7 +244,7 @@ pub fn speed_profile(
     ProfileOutcome::Blocked { at: arc.pose_at(best.s), time: best.k as f64 * dt }
 }
 
-fn timed_path(arc: &Arc<'_>, nodes: &[Node], goal: u32, dt: f64) -> TimedPath {
+fn timed_path(arc: &ArcLength<'_>, nodes: &[Node], goal: u32, dt: f64) -> TimedPath {
     let mut chain = Vec::new();
     let mut i = goal;
     while i != u32::MAX {

@@ -7,7 +7,7 @@
 use super::Problem;
 use crate::geometry::Pose;
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
-use crate::planner::speed_profile::{speed_profile, GoalTiming, ProfileOutcome};
+use crate::planner::speed_profile::{speed_profile, GoalTiming, ProfileOutcome, TimedPath};
 use crate::planner::{Plan, Status};
 use crate::world::World;
 
@@ -23,14 +23,21 @@ pub fn needs_timing(world: &World, problem: &Problem) -> bool {
     !world.moving().is_empty() || goal.time.is_some() || goal.speed.is_some()
 }
 
-/// The earliest speed profile along `poses` that meets every moving obstacle's
-/// trajectory and the goal's timing, starting at the vehicle's speed.
-pub fn time_path(world: &World, problem: &Problem, poses: &[Pose]) -> ProfileOutcome {
+/// Times the path `poses`, valid in space with `metrics`: the earliest speed profile,
+/// from the vehicle's speed, that meets every moving obstacle's trajectory and the
+/// goal's timing; with none, `metrics` become not collision-free where the profile
+/// got stuck, and the answer is `None`.
+pub fn time_path(world: &World, problem: &Problem, poses: &[Pose], metrics: &mut Metrics) -> Option<TimedPath> {
     let v = &problem.vehicle;
     let goal = &problem.task.goal;
-    let length: f64 = poses.windows(2).map(|w| (w[1].position() - w[0].position()).length()).sum();
-    let horizon = goal.time.map_or(0.0, |t| t[1]).max(length / v.speed + PROFILE_SLACK_S);
-    speed_profile(world, v, poses, v.speed, &GoalTiming { time: goal.time, speed: goal.speed }, horizon)
+    let horizon = goal.time.map_or(0.0, |t| t[1]).max(metrics.length / v.speed + PROFILE_SLACK_S);
+    match speed_profile(world, v, poses, v.speed, &GoalTiming { time: goal.time, speed: goal.speed }, horizon) {
+        ProfileOutcome::Timed(timed) => Some(timed),
+        ProfileOutcome::Blocked { at, .. } => {
+            blocked_in_time(metrics, &at);
+            None
+        }
+    }
 }
 
 /// Scores a plan whose poses carry their own `times` (any planner's, e.g. OMPL's or a
@@ -54,7 +61,7 @@ pub fn evaluate_timed(
 }
 
 /// `metrics` of a path whose timing failed, blocked at `at`: not collision-free there.
-pub fn blocked_in_time(metrics: &mut Metrics, at: &Pose) {
+fn blocked_in_time(metrics: &mut Metrics, at: &Pose) {
     metrics.collision_free = false;
     metrics.valid = false;
     metrics.collision_at = Some([at.x, at.y]);
@@ -89,9 +96,8 @@ pub fn verdict(own: Status, metrics: &Metrics, plan: &Plan) -> Status {
 pub fn check_plan(world: &World, problem: &Problem, plan: &mut Plan, config: &EvaluatorConfig) -> Status {
     let mut metrics = evaluate_in(world, problem, &plan.poses, config);
     if metrics.valid && needs_timing(world, problem) {
-        match time_path(world, problem, &plan.poses) {
-            ProfileOutcome::Timed(timed) => plan.set_timing(timed),
-            ProfileOutcome::Blocked { at, .. } => blocked_in_time(&mut metrics, &at),
+        if let Some(timed) = time_path(world, problem, &plan.poses, &mut metrics) {
+            plan.set_timing(timed);
         }
     }
     plan.status = verdict(plan.status, &metrics, plan);

@@ -8,9 +8,9 @@ use crate::geometry::{Pose, Vec2};
 use crate::optimize::bank::PathId;
 use crate::optimize::ga::Evaluation;
 use crate::optimize::{evaluate_known, KnownClearances, Metrics};
-use crate::planner::speed_profile::{ProfileOutcome, TimedPath};
+use crate::planner::speed_profile::TimedPath;
 use crate::planner::{Plan, Status};
-use crate::problem::validity::{blocked_in_time, needs_timing, time_path};
+use crate::problem::validity::{needs_timing, time_path};
 use crate::problem::Problem;
 use crate::world::World;
 
@@ -140,12 +140,9 @@ pub(super) fn evaluate_weights_after(
     let mut timed = None;
     let mut status = r.status;
     if let Some(m) = metrics.as_mut().filter(|m| m.valid && m.cost < time_below && needs_timing(world, problem)) {
-        match time_path(world, problem, &r.poses) {
-            ProfileOutcome::Timed(t) => timed = Some(t),
-            ProfileOutcome::Blocked { at, .. } => {
-                blocked_in_time(m, &at);
-                status = Status::Collision { x: at.x, y: at.y };
-            }
+        timed = time_path(world, problem, &r.poses, m);
+        if let (None, Some([x, y])) = (&timed, m.collision_at) {
+            status = Status::Collision { x, y };
         }
     }
     let valid = metrics.as_ref().is_some_and(|m| m.valid);
