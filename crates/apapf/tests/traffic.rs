@@ -117,6 +117,33 @@ velocity = [0.0, 0.0]
 }
 
 #[test]
+fn regression_an_oncoming_car_in_the_lane_is_a_collision_not_no_prior_path() {
+    // An 8 m street, a car coming the other way along its middle, met half-way: either
+    // a path passes it (and is clear of it in time) or the status says why none does.
+    let street = r#"
+[[obstacles]]
+type = "rectangle"
+center = [100.0, 8.0]
+size = [200.0, 16.0]
+[[obstacles]]
+type = "rectangle"
+center = [100.0, 32.0]
+size = [200.0, 16.0]
+[[moving]]
+shape = { type = "rectangle", center = [0.0, 0.0], size = [4.5, 2.0] }
+start = [120.0, 20.0, 3.14159]
+velocity = [-6.0, 0.0]
+"#;
+    let s = road(street);
+    let mut apa = registry::create("apa-apf", &s, &PlannerOptions::default()).unwrap();
+    match apa.solve(&Termination::time_secs(1.0)) {
+        Status::Reached => assert!(clear_in_time(&s, &apa.best().unwrap())),
+        Status::Collision { .. } => assert!(apa.status_detail().unwrap().contains("speed profile")),
+        other => panic!("{other:?}: neither a plan nor the reason there is none"),
+    }
+}
+
+#[test]
 fn moving_tables_round_trip_through_toml() {
     let s = road(&format!("{CROSSING}{SLOW_LEAD}"));
     assert_eq!(s.world.moving().len(), 2);

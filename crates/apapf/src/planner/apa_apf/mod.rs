@@ -237,10 +237,20 @@ impl ApaApf {
         }
     }
 
+    /// Remembers where `e` got stuck if it reached the goal in space but found no speed
+    /// profile among the moving obstacles (scored, yet a collision), while there is no
+    /// valid plan: the status then says so.
+    fn note_blocked_in_time(&mut self, e: &Evaluation<Candidate>) {
+        if self.best.is_none() {
+            self.blocked_in_time = blocked_in_time_at(e).or(self.blocked_in_time);
+        }
+    }
+
     /// Takes `e` (made with `genes` on `prior`) as the best plan if it is valid and
     /// cheaper than the current one.
     fn offer(&mut self, e: &Evaluation<Candidate>, genes: &[f64], prior: Vec<Vec2>, started: Instant) -> bool {
         let Some(m) = e.payload.metrics.as_ref() else { return false };
+        self.note_blocked_in_time(e);
         if !e.valid || self.best.as_ref().is_some_and(|b| b.metrics.cost <= m.cost) {
             return false;
         }
@@ -303,13 +313,9 @@ impl ApaApf {
     fn absorb_population(&mut self, started: Instant) {
         let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), b.genes.clone()));
         if best.is_none() && self.best.is_none() {
-            // A rollout scored (it reached the goal in space) yet a collision: its timing failed.
-            let blocked =
-                self.ga.population().iter().find_map(|i| match (&i.eval.payload.metrics, i.eval.payload.status) {
-                    (Some(_), Status::Collision { x, y }) => Some([x, y]),
-                    _ => None,
-                });
-            self.blocked_in_time = blocked.or(self.blocked_in_time);
+            if let Some(at) = self.ga.population().iter().find_map(|i| blocked_in_time_at(&i.eval)) {
+                self.blocked_in_time = Some(at);
+            }
         }
         self.checks += self.population_checks();
         self.offer_with_prior(best, started);
@@ -551,5 +557,14 @@ impl Planner for ApaApf {
 
     fn set_plan_listener(&mut self, listener: Option<super::PlanListener>) {
         self.plan_listener = listener;
+    }
+}
+
+/// Where `e` got stuck if it reached the goal in space (it was scored) but is a
+/// collision: its speed profile found no way past the moving obstacles.
+fn blocked_in_time_at(e: &Evaluation<Candidate>) -> Option<[f64; 2]> {
+    match (&e.payload.metrics, e.payload.status) {
+        (Some(_), Status::Collision { x, y }) => Some([x, y]),
+        _ => None,
     }
 }
