@@ -143,6 +143,34 @@ velocity = [-6.0, 0.0]
     }
 }
 
+/// A car coming the other way straight along our line: no speed profile escapes it
+/// (it reaches a car that waits), so the path itself has to move aside.
+const ONCOMING: &str = r#"
+[[moving]]
+shape = { type = "rectangle", center = [0.0, 0.0], size = [4.5, 2.0] }
+start = [140.0, 20.0, 3.14159265]
+velocity = [-6.0, 0.0]
+"#;
+
+#[test]
+fn an_oncoming_car_on_our_line_is_passed_beside_it() {
+    let s = road(ONCOMING);
+    let plan = solved(&s, "apa-apf");
+    assert!(clear_in_time(&s, &plan));
+    // Where the two meet, the plan is off the car's line by more than the half-widths.
+    let fp = s.problem.vehicle.footprint();
+    let meet = plan
+        .poses
+        .iter()
+        .zip(&plan.times)
+        .min_by(|a, b| {
+            let gap = |(p, t): &(&apapf::geometry::Pose, &f64)| (fp.center(p).x - (140.0 - 6.0 * **t)).abs();
+            gap(a).total_cmp(&gap(b))
+        })
+        .unwrap();
+    assert!((fp.center(meet.0).y - 20.0).abs() > 2.0, "passes at y = {}", fp.center(meet.0).y);
+}
+
 #[test]
 fn moving_tables_round_trip_through_toml() {
     let s = road(&format!("{CROSSING}{SLOW_LEAD}"));

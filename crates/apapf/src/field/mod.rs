@@ -50,6 +50,10 @@ pub struct FieldConfig {
     pub length_scale: f64,
 }
 
+/// Floor (field length units) on the distance in a moving obstacle's repulsion, see
+/// [`ForceField::moving_repulsion`].
+pub const MOVING_MIN_DISTANCE: f64 = 1.0;
+
 /// The paper car's length (m): the vehicle size the default constants are for.
 pub const REFERENCE_VEHICLE_LENGTH: f64 = 5.0;
 
@@ -178,6 +182,50 @@ impl<'a> ForceField<'a> {
         let f = c.attractive * self.weights.attractive + c.directive * self.weights.directive + c.repulsive;
         (f, c.clearance)
     }
+
+    /// As [`ForceField::force`] for a vehicle that reaches `pose` at time `t`: the
+    /// moving obstacles repel too, from where they will be then
+    /// ([`ForceField::moving_repulsion`]). The clearance stays the static one: whether
+    /// the car meets a moving obstacle depends on its speed, which the speed profile
+    /// chooses afterwards.
+    pub fn force_at(&self, pose: &Pose, t: f64) -> (Vec2, f64) {
+        let (f, clearance) = self.force(pose);
+        (f + self.moving_repulsion(pose, t), clearance)
+    }
+
+    /// Eq. 2's repulsion of each moving obstacle at its predicted position at time
+    /// `t`, weighted by its beta (moving obstacle `j` has weight index `m + j` after the
+    /// world's `m` static obstacles), and pointing straight across the vehicle's
+    /// heading, away from the side the obstacle's centre is on (to the right when it is
+    /// dead ahead, as traffic keeps right). Across, it moves the path aside (around an
+    /// oncoming or a parked car); along, it would turn the car round in front of a car
+    /// it can simply wait for, and waiting and following are the speed profile's job.
+    /// A prediction is only as good as the assumed speed, so the distance is floored
+    /// at [`MOVING_MIN_DISTANCE`] (field units) and the push saturates there, also
+    /// where the car would drive through the obstacle at cruise speed.
+    pub fn moving_repulsion(&self, pose: &Pose, t: f64) -> Vec2 {
+        let moving = self.world.moving();
+        if moving.is_empty() {
+            return Vec2::ZERO;
+        }
+        let first = self.world.obstacles().len();
+        let unit = self.config.length_scale;
+        let heading = pose.heading();
+        let left = Vec2::new(-heading.y, heading.x);
+        let centre = self.footprint.center(pose);
+        let mut rep = Vec2::ZERO;
+        for (j, m) in moving.iter().enumerate() {
+            let Some((distance, _)) = m.separation(&self.footprint, pose, t, self.config.cutoff) else {
+                continue;
+            };
+            let Some(at) = m.position_at(t) else { continue };
+            let side = (at - centre).dot(left);
+            let across = if side >= 0.0 { -left } else { left };
+            let d = (distance / unit).max(MOVING_MIN_DISTANCE);
+            rep += across * (self.weights.repulsive(first + j) / (d * d * d));
+        }
+        rep
+    }
 }
 
 /// Samples of the force components on a regular grid, for drawing (Fig. 8a, 8b, 8e).
@@ -255,6 +303,38 @@ mod tests {
         assert!((near / far - 125.0).abs() < 1e-6, "d = 1 m vs 5 m: {near} / {far}");
         // Beyond the cutoff nothing.
         assert_eq!(f.components(&Pose::new(25.0, 10.0, 0.0)).repulsive, Vec2::ZERO);
+    }
+
+    #[test]
+    fn a_moving_obstacle_repels_across_the_heading_from_where_it_will_be() {
+        use crate::world::{MovingObstacle, Trajectory};
+        let mut w = World::new(Bounds::new(0.0, 0.0, 100.0, 40.0), vec![]).unwrap();
+        // A car driving toward us along y = 23, 3 m left of our line.
+        let car = Shape::Rectangle { center: [0.0, 0.0], size: [4.0, 2.0], angle: 0.0 };
+        let traj = Trajectory::ConstantVelocity { start: [90.0, 23.0, std::f64::consts::PI], velocity: [-5.0, 0.0] };
+        w.set_moving(vec![MovingObstacle::new(7, car, traj).unwrap()]).unwrap();
+        let weights = Weights::uniform(1.0, 0.0, 20.0, 0);
+        let f = ForceField::new(
+            &w,
+            Footprint::new(4.0, 2.0, 0.0),
+            Vec2::new(95.0, 20.0),
+            &weights,
+            None,
+            FieldConfig::default(),
+        );
+        let ego = Pose::new(50.0, 20.0, 0.0);
+        assert_eq!(f.moving_repulsion(&ego, 0.0), Vec2::ZERO, "40 m away at t = 0");
+        // At t = 7 s their nearest corners are 1 m apart along x and 1 m across: pushed
+        // right, and not backwards.
+        let r = f.moving_repulsion(&ego, 7.0);
+        assert!(r.y < 0.0 && r.x.abs() < 1e-12, "{r:?}");
+        assert!((r.length() - 20.0 / 2f64.sqrt().powi(3)).abs() < 1e-9, "eq. 2 at the corners' sqrt(2) m");
+        // Driving through where it will be: saturated, still across.
+        let inside = f.moving_repulsion(&Pose::new(55.0, 22.0, 0.0), 7.0);
+        assert!((inside - Vec2::new(0.0, -20.0)).length() < 1e-9, "{inside:?}");
+        let (with, _) = f.force_at(&ego, 7.0);
+        let (without, _) = f.force(&ego);
+        assert!((with - without - r).length() < 1e-12);
     }
 
     #[test]

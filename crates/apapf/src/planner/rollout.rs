@@ -156,7 +156,10 @@ pub fn rollout_after(
     let mut clearances = Vec::with_capacity(poses.capacity());
     clearances.resize(offset, f64::NAN);
     let mut checks = 0u64;
-    let (mut force, mut clearance) = field.force(&start);
+    // Moving obstacles repel from where they will be when the car gets there at its
+    // cruise speed: pose i at i * dt, as `Plan::from_poses` times it.
+    let dt = vehicle.dt;
+    let (mut force, mut clearance) = field.force_at(&start, offset as f64 * dt);
     checks += 1;
     clearances.push(clearance);
     let mut min_clearance = clearance;
@@ -172,7 +175,7 @@ pub fn rollout_after(
             return Rollout { poses, status: Status::Reached, min_clearance, clearances, checks };
         }
         let next = tf.step(&state, force);
-        let (f2, c2) = field.force(&next.pose);
+        let (f2, c2) = field.force_at(&next.pose, (offset + k) as f64 * dt);
         checks += 1;
         if c2 <= 0.0 || !next.pose.is_finite() {
             // The field pulls backwards here: its equilibrium lies just ahead and a

@@ -170,6 +170,10 @@ pub fn speed_profile(
     let ds = (0.5 * v_max * dt).max(1e-3);
     let dv = (0.5 * a_max * dt).max(1e-3);
 
+    if let Some(at) = first_parked_on(world, &arc, &fp, ds) {
+        return ProfileOutcome::Blocked { at, time: 0.0 };
+    }
+
     let heading = |p: &Pose| vec2(p.theta.cos(), p.theta.sin());
     let free = |s: f64, v: f64, k: u32| -> bool {
         let t = k as f64 * dt;
@@ -242,6 +246,21 @@ pub fn speed_profile(
     }
     let best = nodes[farthest as usize];
     ProfileOutcome::Blocked { at: arc.pose_at(best.s), time: best.k as f64 * dt }
+}
+
+/// The pose just short of the first place along `arc` (sampled every `ds`) where a
+/// car parked for ever stands in the way: no profile passes it, so the search need
+/// not try them all to find out. `None` when no parked car is on the path.
+fn first_parked_on(world: &World, arc: &ArcLength<'_>, fp: &crate::geometry::Footprint, ds: f64) -> Option<Pose> {
+    let parked: Vec<_> = world.moving().iter().filter(|m| m.trajectory.parked_for_ever()).collect();
+    if parked.is_empty() {
+        return None;
+    }
+    let n = (arc.length() / ds).ceil() as usize;
+    (0..=n).map(|i| (i as f64 * ds).min(arc.length())).find_map(|s| {
+        let pose = arc.pose_at(s);
+        parked.iter().any(|m| m.overlaps(fp, &pose, 0.0, TURN_MARGIN)).then(|| arc.pose_at((s - ds).max(0.0)))
+    })
 }
 
 fn timed_path(arc: &ArcLength<'_>, nodes: &[Node], goal: u32, dt: f64) -> TimedPath {

@@ -65,6 +65,16 @@ impl Trajectory {
         }
     }
 
+    /// True if it stands still at one pose from time 0 (or before) for ever: a
+    /// parked car, which blocks every profile along a path through it.
+    pub fn parked_for_ever(&self) -> bool {
+        match self {
+            Trajectory::ConstantVelocity { velocity, .. } => velocity[0] == 0.0 && velocity[1] == 0.0,
+            // A prediction ends with its waypoints, so it is never "for ever".
+            Trajectory::Waypoints(_) => false,
+        }
+    }
+
     /// The largest speed along the trajectory (m/s).
     pub fn max_speed(&self) -> f64 {
         match self {
@@ -174,6 +184,22 @@ impl MovingObstacle {
         query::distance(&ego, fp.shape(), &place, self.parry.as_ref()).map(|d| d.distance <= margin).unwrap_or(true)
     }
 
+    /// Signed distance from the footprint at `pose` to the obstacle at time `t` and
+    /// the unit vector pointing away from the obstacle, when it exists then and is
+    /// within `max` (the field's repulsion from where the obstacle will be).
+    pub fn separation(&self, fp: &Footprint, pose: &Pose, t: f64, max: f64) -> Option<(f64, Vec2)> {
+        let at = self.pose_at(t)?;
+        if (fp.center(pose) - at.position()).length() > fp.bounding_radius() + self.radius + max {
+            return None;
+        }
+        let place = PPose::new(at.position(), at.theta) * self.local;
+        let ego = fp.placement(pose);
+        let c = query::contact(&ego, fp.shape(), &place, self.parry.as_ref(), max).ok()??;
+        // normal1 points out of the footprint toward the obstacle.
+        let away = -c.normal1;
+        (away.is_finite() && c.dist.is_finite()).then_some((c.dist, away))
+    }
+
     /// The shape where it is at `t` (for pictures and exports), if it exists then.
     pub fn shape_at(&self, t: f64) -> Option<Shape> {
         let at = self.pose_at(t)?;
@@ -227,6 +253,19 @@ mod tests {
         // 1 m apart: outside a 0.5 m margin, inside a 1.5 m one.
         let beside = Pose::new(18.5, 3.25, 0.0);
         assert!(!m.overlaps(&fp, &beside, 10.0, 0.5) && m.overlaps(&fp, &beside, 10.0, 1.5));
+    }
+
+    #[test]
+    fn separation_is_measured_where_the_obstacle_is_at_that_time() {
+        let m = car(Trajectory::ConstantVelocity { start: [0.0, 10.0, 0.0], velocity: [2.0, 0.0] });
+        let fp = Footprint::new(4.0, 2.0, 0.0);
+        let ego = Pose::new(20.0, 6.0, 0.0);
+        assert_eq!(m.separation(&fp, &ego, 0.0, 5.0), None, "20 m away at t = 0");
+        let (d, away) = m.separation(&fp, &ego, 10.0, 5.0).unwrap();
+        assert!((d - 2.0).abs() < 1e-9, "1 m half-widths, 4 m apart: {d}");
+        assert!((away - vec2(0.0, -1.0)).length() < 1e-9, "{away:?}");
+        assert_eq!(m.separation(&fp, &ego, 10.0, 1.0), None, "beyond max");
+        assert_eq!(m.separation(&fp, &ego, -1.0, 5.0), None, "not yet there");
     }
 
     #[test]

@@ -3,6 +3,20 @@
 //! the attraction). Repulsive genes belong to obstacle ids, not positions.
 
 use crate::field::{Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
+use crate::world::{ObstacleId, World};
+
+/// The obstacles that own a repulsive gene, in gene order: the static ones, then the
+/// moving ones (their repulsion is tuned like any other, [`crate::field::ForceField::moving_repulsion`]).
+pub fn gene_owners(world: &World) -> Vec<ObstacleId> {
+    world.obstacles().iter().map(|o| o.id).chain(world.moving().iter().map(|m| m.id)).collect()
+}
+
+/// For each weight index of `world` (its static obstacles, then its moving ones), the
+/// gene of that obstacle among `owners`.
+pub fn gene_of_index(world: &World, owners: &[ObstacleId]) -> Vec<Option<usize>> {
+    let gene = |id: ObstacleId| owners.iter().position(|g| *g == id);
+    world.obstacles().iter().map(|o| gene(o.id)).chain(world.moving().iter().map(|m| gene(m.id))).collect()
+}
 
 /// Gene of the directive weight when a chromosome has none.
 pub fn default_directive_gene() -> f64 {

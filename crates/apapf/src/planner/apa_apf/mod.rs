@@ -23,8 +23,19 @@ mod chromosome;
 mod config;
 mod replanning;
 mod reroot;
+mod traffic;
+
+/// Default beta of a moving obstacle: 0.5 % of the directive weight, so a car ahead
+/// that the speed profile can simply follow does not push the path into the walls of a
+/// narrow street; in the open the GA raises it where moving aside pays.
+const DEFAULT_MOVING_REPULSIVE: f64 = 1.0;
+
+/// Most detours around traffic ([`traffic`]) banked per task and world: each answers
+/// one meeting, and a road with no room beside the traffic gives none anyway.
+const MAX_TRAFFIC_DETOURS: usize = 16;
 
 pub use candidate::{BestPlan, Candidate};
+use chromosome::{gene_of_index, gene_owners};
 pub use chromosome::{genes_from_weights, weights_for, weights_from_genes};
 pub use config::{default_threads, ApaApfConfig, PRIOR_MARGIN_PER_HALF_WIDTH};
 pub use replanning::{ReplanMethod, ReplanRecord};
@@ -38,6 +49,7 @@ use crate::optimize::evaluate_in;
 use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
 use crate::planner::diagnosis::{blocked_start, diagnose, estimated_proof_s, Diagnosis};
 use crate::planner::prior::prior_source;
+use crate::planner::rrt::prior_path_radius;
 use crate::problem::validity::needs_timing;
 use crate::problem::{precheck, Precheck, Problem};
 use crate::scenario::Scenario;
@@ -46,6 +58,7 @@ use candidate::{evaluate_weights, unevaluated};
 use rand_chacha::ChaCha8Rng;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+use traffic::detours_for_traffic;
 
 /// How one `evolve` call ended.
 enum Evolved {
@@ -93,6 +106,8 @@ pub struct ApaApf {
     diagnosis: Option<Option<Diagnosis>>,
     /// The blocked-start check ran for the current world and start.
     start_checked: bool,
+    /// Detours around traffic banked for the current task and world.
+    traffic_detours: usize,
 }
 
 impl ApaApf {
@@ -132,14 +147,15 @@ impl ApaApf {
             first_solution_s: None,
             on_improvement: None,
             plan_listener: None,
-            gene_ids: scenario.world.obstacles().iter().map(|o| o.id).collect(),
-            gene_of_index: (0..scenario.world.obstacles().len()).map(Some).collect(),
+            gene_ids: gene_owners(&scenario.world),
+            gene_of_index: gene_of_index(&scenario.world, &gene_owners(&scenario.world)),
             inbox: WorldUpdateSender::default(),
             replans: Vec::new(),
             population_stale: false,
             rrt_limit,
             diagnosis: None,
             start_checked: false,
+            traffic_detours: 0,
         })
     }
 
@@ -162,9 +178,15 @@ impl ApaApf {
         weights_for(genes, &self.gene_of_index)
     }
 
+    /// The defaults: eq. 2's beta for the static obstacles, a weak one for the moving
+    /// ones ([`DEFAULT_MOVING_REPULSIVE`]), which the GA strengthens where it pays.
     fn default_genes(&self) -> Vec<f64> {
         let k = self.gene_ids.len();
-        genes_from_weights(&Weights::apa_default(k), k)
+        let mut genes = genes_from_weights(&Weights::apa_default(k), k);
+        let moving = self.world.moving().len().min(k);
+        let n = genes.len();
+        genes[n - moving..].fill(DEFAULT_MOVING_REPULSIVE.log10());
+        genes
     }
 
     /// Uses another prior-path source (any planner that yields polylines).
@@ -215,6 +237,30 @@ impl ApaApf {
     pub(super) fn forget_diagnosis(&mut self) {
         self.diagnosis = None;
         self.start_checked = false;
+        self.traffic_detours = 0;
+    }
+
+    /// When `e` reached the goal in space but no speed profile clears the moving
+    /// obstacles, and there is no valid plan yet: its prior path is replaced in the bank
+    /// by the detours around where the vehicle first meets one ([`traffic`]), at most
+    /// [`MAX_TRAFFIC_DETOURS`] times per task and world.
+    fn detour_traffic(&mut self, e: &Evaluation<Candidate>) {
+        if self.best.is_some() || self.traffic_detours >= MAX_TRAFFIC_DETOURS || blocked_in_time_at(e).is_none() {
+            return;
+        }
+        let Some(id) = e.payload.prior else { return };
+        let Some(prior) = self.bank.get(id).map(|p| p.points.clone()) else { return };
+        let radius = prior_path_radius(&self.world, &self.problem, self.config.rrt.margin);
+        let detours = detours_for_traffic(&self.world, &self.problem, &e.payload.poses, &prior, radius);
+        if detours.is_empty() {
+            return;
+        }
+        self.traffic_detours += 1;
+        self.bank.remove(id);
+        for d in detours {
+            // A detour the bank refuses (full of shorter paths) is simply not banked.
+            let _ = self.bank.insert(d);
+        }
     }
 
     /// Cost of the best plan (infinite before the first).
@@ -308,13 +354,17 @@ impl ApaApf {
         let e = evaluate_weights(&self.world, &self.problem, &self.config, &weights, &points, Some(id), f64::INFINITY);
         self.checks += e.payload.checks;
         self.offer(&e, &genes, points, started);
+        self.detour_traffic(&e);
     }
 
     fn absorb_population(&mut self, started: Instant) {
         let best = self.ga.best().filter(|b| b.eval.valid).map(|b| (b.eval.clone(), b.genes.clone()));
         if best.is_none() && self.best.is_none() {
-            if let Some(at) = self.ga.population().iter().find_map(|i| blocked_in_time_at(&i.eval)) {
-                self.blocked_in_time = Some(at);
+            let blocked =
+                self.ga.population().iter().find(|i| blocked_in_time_at(&i.eval).is_some()).map(|i| i.eval.clone());
+            if let Some(e) = blocked {
+                self.blocked_in_time = blocked_in_time_at(&e);
+                self.detour_traffic(&e);
             }
         }
         self.checks += self.population_checks();
@@ -343,6 +393,7 @@ impl ApaApf {
         let (world, problem, config, bank, inbox) = (&self.world, &self.problem, &self.config, &self.bank, &self.inbox);
         let gene_of_index = &self.gene_of_index;
         let k = self.gene_ids.len();
+        let default = self.default_genes();
         let time_below = self.best.as_ref().map_or(f64::INFINITY, |b| b.metrics.cost);
         let eval = |genes: &[f64], rng: &mut ChaCha8Rng| -> Evaluation<Candidate> {
             if abort.load(Ordering::Relaxed)
@@ -362,7 +413,6 @@ impl ApaApf {
         };
         let stale = self.population_stale;
         if self.ga.generation() == 0 {
-            let default = genes_from_weights(&Weights::apa_default(k), k);
             let seeds = match &self.best {
                 Some(b) => vec![b.genes.clone(), default],
                 None => vec![default],

@@ -2,7 +2,7 @@
 //! once by rolling the best weights out again in the new field.
 
 use super::candidate::{evaluate_weights_after, unchanged_prefix};
-use super::chromosome::{default_repulsive_gene, mean_repulsive_gene};
+use super::chromosome::{default_repulsive_gene, gene_of_index, mean_repulsive_gene};
 use super::ApaApf;
 use crate::error::Result;
 use crate::geometry::{Pose, Vec2};
@@ -142,8 +142,7 @@ impl ApaApf {
                 b.genes.push(mean);
             }
         }
-        self.gene_of_index =
-            self.world.obstacles().iter().map(|o| self.gene_ids.iter().position(|g| *g == o.id)).collect();
+        self.gene_of_index = gene_of_index(&self.world, &self.gene_ids);
         self.population_stale = true;
         self.rrt_limit = self.rrt_iterations + self.config.max_rrt_iterations;
         let old = self.best.take();

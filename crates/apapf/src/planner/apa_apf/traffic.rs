@@ -1,0 +1,76 @@
+//! Moving aside for traffic: when the vehicle's paths reach the goal but no speed
+//! profile keeps clear of a moving obstacle (an oncoming car on its line, a car
+//! parked on it for good), waiting cannot help and the path itself must change. The
+//! prior path is bent around the place where the vehicle, driving it at cruise
+//! speed, first meets the obstacle, with the obstacle's shape at that moment: the
+//! same detour [`crate::planner::repair`] makes around a new static obstacle. The
+//! moving obstacles' repulsion at their predicted positions
+//! ([`crate::field::ForceField::moving_repulsion`]) then keeps the rollout off it.
+
+use crate::geometry::{Pose, Shape, Vec2};
+use crate::planner::repair::detours_around;
+use crate::problem::Problem;
+use crate::world::World;
+
+/// Metres the detour leaves the path before the meeting place and rejoins it after,
+/// in paper-car lengths (scaled by the vehicle length).
+const DETOUR_LEAD_LENGTHS: f64 = 1.2;
+
+/// The shape of the first moving obstacle that the vehicle meets driving `poses` at
+/// cruise speed (pose `i` at `i * dt`, as the rollout assumes), where it is then.
+pub fn first_meeting(world: &World, problem: &Problem, poses: &[Pose]) -> Option<Shape> {
+    let fp = problem.vehicle.footprint();
+    let dt = problem.vehicle.dt;
+    poses.iter().enumerate().find_map(|(i, p)| {
+        let t = i as f64 * dt;
+        world.moving().iter().find(|m| m.overlaps(&fp, p, t, 0.0)).and_then(|m| m.shape_at(t))
+    })
+}
+
+/// Detours of `prior` around the first meeting of `poses` (its rollout) with a
+/// moving obstacle, shortest first, each free of the static obstacles for a disc of
+/// `radius`. Empty when the rollout meets none at cruise speed, or no side is free.
+pub fn detours_for_traffic(
+    world: &World,
+    problem: &Problem,
+    poses: &[Pose],
+    prior: &[Vec2],
+    radius: f64,
+) -> Vec<Vec<Vec2>> {
+    let Some(shape) = first_meeting(world, problem, poses) else { return Vec::new() };
+    let lead = DETOUR_LEAD_LENGTHS * problem.vehicle.length;
+    detours_around(world, prior, &shape, radius, 0.5 * problem.vehicle.width, lead)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::vec2;
+    use crate::scenario::{GoalRegion, Task};
+    use crate::vehicle::Vehicle;
+    use crate::world::{Bounds, MovingObstacle, Trajectory};
+
+    #[test]
+    fn an_oncoming_car_is_met_where_both_arrive_and_detoured_around_there() {
+        let mut world = World::new(Bounds::new(0.0, 0.0, 200.0, 40.0), vec![]).unwrap();
+        let car = Shape::Rectangle { center: [0.0, 0.0], size: [4.5, 2.0], angle: 0.0 };
+        let traj = Trajectory::ConstantVelocity { start: [140.0, 20.0, std::f64::consts::PI], velocity: [-6.0, 0.0] };
+        world.set_moving(vec![MovingObstacle::new(9, car, traj).unwrap()]).unwrap();
+        let vehicle = Vehicle::paper_car();
+        let step = vehicle.step_length();
+        let task = Task { start: Pose::new(10.0, 20.0, 0.0), goal: GoalRegion::point(190.0, 20.0, 2.0) };
+        let problem = Problem::new(vehicle, task);
+        let poses: Vec<Pose> = (0..360).map(|i| Pose::new(10.0 + i as f64 * step, 20.0, 0.0)).collect();
+        let Some(Shape::Rectangle { center, .. }) = first_meeting(&world, &problem, &poses) else { panic!() };
+        // Closing at 5 + 6 m/s from 130 m apart, less the two bodies: near x = 70.
+        assert!((center[0] - 70.0).abs() < 6.0 && (center[1] - 20.0).abs() < 1e-9, "{center:?}");
+        let prior = [vec2(10.0, 20.0), vec2(190.0, 20.0)];
+        let detours = detours_for_traffic(&world, &problem, &poses, &prior, 1.5);
+        assert_eq!(detours.len(), 2, "both sides are free");
+        let widest = detours[0].iter().map(|p| (p.y - 20.0).abs()).fold(0.0, f64::max);
+        assert!(widest > 2.5, "off the car's line: {:?}", detours[0]);
+        // A car that never comes needs no detour.
+        world.set_moving(vec![]).unwrap();
+        assert!(detours_for_traffic(&world, &problem, &poses, &prior, 1.5).is_empty());
+    }
+}
