@@ -257,13 +257,60 @@ def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: boo
         )
 
 
+def plan_duration(result: PlanResult) -> float:
+    """Seconds from the plan's first pose to its last (its time column; 0 without one)."""
+    poses = result.poses
+    return float(poses[-1, 3] - poses[0, 3]) if len(poses) and poses.shape[1] > 3 else 0.0
+
+
+def draw_traffic(
+    ax: Axes, scenario: Scenario, result: PlanResult, *, snapshots: int = 8, time_offset: float = 0.0
+) -> matplotlib.colors.Normalize | None:
+    """The moving obstacles at ``snapshots`` times over the plan's duration, coloured
+    by time and fading as time goes on, and the plan with its footprints at the same
+    times in the same colours, so where the car meets each one is visible. Times are
+    shown plus ``time_offset`` (e.g. CommonRoad's initial time). Returns the colour
+    scale, or None (nothing drawn) without moving obstacles or a timed plan."""
+    duration = plan_duration(result)
+    if scenario.moving_count == 0 or duration <= 0.0:
+        return None
+    poses = result.poses
+    cmap = plt.get_cmap("viridis")
+    norm = matplotlib.colors.Normalize(time_offset, time_offset + duration)
+    times = np.linspace(0.0, duration, max(snapshots, 2))
+    labelled = False
+    for j, t in enumerate(times):
+        fade = 0.85 - 0.65 * j / (len(times) - 1)
+        patches = [p for o in scenario.moving_at(float(t)) for p in shape_patches(o)]
+        if not patches:
+            continue  # none on the road at that time
+        colour = cmap(norm(time_offset + t))
+        ax.add_collection(PatchCollection(patches, facecolor=colour, edgecolor="black", lw=0.4, alpha=fade, zorder=3))
+        if not labelled:
+            ax.plot([], [], "s", color=colour, label="traffic (colour: time)")
+            labelled = True
+    v = scenario.vehicle
+    ax.plot(poses[:, 0], poses[:, 1], "-", color=PLAN_COLOR, lw=1.2, zorder=4)
+    for t in times:
+        i = int(np.argmin(np.abs(poses[:, 3] - poses[0, 3] - t)))
+        corners = footprint_corners(v, *poses[i, :3])
+        ax.add_patch(Polygon(corners, closed=True, fill=False, lw=1.3, ec=cmap(norm(time_offset + t)), zorder=5))
+    ax.plot([], [], "-", color=PLAN_COLOR, label="plan (footprints: colour = time)")
+    return norm
+
+
 def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
     """Scenario, plan with footprints, start and goal; status, length, start and goal
-    in metres in the title; a failed run also shows what it tried (:func:`draw_attempt`)."""
+    in metres in the title; a failed run also shows what it tried (:func:`draw_attempt`).
+    Among moving obstacles the plan is drawn with them over time (:func:`draw_traffic`)."""
     x0, y0, x1, y1 = scenario.bounds
     fig, ax = plt.subplots(figsize=figure_size(x1 - x0, y1 - y0))
     draw_scenario(ax, scenario)
-    draw_attempt(ax, scenario, result)
+    norm = draw_traffic(ax, scenario, result) if result.status == "reached" else None
+    draw_attempt(ax, scenario, result, poses=norm is None)
+    if norm is not None:
+        scale = matplotlib.cm.ScalarMappable(norm=norm, cmap="viridis")
+        fig.colorbar(scale, ax=ax, location="bottom", shrink=0.5, aspect=40, pad=0.3, label="time (s)")
     ax.set_title(plan_title(scenario, result), fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     fig.tight_layout()

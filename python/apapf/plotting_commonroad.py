@@ -14,17 +14,15 @@ from matplotlib.collections import LineCollection, PatchCollection
 from matplotlib.patches import Polygon
 
 from .plotting import (
-    PLAN_COLOR,
     draw_attempt,
     draw_obstacles,
     draw_plan,
     draw_task,
+    draw_traffic,
     figure_size,
-    footprint_corners,
     plan_title,
     plt,
     save_figure,
-    shape_patches,
 )
 
 if TYPE_CHECKING:
@@ -87,43 +85,13 @@ def commonroad_figure(
     ids = info.get("ids", {})
     draw_obstacles(ax, [o for o in scenario.obstacles if ids.get(o["id"]) != "road"])
     t0 = info.get("initial_time_step", 0) * info.get("dt", 0.1)
-    poses = result.poses
-    t_end = t0 + (float(poses[-1, 3]) if len(poses) and poses.shape[1] > 3 else 0.0)
-    t_end = max(t_end, t0 + info.get("dt", 0.1))
-    cmap = plt.get_cmap("viridis")
-    norm = matplotlib.colors.Normalize(t0, t_end)
-    times = np.linspace(t0, t_end, snapshots)
-    for k, d in enumerate(info.get("dynamic", [])):
-        states = d["states"]
-        state_times = np.array([st["time"] for st in states])
-        for j, t in enumerate(times):
-            i = int(np.argmin(np.abs(state_times - t)))
-            if abs(state_times[i] - t) > info.get("dt", 0.1):
-                continue  # not on the road at that time
-            fade = 0.85 - 0.65 * j / max(len(times) - 1, 1)
-            patches = shape_patches(states[i]["shape"])
-            label = "traffic (colour: time)" if k == 0 and j == 0 else None
-            ax.add_collection(
-                PatchCollection(patches, facecolor=cmap(norm(t)), edgecolor="black", lw=0.4, alpha=fade, zorder=3)
-            )
-            if label:
-                ax.plot([], [], "s", color=cmap(0.0), label=label)
-    if len(poses) and poses.shape[1] > 3:
-        v = scenario.vehicle
-        ax.plot(poses[:, 0], poses[:, 1], "-", color=PLAN_COLOR, lw=1.2, zorder=4)
-        for t in times:
-            i = int(np.argmin(np.abs(t0 + poses[:, 3] - t)))
-            ax.add_patch(
-                Polygon(
-                    footprint_corners(v, *poses[i, :3]), closed=True, fill=False, lw=1.3, ec=cmap(norm(t)), zorder=5
-                )
-            )
-        ax.plot([], [], "-", color=PLAN_COLOR, label="plan (footprints: colour = time)")
-    else:
-        draw_plan(ax, scenario, poses)
+    norm = draw_traffic(ax, scenario, result, snapshots=snapshots, time_offset=t0)
+    if norm is None:
+        draw_plan(ax, scenario, result.poses)
     draw_attempt(ax, scenario, result, poses=False)
     draw_task(ax, scenario)
-    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.6, label="time (s)")
+    if norm is not None:
+        fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, shrink=0.6, label="time (s)")
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")

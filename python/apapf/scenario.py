@@ -83,6 +83,16 @@ class Scenario:
         return self._inner.obstacles
 
     @property
+    def moving_count(self) -> int:
+        """Number of moving obstacles (``[[moving]]``, CommonRoad's dynamic obstacles)."""
+        return self._inner.moving_count
+
+    def moving_at(self, t: float) -> list[dict[str, Any]]:
+        """The moving obstacles that exist at time ``t`` (s), placed where they are
+        then, as obstacle dicts like :attr:`obstacles`."""
+        return self._inner.moving_at(t)
+
+    @property
     def vehicle(self) -> dict[str, Any]:
         """Vehicle parameters (``name, length, width, wheelbase, rear_overhang, max_steer, ...``)."""
         return self._inner.vehicle

@@ -171,6 +171,19 @@ impl PyScenario {
         to_python(py, &self.inner.world.obstacles())
     }
 
+    /// The moving obstacles that exist at time `t` (s), placed where they are then, as
+    /// obstacle dicts.
+    fn moving_at<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        let t = finite("t", t)?;
+        to_python(py, &self.inner.world.moving_at(t))
+    }
+
+    /// Number of moving obstacles.
+    #[getter]
+    fn moving_count(&self) -> usize {
+        self.inner.world.moving().len()
+    }
+
     #[getter]
     fn vehicle<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_python(py, &self.inner.problem.vehicle)

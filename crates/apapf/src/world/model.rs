@@ -169,6 +169,12 @@ impl World {
         Ok(())
     }
 
+    /// The moving obstacles that exist at time `t`, as static obstacles where they are
+    /// then (for pictures, exports and the viewer).
+    pub fn moving_at(&self, t: f64) -> Vec<Obstacle> {
+        self.moving.iter().filter_map(|m| m.shape_at(t).map(|shape| Obstacle { id: m.id, shape })).collect()
+    }
+
     /// True if the footprint at `pose` comes within `margin` of a moving obstacle at
     /// time `t` (static obstacles are [`World::collides`]'s).
     pub fn moving_collides(&self, fp: &Footprint, pose: &Pose, t: f64, margin: f64) -> bool {
