@@ -50,11 +50,14 @@ SIM_JSON_KEYS = (
     "replans",
     "plans",
     "hidden",
+    "sightings",
+    "speeds",
     "final_obstacles",
     "planner_progress",
 )
 
 HIDDEN_COLOR = "#ff7f0e"
+TRAFFIC_COLOR = "#9467bd"
 SENSOR_COLOR = "#17becf"
 TRACE_COLOR = "#2ca02c"
 
@@ -247,6 +250,15 @@ def _animator(log: dict[str, Any], scenario: Scenario) -> tuple[Any, Any]:
             patches = [p for o in shapes for p in plotting.shape_patches(o)]
             if patches:
                 dynamic.append(ax.add_collection(PatchCollection(patches, zorder=3, **style)))
+        tracked = {s["id"] for s in log.get("sightings", []) if s["time"] <= t + 1e-9}
+        cars = scenario.moving_at(t) if scenario.moving_count else []
+        for group, style in (
+            ([o for o in cars if o["id"] in tracked], {"facecolor": TRAFFIC_COLOR, "edgecolor": "black", "lw": 0.5}),
+            ([o for o in cars if o["id"] not in tracked], {"facecolor": "none", "edgecolor": TRAFFIC_COLOR, "lw": 0.8}),
+        ):
+            patches = [p for o in group for p in plotting.shape_patches(o)]
+            if patches:
+                dynamic.append(ax.add_collection(PatchCollection(patches, zorder=4, **style)))
         done = traj[traj[:, 0] <= t + 1e-9]
         row = done[-1] if len(done) else traj[0]
         trace.set_data(done[:, 1], done[:, 2])
@@ -272,8 +284,10 @@ def save_animation(
     progress: bool = False,
 ) -> Path:
     """Animates a simulation log: prior-map and scripted obstacles in grey, hidden
-    obstacles in orange once revealed (dotted before), the sensor sector, the current
-    plan (the plan it replaced faded), the driven trace and the car footprint.
+    obstacles in orange once revealed (dotted before), moving obstacles where they are
+    in purple once the sensor has tracked them (outlined before), the sensor sector,
+    the current plan (the plan it replaced faded), the driven trace and the car
+    footprint.
 
     ``path`` ending in ``.mp4`` needs ffmpeg; anything else is written as a GIF
     (Pillow). Written whole or not at all. Returns the path written.

@@ -194,3 +194,54 @@ start = [50.0, 20.0, 0.0]
     let e = parse_scenario_file_str(text, ScenarioFormat::Toml, "bad.toml").unwrap_err().to_string();
     assert!(e.contains("moving[0]") && e.contains("velocity"), "{e}");
 }
+
+mod driving {
+    use super::*;
+    use apapf::sim::{simulate, PlanningBudget, SimConfig, SimStatus};
+
+    fn drive(s: &Scenario) -> apapf::sim::SimLog {
+        let config = SimConfig {
+            budget: PlanningBudget::Generations(2),
+            max_time_s: 60.0,
+            record_timing: false,
+            ..SimConfig::default()
+        };
+        simulate(s, &[], &[], &config, 0).unwrap()
+    }
+
+    /// No driven row, at its time, touches a moving obstacle where it truly is then.
+    fn clear_of_traffic(s: &Scenario, log: &apapf::sim::SimLog) -> bool {
+        let fp = s.problem.vehicle.footprint();
+        log.trajectory
+            .iter()
+            .all(|r| !s.world.moving_collides(&fp, &apapf::geometry::Pose::new(r[1], r[2], r[3]), r[0], 0.0))
+    }
+
+    #[test]
+    fn a_car_crossing_ahead_while_driving_is_seen_and_waited_for() {
+        let s = road(CROSSING);
+        let log = drive(&s);
+        assert_eq!(log.status, SimStatus::Reached, "{}", log.reason);
+        assert!(clear_of_traffic(&s, &log));
+        let first = log.sightings.first().expect("the sensor saw the crossing car");
+        assert!(first.time < 7.0, "seen at {} s, before it crossed", first.time);
+        assert!((first.velocity[1] - 4.0).abs() < 1e-6 && first.velocity[0].abs() < 1e-6, "{:?}", first.velocity);
+        // It yielded: slower than cruise at some point before the crossing.
+        assert!(log.speeds.iter().any(|r| r[0] < 8.0 && r[1] < s.problem.vehicle.speed - 0.5), "never slowed");
+    }
+
+    #[test]
+    fn an_oncoming_car_while_driving_is_passed_beside_it() {
+        let s = road(ONCOMING);
+        let log = drive(&s);
+        assert_eq!(log.status, SimStatus::Reached, "{}", log.reason);
+        assert!(clear_of_traffic(&s, &log));
+        assert!(log.trajectory.iter().any(|r| (r[2] - 20.0).abs() > 2.0), "never left the car's line");
+    }
+
+    #[test]
+    fn a_drive_among_traffic_is_reproducible() {
+        let s = road(CROSSING);
+        assert_eq!(drive(&s).to_json(), drive(&s).to_json());
+    }
+}

@@ -20,11 +20,19 @@ pub struct Problem {
     pub vehicle: Vehicle,
     pub task: Task,
     pub objective: Objective,
+    /// The vehicle's speed at the start (m/s), where a speed profile begins; `None`:
+    /// its cruise speed (a plan from rest, or a replan while driving, sets it).
+    pub start_speed: Option<f64>,
 }
 
 impl Problem {
+    /// The speed a profile starts from: [`Problem::start_speed`] or the cruise speed.
+    pub fn initial_speed(&self) -> f64 {
+        self.start_speed.unwrap_or(self.vehicle.speed)
+    }
+
     /// A problem with the default objective (paper section IV: the three terms summed).
     pub fn new(vehicle: Vehicle, task: Task) -> Self {
-        Problem { vehicle, task, objective: Objective::default() }
+        Problem { vehicle, task, objective: Objective::default(), start_speed: None }
     }
 }

@@ -31,7 +31,8 @@ pub fn time_path(world: &World, problem: &Problem, poses: &[Pose], metrics: &mut
     let v = &problem.vehicle;
     let goal = &problem.task.goal;
     let horizon = goal.time.map_or(0.0, |t| t[1]).max(metrics.length / v.speed + PROFILE_SLACK_S);
-    match speed_profile(world, v, poses, v.speed, &GoalTiming { time: goal.time, speed: goal.speed }, horizon) {
+    let timing = GoalTiming { time: goal.time, speed: goal.speed };
+    match speed_profile(world, v, poses, problem.initial_speed(), &timing, horizon) {
         ProfileOutcome::Timed(timed) => Some(timed),
         ProfileOutcome::Blocked { at, .. } => {
             blocked_in_time(metrics, &at);

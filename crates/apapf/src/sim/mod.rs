@@ -11,14 +11,21 @@
 //!    `hidden` ones: parked cars, small objects not on the prior map) are revealed
 //!    when any part of them enters the [`RangeSensor`] sector; each is sent as a
 //!    [`WorldUpdate::Add`] and answered by reactive replanning
-//!    ([`ApaApf::apply_update`]), whose latency and method are logged.
+//!    ([`ApaApf::apply_update`]), whose latency and method are logged. Moving
+//!    obstacles (the scenario's `[[moving]]`, on their true trajectories in the
+//!    simulation's clock) are tracked while the sensor sees them: each sighting
+//!    gives a pose and a velocity estimated from the sighting one cycle before, and
+//!    the planner gets every tracked car predicted at constant velocity from its last
+//!    sighting, in the plan's clock that starts now ([`ApaApf::set_traffic`]), with
+//!    the vehicle's own speed.
 //! 3. **Planning** for the cycle budget ([`PlanningBudget`]): whole GA generations
 //!    (deterministic) or wall-clock seconds.
 //! 4. **Driving.** The vehicle follows the current best plan for one cycle, pose by
 //!    pose (perfect tracking of the plan's single-track states, `round(cycle_s / dt)`
 //!    plan steps per cycle). Before each step the next pose is checked against the
 //!    planner's world (a known obstacle: stop there) and the true world (an unseen
-//!    obstacle: status `collision`). Without a valid plan the vehicle stands still
+//!    obstacle, or a moving one where it truly is then: status `collision`). The
+//!    vehicle drives the plan's speed profile (a waiting car repeats its pose). Without a valid plan the vehicle stands still
 //!    for the cycle and the log says why.
 //! 5. **Re-rooting.** The planner's start moves to the vehicle's pose
 //!    ([`ApaApf::set_start`]): the best plan keeps its undriven suffix if still
@@ -222,6 +229,18 @@ pub struct SimPlan {
     pub points: Vec<[f64; 2]>,
 }
 
+/// A moving obstacle the sensor saw at one cycle: where, and the velocity estimated
+/// from its last two sightings one cycle apart.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimSighting {
+    pub time: f64,
+    pub id: u64,
+    /// `[x, y, theta]` (m, rad).
+    pub pose: [f64; 3],
+    /// `[vx, vy]` (m/s).
+    pub velocity: [f64; 2],
+}
+
 /// A hidden obstacle and when the sensor revealed it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HiddenObstacle {
@@ -265,6 +284,10 @@ pub struct SimLog {
     pub replans: Vec<SimReplan>,
     pub plans: Vec<SimPlan>,
     pub hidden: Vec<HiddenObstacle>,
+    /// Every sighting of a moving obstacle, cycle by cycle.
+    pub sightings: Vec<SimSighting>,
+    /// `[t, v]` rows: the vehicle's speed (m/s) at each row of `trajectory`.
+    pub speeds: Vec<[f64; 2]>,
     /// Every obstacle of the true world at the end (for independent checks).
     pub final_obstacles: Vec<Obstacle>,
     /// Planner progress at the end: generations, evaluations, bank size, ...

@@ -1,7 +1,8 @@
 //! The simulation loop (see the module docs of [`crate::sim`]).
 
 use super::{
-    AppliedEvent, HiddenObstacle, PlanningBudget, SimConfig, SimLog, SimPlan, SimReplan, SimSettings, SimStatus,
+    AppliedEvent, HiddenObstacle, PlanningBudget, SimConfig, SimLog, SimPlan, SimReplan, SimSettings, SimSighting,
+    SimStatus,
 };
 use crate::error::{Error, Result};
 use crate::geometry::{Pose, Vec2};
@@ -9,7 +10,7 @@ use crate::io::Event;
 use crate::planner::apa_apf::{ApaApf, ReplanMethod, ReplanRecord};
 use crate::planner::{Planner, Termination};
 use crate::scenario::Scenario;
-use crate::world::{MoveTarget, Obstacle, World, WorldUpdate};
+use crate::world::{MoveTarget, MovingObstacle, Obstacle, Trajectory, World, WorldUpdate};
 use std::collections::BTreeMap;
 
 /// Tolerance when comparing event times with the simulation clock (s).
@@ -47,9 +48,9 @@ pub fn simulate(
 ) -> Result<SimLog> {
     config.validate()?;
     scenario.validate()?;
-    // The drive replans from changing times, and a plan's clock starts at each replan:
-    // moving obstacles need the drive's clock, which the simulation does not give the
-    // planner yet. Traffic reaches the drive as scripted events instead.
+    // The planner knows the moving obstacles only as the sensor tracks them; the true
+    // world keeps their trajectories, in the simulation's clock.
+    let traffic: Vec<MovingObstacle> = scenario.world.moving().to_vec();
     let mut still = scenario.clone();
     still.world.set_moving(Vec::new())?;
     let scenario = &still;
@@ -66,6 +67,7 @@ pub fn simulate(
     if truth.collides(&fp, &scenario.problem.task.start) {
         return Err(Error::argument("hidden", "a hidden obstacle overlaps the vehicle at the start"));
     }
+    truth.set_moving(traffic)?;
     let steps_per_cycle = ((config.cycle_s / vehicle.dt).round() as usize).max(1);
     let cycle = steps_per_cycle as f64 * vehicle.dt;
     let mut planner = ApaApf::new(scenario, seed, config.planner.clone())?;
@@ -93,6 +95,8 @@ pub fn simulate(
         replans: Vec::new(),
         plans: Vec::new(),
         hidden: hidden.iter().map(|o| HiddenObstacle { obstacle: o.clone(), revealed_at: None }).collect(),
+        sightings: Vec::new(),
+        speeds: vec![[0.0, scenario.problem.initial_speed()]],
         final_obstacles: Vec::new(),
         planner_progress: BTreeMap::new(),
     };
@@ -110,6 +114,8 @@ pub fn simulate(
 
     let mut t = 0.0;
     let mut pose = scenario.problem.task.start;
+    let mut speed = scenario.problem.initial_speed();
+    let mut tracks: BTreeMap<u64, SimSighting> = BTreeMap::new();
     let mut next_event = 0;
     let mut still = 0usize;
     let budget = match config.budget {
@@ -167,7 +173,20 @@ pub fn simulate(
                 }
             }
         }
+        if !truth.moving().is_empty() {
+            track(&truth, &config.sensor, vehicle, &pose, t, cycle, &mut tracks, &mut log.sightings);
+            planner.set_traffic(speed, predictions(&truth, &tracks, t)?)?;
+        }
         // 3. Ends.
+        if let Some(m) = truth.moving().iter().find(|m| m.overlaps(&fp, &pose, t, 0.0)) {
+            break 'run (
+                SimStatus::Collision,
+                format!(
+                    "moving obstacle {} ran into the vehicle at ({:.2}, {:.2}) at t = {t:.2} s",
+                    m.id, pose.x, pose.y
+                ),
+            );
+        }
         if truth.collides(&fp, &pose) {
             break 'run (
                 SimStatus::Collision,
@@ -208,29 +227,33 @@ pub fn simulate(
         match &plan {
             None => blocked = Some(format!("no valid plan (planner status: {})", planned.as_str())),
             Some(p) => {
-                for next in p.poses.iter().skip(1).take(steps_per_cycle) {
+                for (i, next) in p.poses.iter().enumerate().skip(1).take(steps_per_cycle) {
                     if planner.world().collides(&fp, next) {
                         blocked =
                             Some(format!("the next pose ({:.2}, {:.2}) would touch a known obstacle", next.x, next.y));
                         break;
                     }
-                    if truth.collides(&fp, next) {
+                    let hit = truth.moving().iter().find(|m| m.overlaps(&fp, next, t + vehicle.dt, 0.0));
+                    if truth.collides(&fp, next) || hit.is_some() {
                         pose = *next;
                         t += vehicle.dt;
                         log.trajectory.push(row(t, &pose));
+                        let what = match hit {
+                            Some(m) => format!("moving obstacle {}", m.id),
+                            None => "an obstacle the planner did not know".into(),
+                        };
                         break 'run (
                             SimStatus::Collision,
-                            format!(
-                                "hit an obstacle the planner did not know at ({:.2}, {:.2}), t = {t:.2} s",
-                                next.x, next.y
-                            ),
+                            format!("hit {what} at ({:.2}, {:.2}), t = {t:.2} s", next.x, next.y),
                         );
                     }
                     log.distance_m += (next.position() - pose.position()).length();
                     pose = *next;
+                    speed = p.speeds.get(i).copied().unwrap_or(vehicle.speed);
                     t += vehicle.dt;
                     driven += 1;
                     log.trajectory.push(row(t, &pose));
+                    log.speeds.push([t, speed]);
                     if scenario.problem.task.goal.contains(&pose) {
                         break;
                     }
@@ -240,7 +263,9 @@ pub fn simulate(
         if driven == 0 {
             // Standing still for the cycle.
             t += cycle;
+            speed = 0.0;
             log.trajectory.push(row(t, &pose));
+            log.speeds.push([t, speed]);
             log.stopped_cycles += 1;
             still += 1;
             let why = blocked.unwrap_or_else(|| "the plan ends here".into());
@@ -268,6 +293,53 @@ pub fn simulate(
     log.planner_progress =
         planner.progress().into_iter().filter(|(k, v)| !k.contains("time") && v.is_finite()).collect();
     Ok(log)
+}
+
+/// Sensing of the moving obstacles at time `t`: each one the sensor sees from `pose`
+/// (not hidden behind the static obstacles of `truth`) is logged and its track
+/// updated, with its velocity estimated from where it was one `cycle` before.
+#[allow(clippy::too_many_arguments)]
+fn track(
+    truth: &World,
+    sensor: &super::RangeSensor,
+    vehicle: &crate::vehicle::Vehicle,
+    pose: &Pose,
+    t: f64,
+    cycle: f64,
+    tracks: &mut BTreeMap<u64, SimSighting>,
+    sightings: &mut Vec<SimSighting>,
+) {
+    for m in truth.moving() {
+        let (Some(now), Some(shape)) = (m.pose_at(t), m.shape_at(t)) else { continue };
+        if !sensor.sees_in(vehicle, pose, &Obstacle { id: m.id, shape }, truth) {
+            continue;
+        }
+        let velocity = match m.pose_at(t - cycle) {
+            Some(before) => (now.position() - before.position()) / cycle,
+            None => Vec2::ZERO,
+        };
+        let s =
+            SimSighting { time: t, id: m.id.0, pose: [now.x, now.y, now.theta], velocity: [velocity.x, velocity.y] };
+        sightings.push(s.clone());
+        tracks.insert(m.id.0, s);
+    }
+}
+
+/// The tracked moving obstacles predicted at constant velocity from their last
+/// sighting, in a clock whose 0 is `t` (the plan's).
+fn predictions(truth: &World, tracks: &BTreeMap<u64, SimSighting>, t: f64) -> Result<Vec<MovingObstacle>> {
+    let mut out = Vec::with_capacity(tracks.len());
+    for s in tracks.values() {
+        let Some(m) = truth.moving().iter().find(|m| m.id.0 == s.id) else { continue };
+        let age = t - s.time;
+        let start = [s.pose[0] + s.velocity[0] * age, s.pose[1] + s.velocity[1] * age, s.pose[2]];
+        out.push(MovingObstacle::new(
+            s.id,
+            m.shape.clone(),
+            Trajectory::ConstantVelocity { start, velocity: s.velocity },
+        )?);
+    }
+    Ok(out)
 }
 
 fn row(t: f64, p: &Pose) -> [f64; 4] {

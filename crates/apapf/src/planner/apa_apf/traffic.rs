@@ -7,22 +7,33 @@
 //! moving obstacles' repulsion at their predicted positions
 //! ([`crate::field::ForceField::moving_repulsion`]) then keeps the rollout off it.
 
+use super::replanning::Attempt;
+use super::ApaApf;
+use crate::error::{require_finite, Result};
 use crate::geometry::{Pose, Shape, Vec2};
 use crate::planner::repair::detours_around;
+use crate::planner::rrt::prior_path_radius;
+use crate::planner::{Plan, Status};
+use crate::problem::validity::{needs_timing, time_path};
 use crate::problem::Problem;
-use crate::world::World;
+use crate::world::{MovingObstacle, World};
+use std::time::Instant;
 
 /// Metres the detour leaves the path before the meeting place and rejoins it after,
 /// in paper-car lengths (scaled by the vehicle length).
 const DETOUR_LEAD_LENGTHS: f64 = 1.2;
 
 /// The shape of the first moving obstacle that the vehicle meets driving `poses` at
-/// cruise speed (pose `i` at `i * dt`, as the rollout assumes), where it is then.
+/// cruise speed (as the rollout assumes), where it is then.
 pub fn first_meeting(world: &World, problem: &Problem, poses: &[Pose]) -> Option<Shape> {
     let fp = problem.vehicle.footprint();
-    let dt = problem.vehicle.dt;
+    let speed = problem.vehicle.speed;
+    let mut s = 0.0;
     poses.iter().enumerate().find_map(|(i, p)| {
-        let t = i as f64 * dt;
+        if i > 0 {
+            s += (p.position() - poses[i - 1].position()).length();
+        }
+        let t = s / speed;
         world.moving().iter().find(|m| m.overlaps(&fp, p, t, 0.0)).and_then(|m| m.shape_at(t))
     })
 }
@@ -40,6 +51,69 @@ pub fn detours_for_traffic(
     let Some(shape) = first_meeting(world, problem, poses) else { return Vec::new() };
     let lead = DETOUR_LEAD_LENGTHS * problem.vehicle.length;
     detours_around(world, prior, &shape, radius, 0.5 * problem.vehicle.width, lead)
+}
+
+impl ApaApf {
+    /// What the vehicle knows of the traffic now, for closed-loop driving
+    /// ([`crate::sim`]): its own `speed` (m/s, where the next speed profile starts) and
+    /// the moving obstacles predicted from now on (their time 0 is now, like the plan's).
+    /// Call it after [`ApaApf::set_start`]. A moving obstacle seen for the first time
+    /// gets its own repulsive gene; the best plan is timed again among the new
+    /// predictions and dropped if no profile clears them; the population is re-scored
+    /// in the next generation.
+    ///
+    /// # Errors
+    /// A speed that is not finite and non-negative, or two obstacles with one id;
+    /// nothing changes then.
+    pub fn set_traffic(&mut self, speed: f64, moving: Vec<MovingObstacle>) -> Result<()> {
+        require_finite("speed", speed)?;
+        if speed < 0.0 {
+            return Err(crate::Error::argument("speed", format!("must be >= 0, got {speed}")));
+        }
+        let mut world = self.world.clone();
+        world.set_moving(moving)?;
+        for m in world.moving() {
+            if !self.gene_ids.contains(&m.id) {
+                let gene = super::DEFAULT_MOVING_REPULSIVE.log10();
+                self.gene_ids.push(m.id);
+                self.ga.append_gene(gene);
+                if let Some(b) = self.best.as_mut() {
+                    b.genes.push(gene);
+                }
+            }
+        }
+        self.world = world;
+        self.problem.start_speed = Some(speed);
+        self.gene_of_index = super::chromosome::gene_of_index(&self.world, &self.gene_ids);
+        self.population_stale = true;
+        self.traffic_detours = 0;
+        let Some(mut b) = self.best.take() else { return Ok(()) };
+        let mut path = b.plan.poses.clone();
+        path.dedup();
+        let mut metrics = b.metrics.clone();
+        if !needs_timing(&self.world, &self.problem) {
+            b.plan = Plan::from_poses("apa-apf", Status::Reached, path, self.problem.vehicle.dt);
+            self.best = Some(b);
+        } else if let Some(timed) = time_path(&self.world, &self.problem, &path, &mut metrics) {
+            b.plan = Plan::from_timed("apa-apf", Status::Reached, timed);
+            self.best = Some(b);
+        } else {
+            // No profile clears the new predictions (an oncoming car on the plan): move
+            // aside at once with the best weights on the detours, as a reactive replan
+            // does for a new static obstacle; the GA gets them in the bank too.
+            let radius = prior_path_radius(&self.world, &self.problem, self.config.rrt.margin);
+            let detours = detours_for_traffic(&self.world, &self.problem, &path, &b.prior, radius);
+            let attempts: Vec<Attempt> =
+                detours.iter().map(|d| Attempt { genes: b.genes.clone(), prior: d.clone(), id: None }).collect();
+            for d in detours {
+                // A detour the bank refuses (full of shorter paths) is simply not banked.
+                let _ = self.bank.insert(d);
+            }
+            let start = self.problem.task.start;
+            self.offer_first(attempts, &[start], 0.0, Instant::now());
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
