@@ -25,6 +25,11 @@ pub const TURN_MARGIN: f64 = 0.1;
 pub const HEURISTIC_WEIGHT: f64 = 2.0;
 /// Most states a profile search expands before it gives up.
 pub const MAX_EXPANSIONS: usize = 20_000;
+/// Expansions after which a search that has not found a profile asks the relaxed
+/// reachability test ([`relaxed_blocked`]) whether any can exist, before going on:
+/// a profile that exists is usually found sooner, a blocked path would otherwise
+/// spend all [`MAX_EXPANSIONS`] to find out.
+pub const RELAXED_CHECK_AFTER: usize = 1_000;
 
 /// The goal's timing: arrival time window and speed interval, each optional.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -203,6 +208,11 @@ pub fn speed_profile(
             continue;
         }
         expansions += 1;
+        if expansions == RELAXED_CHECK_AFTER {
+            if let Some(at) = relaxed_blocked(world, &arc, &fp, dt, v_max, last_step) {
+                return ProfileOutcome::Blocked { at, time: 0.0 };
+            }
+        }
         if expansions > MAX_EXPANSIONS || n.k >= last_step {
             continue;
         }
@@ -261,6 +271,62 @@ fn first_parked_on(world: &World, arc: &ArcLength<'_>, fp: &crate::geometry::Foo
         let pose = arc.pose_at(s);
         parked.iter().any(|m| m.overlaps(fp, &pose, 0.0, TURN_MARGIN)).then(|| arc.pose_at((s - ds).max(0.0)))
     })
+}
+
+/// Reachability in the path-time plane with the limits relaxed: any speed from 0 to
+/// `v_max` at any moment (no acceleration limit), distances in buckets of a quarter
+/// of a step's travel, a bucket blocked at a step only if a moving obstacle overlaps
+/// the footprint at its start by more than twice its length (so anywhere in it, also
+/// where the path turns the footprint's far corners by up to twice as much).
+/// Every state the search can reach lies in a reachable bucket, so when no bucket is
+/// reachable at some step before the path's end is, no profile exists: the pose
+/// where the relaxed car got farthest is returned. `None` says nothing (a profile may
+/// or may not exist).
+fn relaxed_blocked(
+    world: &World,
+    arc: &ArcLength<'_>,
+    fp: &crate::geometry::Footprint,
+    dt: f64,
+    v_max: f64,
+    last_step: u32,
+) -> Option<Pose> {
+    let total = arc.length();
+    let ds = (0.25 * v_max * dt).max(1e-3);
+    let n = (total / ds).ceil() as usize + 1;
+    // Buckets one step can advance, rounded up: the relaxation must over-reach.
+    let advance = (v_max * dt / ds).ceil() as usize + 1;
+    let blocked = |b: usize, k: u32| {
+        let pose = arc.pose_at((b as f64 * ds).min(total));
+        let t = k as f64 * dt;
+        world.moving().iter().any(|m| m.separation(fp, &pose, t, 0.0).is_some_and(|(d, _)| d < -2.0 * ds))
+    };
+    let mut reach = vec![false; n];
+    reach[0] = true;
+    let mut farthest = 0usize;
+    for k in 1..=last_step {
+        let mut next = vec![false; n];
+        let mut last_reached: Option<usize> = None;
+        let top = (farthest + advance).min(n - 1);
+        let mut any = false;
+        for b in 0..=top {
+            if reach[b] {
+                last_reached = Some(b);
+            }
+            if last_reached.is_some_and(|r| b - r <= advance) && !blocked(b, k) {
+                next[b] = true;
+                any = true;
+                farthest = farthest.max(b);
+            }
+        }
+        if !any {
+            return Some(arc.pose_at((farthest as f64 * ds).min(total)));
+        }
+        if next[n - 1] {
+            return None;
+        }
+        reach = next;
+    }
+    None
 }
 
 fn timed_path(arc: &ArcLength<'_>, nodes: &[Node], goal: u32, dt: f64) -> TimedPath {
@@ -377,6 +443,51 @@ mod tests {
             assert!((moved - trapezoid).abs() < 1e-6, "step {k}: moved {moved}, speeds say {trapezoid}");
         }
         assert!(*path.times.last().unwrap() >= 14.0 - 1e-9);
+    }
+
+    #[test]
+    fn an_oncoming_car_on_a_one_lane_path_blocks_it_without_the_whole_search() {
+        let v = Vehicle::paper_car();
+        // Comes at us along our line at 6 m/s; there is nowhere to wait.
+        let oncoming =
+            car(2, Trajectory::ConstantVelocity { start: [80.0, 50.0, std::f64::consts::PI], velocity: [-6.0, 0.0] });
+        let w = world(vec![oncoming]);
+        let path = straight(60.0);
+        let arc = ArcLength::new(&path);
+        let at = relaxed_blocked(&w, &arc, &v.footprint(), v.dt, v.speed, 300).expect("blocked");
+        assert!(at.x < 60.0, "caught at x = {}", at.x);
+        let o = speed_profile(&w, &v, &path, v.speed, &GoalTiming::default(), 30.0);
+        assert!(matches!(o, ProfileOutcome::Blocked { .. }), "{o:?}");
+        // Where a profile exists the relaxation never says blocked.
+        let crossing = car(
+            7,
+            Trajectory::ConstantVelocity { start: [40.0, 20.0, std::f64::consts::FRAC_PI_2], velocity: [0.0, 5.0] },
+        );
+        let w = world(vec![crossing]);
+        assert_eq!(relaxed_blocked(&w, &arc, &v.footprint(), v.dt, v.speed, 300), None);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// The relaxation only rules out what the search cannot do: wherever the search
+        /// finds a profile, it never says blocked.
+        #[test]
+        fn the_relaxed_test_never_blocks_a_path_the_search_can_time(
+            x in 15.0..65.0f64, y in 0.0..100.0f64, heading in -3.2..3.2f64, speed in 0.0..8.0f64,
+        ) {
+            let v = Vehicle::paper_car();
+            let m = car(5, Trajectory::ConstantVelocity {
+                start: [x, y, heading],
+                velocity: [speed * heading.cos(), speed * heading.sin()],
+            });
+            let w = world(vec![m]);
+            let path = straight(60.0);
+            let found = speed_profile(&w, &v, &path, v.speed, &GoalTiming::default(), 40.0);
+            if matches!(found, ProfileOutcome::Timed(_)) {
+                let arc = ArcLength::new(&path);
+                proptest::prop_assert_eq!(relaxed_blocked(&w, &arc, &v.footprint(), v.dt, v.speed, 400), None);
+            }
+        }
     }
 
     #[test]
