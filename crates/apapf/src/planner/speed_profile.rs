@@ -23,13 +23,17 @@ pub const TURN_MARGIN: f64 = 0.1;
 /// answer instead of first trying every slower profile; the arrival found is then
 /// at most this factor later than the earliest.
 pub const HEURISTIC_WEIGHT: f64 = 2.0;
-/// Most states a profile search expands before it gives up.
+/// Most states a profile search expands before it gives up, where the answer is
+/// final (a plan's check, the best plan's re-timing).
 pub const MAX_EXPANSIONS: usize = 20_000;
+/// The same for one GA candidate among hundreds: a profile needing more is rarely
+/// the only one, and a blocked path should not cost a generation.
+pub const CANDIDATE_EXPANSIONS: usize = 4_000;
 /// Expansions after which a search that has not found a profile asks the relaxed
 /// reachability test ([`relaxed_blocked`]) whether any can exist, before going on:
 /// a profile that exists is usually found sooner, a blocked path would otherwise
 /// spend all [`MAX_EXPANSIONS`] to find out.
-pub const RELAXED_CHECK_AFTER: usize = 1_000;
+pub const RELAXED_CHECK_AFTER: usize = 300;
 
 /// The goal's timing: arrival time window and speed interval, each optional.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -145,7 +149,7 @@ fn time_to_go(d: f64, v: f64, v_max: f64, a: f64) -> f64 {
 
 /// The earliest-arriving speed profile along `poses` from `start_speed`, meeting
 /// `goal`, for `vehicle` among `world`'s moving obstacles; no later than `horizon`
-/// seconds.
+/// seconds; `Blocked` also after `max_expansions` search states.
 pub fn speed_profile(
     world: &World,
     vehicle: &Vehicle,
@@ -153,6 +157,7 @@ pub fn speed_profile(
     start_speed: f64,
     goal: &GoalTiming,
     horizon: f64,
+    max_expansions: usize,
 ) -> ProfileOutcome {
     let Some(&first) = poses.first() else {
         return ProfileOutcome::Blocked { at: Pose::new(0.0, 0.0, 0.0), time: 0.0 };
@@ -213,7 +218,7 @@ pub fn speed_profile(
                 return ProfileOutcome::Blocked { at, time: 0.0 };
             }
         }
-        if expansions > MAX_EXPANSIONS || n.k >= last_step {
+        if expansions > max_expansions || n.k >= last_step {
             continue;
         }
         if n.s > nodes[farthest as usize].s {
@@ -274,8 +279,8 @@ fn first_parked_on(world: &World, arc: &ArcLength<'_>, fp: &crate::geometry::Foo
 }
 
 /// Reachability in the path-time plane with the limits relaxed: any speed from 0 to
-/// `v_max` at any moment (no acceleration limit), distances in buckets of a quarter
-/// of a step's travel, a bucket blocked at a step only if a moving obstacle overlaps
+/// `v_max` at any moment (no acceleration limit), distances in buckets of half a step's
+/// travel at top speed, a bucket blocked at a step only if a moving obstacle overlaps
 /// the footprint at its start by more than twice its length (so anywhere in it, also
 /// where the path turns the footprint's far corners by up to twice as much).
 /// Every state the search can reach lies in a reachable bucket, so when no bucket is
@@ -291,7 +296,7 @@ fn relaxed_blocked(
     last_step: u32,
 ) -> Option<Pose> {
     let total = arc.length();
-    let ds = (0.25 * v_max * dt).max(1e-3);
+    let ds = (0.5 * v_max * dt).max(1e-3);
     let n = (total / ds).ceil() as usize + 1;
     // Buckets one step can advance, rounded up: the relaxation must over-reach.
     let advance = (v_max * dt / ds).ceil() as usize + 1;
@@ -380,7 +385,15 @@ mod tests {
     #[test]
     fn without_traffic_the_car_cruises_at_its_speed() {
         let v = Vehicle::paper_car();
-        let p = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &GoalTiming::default(), 60.0));
+        let p = timed(speed_profile(
+            &world(vec![]),
+            &v,
+            &straight(50.0),
+            v.speed,
+            &GoalTiming::default(),
+            60.0,
+            MAX_EXPANSIONS,
+        ));
         let arrival = *p.times.last().unwrap();
         assert!((arrival - 10.0).abs() <= v.dt + 1e-9, "50 m at 5 m/s: {arrival}");
         assert!(p.speeds.iter().all(|&s| (s - v.speed).abs() < 1e-9));
@@ -395,7 +408,7 @@ mod tests {
             Trajectory::ConstantVelocity { start: [40.0, 20.0, std::f64::consts::FRAC_PI_2], velocity: [0.0, 5.0] },
         );
         let w = world(vec![crossing]);
-        let path = timed(speed_profile(&w, &v, &straight(60.0), v.speed, &GoalTiming::default(), 60.0));
+        let path = timed(speed_profile(&w, &v, &straight(60.0), v.speed, &GoalTiming::default(), 60.0, MAX_EXPANSIONS));
         assert!(clear_of(&w, &v, &path));
         assert!(*path.times.last().unwrap() > 12.0 + 1e-9, "it yields: later than the free 12 s");
         // Where the crossing car is at x = 40 (t = 6 s) our car is not yet there.
@@ -409,7 +422,7 @@ mod tests {
         // 8 m ahead at 3 m/s, for 60 s.
         let lead = car(3, Trajectory::ConstantVelocity { start: [22.0, 50.0, 0.0], velocity: [3.0, 0.0] });
         let w = world(vec![lead]);
-        let path = timed(speed_profile(&w, &v, &straight(40.0), v.speed, &GoalTiming::default(), 60.0));
+        let path = timed(speed_profile(&w, &v, &straight(40.0), v.speed, &GoalTiming::default(), 60.0, MAX_EXPANSIONS));
         assert!(clear_of(&w, &v, &path));
         let arrival = *path.times.last().unwrap();
         assert!(arrival > 40.0 / 5.0 + 2.0, "it cannot pass the lead car on one lane: {arrival}");
@@ -420,7 +433,7 @@ mod tests {
     fn the_goal_window_and_speed_are_met() {
         let v = Vehicle::paper_car();
         let goal = GoalTiming { time: Some([15.0, 16.0]), speed: Some([0.0, 1.0]) };
-        let path = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &goal, 60.0));
+        let path = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &goal, 60.0, MAX_EXPANSIONS));
         let (t, s) = (*path.times.last().unwrap(), *path.speeds.last().unwrap());
         assert!((15.0 - 1e-9..=16.0 + 1e-9).contains(&t), "arrives at {t}");
         assert!(s <= 1.0 + 1e-9, "arrives at {s} m/s");
@@ -435,7 +448,7 @@ mod tests {
         let v = Vehicle::paper_car();
         // Cruising would arrive at 10 s; the window opens at 14 s and any speed will do.
         let goal = GoalTiming { time: Some([14.0, 15.0]), speed: None };
-        let path = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &goal, 60.0));
+        let path = timed(speed_profile(&world(vec![]), &v, &straight(50.0), v.speed, &goal, 60.0, MAX_EXPANSIONS));
         // Each step's travel is its trapezoid: never a speed with no motion.
         for k in 1..path.poses.len() {
             let moved = (path.poses[k].position() - path.poses[k - 1].position()).length();
@@ -456,7 +469,7 @@ mod tests {
         let arc = ArcLength::new(&path);
         let at = relaxed_blocked(&w, &arc, &v.footprint(), v.dt, v.speed, 300).expect("blocked");
         assert!(at.x < 60.0, "caught at x = {}", at.x);
-        let o = speed_profile(&w, &v, &path, v.speed, &GoalTiming::default(), 30.0);
+        let o = speed_profile(&w, &v, &path, v.speed, &GoalTiming::default(), 30.0, MAX_EXPANSIONS);
         assert!(matches!(o, ProfileOutcome::Blocked { .. }), "{o:?}");
         // Where a profile exists the relaxation never says blocked.
         let crossing = car(
@@ -482,7 +495,7 @@ mod tests {
             });
             let w = world(vec![m]);
             let path = straight(60.0);
-            let found = speed_profile(&w, &v, &path, v.speed, &GoalTiming::default(), 40.0);
+            let found = speed_profile(&w, &v, &path, v.speed, &GoalTiming::default(), 40.0, MAX_EXPANSIONS);
             if matches!(found, ProfileOutcome::Timed(_)) {
                 let arc = ArcLength::new(&path);
                 proptest::prop_assert_eq!(relaxed_blocked(&w, &arc, &v.footprint(), v.dt, v.speed, 400), None);
@@ -494,7 +507,15 @@ mod tests {
     fn a_car_parked_on_the_path_for_ever_blocks_it_where_it_stands() {
         let v = Vehicle::paper_car();
         let parked = car(1, Trajectory::ConstantVelocity { start: [40.0, 50.0, 0.0], velocity: [0.0, 0.0] });
-        let o = speed_profile(&world(vec![parked]), &v, &straight(60.0), v.speed, &GoalTiming::default(), 30.0);
+        let o = speed_profile(
+            &world(vec![parked]),
+            &v,
+            &straight(60.0),
+            v.speed,
+            &GoalTiming::default(),
+            30.0,
+            MAX_EXPANSIONS,
+        );
         let ProfileOutcome::Blocked { at, .. } = o else { panic!("{o:?}") };
         assert!(at.x < 40.0 && at.x > 25.0, "stopped before it at x = {}", at.x);
     }

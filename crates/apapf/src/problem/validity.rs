@@ -7,7 +7,7 @@
 use super::Problem;
 use crate::geometry::Pose;
 use crate::optimize::{evaluate_in, EvaluatorConfig, Metrics};
-use crate::planner::speed_profile::{speed_profile, GoalTiming, ProfileOutcome, TimedPath};
+use crate::planner::speed_profile::{speed_profile, GoalTiming, ProfileOutcome, TimedPath, MAX_EXPANSIONS};
 use crate::planner::{Plan, Status};
 use crate::world::World;
 
@@ -27,12 +27,18 @@ pub fn needs_timing(world: &World, problem: &Problem) -> bool {
 /// from the vehicle's speed, that meets every moving obstacle's trajectory and the
 /// goal's timing; with none, `metrics` become not collision-free where the profile
 /// got stuck, and the answer is `None`.
-pub fn time_path(world: &World, problem: &Problem, poses: &[Pose], metrics: &mut Metrics) -> Option<TimedPath> {
+pub fn time_path(
+    world: &World,
+    problem: &Problem,
+    poses: &[Pose],
+    metrics: &mut Metrics,
+    max_expansions: usize,
+) -> Option<TimedPath> {
     let v = &problem.vehicle;
     let goal = &problem.task.goal;
     let horizon = goal.time.map_or(0.0, |t| t[1]).max(metrics.length / v.speed + PROFILE_SLACK_S);
     let timing = GoalTiming { time: goal.time, speed: goal.speed };
-    match speed_profile(world, v, poses, problem.initial_speed(), &timing, horizon) {
+    match speed_profile(world, v, poses, problem.initial_speed(), &timing, horizon, max_expansions) {
         ProfileOutcome::Timed(timed) => Some(timed),
         ProfileOutcome::Blocked { at, .. } => {
             blocked_in_time(metrics, &at);
@@ -97,7 +103,7 @@ pub fn verdict(own: Status, metrics: &Metrics, plan: &Plan) -> Status {
 pub fn check_plan(world: &World, problem: &Problem, plan: &mut Plan, config: &EvaluatorConfig) -> Status {
     let mut metrics = evaluate_in(world, problem, &plan.poses, config);
     if metrics.valid && needs_timing(world, problem) {
-        if let Some(timed) = time_path(world, problem, &plan.poses, &mut metrics) {
+        if let Some(timed) = time_path(world, problem, &plan.poses, &mut metrics, MAX_EXPANSIONS) {
             plan.set_timing(timed);
         }
     }

@@ -8,7 +8,7 @@ use crate::geometry::{Pose, Vec2};
 use crate::optimize::bank::PathId;
 use crate::optimize::ga::Evaluation;
 use crate::optimize::{evaluate_known, KnownClearances, Metrics};
-use crate::planner::speed_profile::TimedPath;
+use crate::planner::speed_profile::{TimedPath, CANDIDATE_EXPANSIONS};
 use crate::planner::{Plan, Status};
 use crate::problem::validity::{needs_timing, time_path};
 use crate::problem::Problem;
@@ -140,7 +140,7 @@ pub(super) fn evaluate_weights_after(
     let mut timed = None;
     let mut status = r.status;
     if let Some(m) = metrics.as_mut().filter(|m| m.valid && m.cost < time_below && needs_timing(world, problem)) {
-        timed = time_path(world, problem, &r.poses, m);
+        timed = time_path(world, problem, &r.poses, m, CANDIDATE_EXPANSIONS);
         if let (None, Some([x, y])) = (&timed, m.collision_at) {
             status = Status::Collision { x, y };
         }

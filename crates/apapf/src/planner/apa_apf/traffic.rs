@@ -13,6 +13,7 @@ use crate::error::{require_finite, Result};
 use crate::geometry::{Pose, Shape, Vec2};
 use crate::planner::repair::detours_around;
 use crate::planner::rrt::prior_path_radius;
+use crate::planner::speed_profile::MAX_EXPANSIONS;
 use crate::planner::{Plan, Status};
 use crate::problem::validity::{needs_timing, time_path};
 use crate::problem::Problem;
@@ -94,7 +95,7 @@ impl ApaApf {
         if !needs_timing(&self.world, &self.problem) {
             b.plan = Plan::from_poses("apa-apf", Status::Reached, path, self.problem.vehicle.dt);
             self.best = Some(b);
-        } else if let Some(timed) = time_path(&self.world, &self.problem, &path, &mut metrics) {
+        } else if let Some(timed) = time_path(&self.world, &self.problem, &path, &mut metrics, MAX_EXPANSIONS) {
             b.plan = Plan::from_timed("apa-apf", Status::Reached, timed);
             self.best = Some(b);
         } else {
