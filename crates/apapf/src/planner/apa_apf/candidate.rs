@@ -24,6 +24,9 @@ pub struct Candidate {
     /// repaired one).
     pub prior: Option<PathId>,
     pub checks: u64,
+    /// The footprint clearance the field measured at each pose
+    /// ([`crate::planner::rollout::Rollout::clearances`]).
+    pub clearances: Vec<f64>,
     /// The valid plan's speed profile, where plans need one
     /// ([`crate::problem::validity::needs_timing`]).
     pub timed: Option<TimedPath>,
@@ -39,6 +42,11 @@ pub struct BestPlan {
     /// The chromosome (log10 weights, repulsive genes by obstacle id).
     pub genes: Vec<f64>,
     pub prior: Vec<Vec2>,
+    /// The field's clearances at `plan.poses` in the world the plan was found in, as
+    /// [`Candidate::clearances`]; empty when not known (a timed plan, a plan kept
+    /// across a world change). A replan after an added obstacle takes those of the
+    /// prefix it keeps instead of measuring them again.
+    pub clearances: Vec<f64>,
 }
 
 impl BestPlan {
@@ -59,7 +67,15 @@ pub(super) fn unevaluated(status: Status) -> Evaluation<Candidate> {
         objectives: [f64::INFINITY; 3],
         cost: f64::INFINITY,
         shortfall: f64::INFINITY,
-        payload: Candidate { poses: vec![], status, metrics: None, prior: None, checks: 0, timed: None },
+        payload: Candidate {
+            poses: vec![],
+            status,
+            metrics: None,
+            prior: None,
+            checks: 0,
+            clearances: vec![],
+            timed: None,
+        },
     }
 }
 
@@ -75,7 +91,18 @@ pub(super) fn evaluate_weights(
     prior_id: Option<PathId>,
     time_below: f64,
 ) -> Evaluation<Candidate> {
-    evaluate_weights_after(world, problem, config, weights, prior, prior_id, &[problem.task.start], 0.0, time_below)
+    evaluate_weights_after(
+        world,
+        problem,
+        config,
+        weights,
+        prior,
+        prior_id,
+        &[problem.task.start],
+        &[],
+        0.0,
+        time_below,
+    )
 }
 
 /// The longest prefix of `poses` whose footprints all stay farther than `margin`
@@ -115,7 +142,10 @@ pub(super) fn unchanged_prefix(
 }
 
 /// As [`evaluate_weights`], continuing after the driven `prefix` (see
-/// [`super::rollout::rollout_after`]).
+/// [`super::rollout::rollout_after`]). `prefix_clearances` are the field's
+/// clearances at the first poses of `prefix` in `world`, where the caller knows them
+/// (as [`Candidate::clearances`]; shorter, or empty, is fine): the evaluator takes
+/// them instead of measuring those poses again.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn evaluate_weights_after(
     world: &World,
@@ -125,10 +155,14 @@ pub(super) fn evaluate_weights_after(
     prior: &[Vec2],
     prior_id: Option<PathId>,
     prefix: &[Pose],
+    prefix_clearances: &[f64],
     steer: f64,
     time_below: f64,
 ) -> Evaluation<Candidate> {
-    let r = rollout_after(world, problem, prefix, steer, weights, Some(prior), &config.rollout);
+    let mut r = rollout_after(world, problem, prefix, steer, weights, Some(prior), &config.rollout);
+    // The rollout leaves the prefix's clearances unknown (NaN); its last pose it measured.
+    let known_prefix = prefix_clearances.len().min(prefix.len().saturating_sub(1)).min(r.clearances.len());
+    r.clearances[..known_prefix].copy_from_slice(&prefix_clearances[..known_prefix]);
     let goal = problem.task.goal.position();
     // The evaluator takes the clearances the rollout measured at its poses.
     let known = KnownClearances { values: &r.clearances, below: config.rollout.field.cutoff };
@@ -152,6 +186,56 @@ pub(super) fn evaluate_weights_after(
         objectives,
         cost: metrics.as_ref().map_or(f64::INFINITY, |m| m.cost),
         shortfall: shortfall(&r.poses, goal),
-        payload: Candidate { poses: r.poses, status, metrics, prior: prior_id, checks: r.checks, timed },
+        payload: Candidate {
+            poses: r.poses,
+            status,
+            metrics,
+            prior: prior_id,
+            checks: r.checks,
+            clearances: r.clearances,
+            timed,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::builtin;
+
+    #[test]
+    fn known_prefix_clearances_give_the_measured_metrics() {
+        let s = builtin::load("paper-city:seed=2").unwrap();
+        let config = ApaApfConfig::default();
+        let (start, goal) = (s.problem.task.start, s.problem.task.goal.position());
+        let weights = Weights::apa_default(s.world.obstacles().len());
+        use crate::optimize::bank::PriorPathSource;
+        let rrt = crate::planner::rrt::RrtConfig { margin: 1.0, ..Default::default() };
+        let mut source = crate::planner::rrt::EllipticRrtSource::for_scenario(&s, rrt, 1).unwrap();
+        let prior = source.next_path(&s.world, start.position(), goal).expect("a street path");
+        let full = evaluate_weights(&s.world, &s.problem, &config, &weights, &prior, None, f64::INFINITY);
+        let poses = &full.payload.poses;
+        assert!(full.valid && poses.len() > 40, "a valid rollout long enough to cut: {:?}", full.payload.status);
+        for k in [2, poses.len() / 3, poses.len() / 2] {
+            let prefix = &poses[..k];
+            let known = &full.payload.clearances[..k];
+            let run = |c: &[f64]| {
+                evaluate_weights_after(&s.world, &s.problem, &config, &weights, &prior, None, prefix, c, 0.0, 0.0)
+            };
+            let (measured, reused) = (run(&[]), run(known));
+            assert_eq!(measured.payload.poses, reused.payload.poses);
+            assert_eq!(measured.valid, reused.valid);
+            match (&measured.payload.metrics, &reused.payload.metrics) {
+                (Some(a), Some(b)) => {
+                    for (x, y) in
+                        [(a.cost, b.cost), (a.min_clearance, b.min_clearance), (a.mean_clearance, b.mean_clearance)]
+                    {
+                        assert!((x - y).abs() <= 1e-8 * (1.0 + x.abs()), "k = {k}: {x} vs {y}");
+                    }
+                }
+                (None, None) => {}
+                other => panic!("k = {k}: {other:?}"),
+            }
+        }
     }
 }

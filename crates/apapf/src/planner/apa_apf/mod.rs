@@ -87,6 +87,11 @@ pub struct ApaApf {
     replans: Vec<ReplanRecord>,
     /// The population was evaluated in an older world.
     population_stale: bool,
+    /// Genes of obstacles added since the last generation, not yet in the GA's
+    /// population: appended (which copies a shared population) at the start of the
+    /// next generation, which scores the population again anyway, rather than while a
+    /// reactive replan is timed.
+    pending_genes: Vec<f64>,
     /// Path-generator iterations allowed so far (raised after each world change).
     rrt_limit: usize,
     /// What diagnosis said about the current world and start (`None`: not run yet).
@@ -137,6 +142,7 @@ impl ApaApf {
             inbox: WorldUpdateSender::default(),
             replans: Vec::new(),
             population_stale: false,
+            pending_genes: Vec::new(),
             rrt_limit,
             diagnosis: None,
             start_checked: false,
@@ -257,12 +263,17 @@ impl ApaApf {
         if e.payload.timed.is_none() && needs_timing(&self.world, &self.problem) {
             return false; // not timed: it was dearer than the best when it was evaluated
         }
-        let plan = match &e.payload.timed {
-            Some(timed) => Plan::from_timed("apa-apf", Status::Reached, timed.clone()),
-            None => Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.problem.vehicle.dt),
+        // A timed plan's poses need not be the rollout's one for one: no clearances then.
+        let (plan, clearances) = match &e.payload.timed {
+            Some(timed) => (Plan::from_timed("apa-apf", Status::Reached, timed.clone()), Vec::new()),
+            None => (
+                Plan::from_poses("apa-apf", Status::Reached, e.payload.poses.clone(), self.problem.vehicle.dt),
+                e.payload.clearances.clone(),
+            ),
         };
+        let clearances = if clearances.len() == plan.poses.len() { clearances } else { Vec::new() };
         let weights = self.weights(genes);
-        self.best = Some(BestPlan { plan, metrics: m.clone(), weights, genes: genes.to_vec(), prior });
+        self.best = Some(BestPlan { plan, metrics: m.clone(), weights, genes: genes.to_vec(), prior, clearances });
         let rec = self.record(started);
         if self.first_solution_s.is_none() {
             self.first_solution_s = Some(rec.time_s);
@@ -339,6 +350,9 @@ impl ApaApf {
     /// without a partial generation.
     fn evolve(&mut self, started: Instant, deadline: Option<Instant>, flags: &[super::StopFlag]) -> Evolved {
         let abort = AtomicBool::new(false);
+        for g in std::mem::take(&mut self.pending_genes) {
+            self.ga.append_gene(g);
+        }
         let backup = self.ga.clone();
         let (world, problem, config, bank, inbox) = (&self.world, &self.problem, &self.config, &self.bank, &self.inbox);
         let gene_of_index = &self.gene_of_index;
@@ -428,6 +442,7 @@ impl Planner for ApaApf {
                     prior: vec![start, start],
                     metrics,
                     plan: *plan,
+                    clearances: Vec::new(),
                 });
             }
             return status;

@@ -63,12 +63,15 @@ pub(super) struct Attempt {
 const BANK_PATHS_TRIED: usize = 8;
 
 impl ApaApf {
-    /// Rolls the attempts out in order, each continuing after the driven `prefix`, and
-    /// offers each; returns the first that became the best plan.
+    /// Rolls the attempts out in order, each continuing after the driven `prefix` (whose
+    /// known clearances in the current world are `prefix_clearances`, see
+    /// [`evaluate_weights_after`]), and offers each; returns the first that became the
+    /// best plan.
     pub(super) fn offer_first(
         &mut self,
         attempts: Vec<Attempt>,
         prefix: &[Pose],
+        prefix_clearances: &[f64],
         steer: f64,
         t0: Instant,
     ) -> Option<Attempt> {
@@ -82,6 +85,7 @@ impl ApaApf {
                 &a.prior,
                 a.id,
                 prefix,
+                prefix_clearances,
                 steer,
                 f64::INFINITY,
             );
@@ -137,13 +141,14 @@ impl ApaApf {
                 None => mean_repulsive_gene(&self.default_genes()),
             };
             self.gene_ids.push(o.id);
-            self.ga.append_gene(mean);
+            self.pending_genes.push(mean);
             if let Some(b) = self.best.as_mut() {
                 b.genes.push(mean);
             }
         }
-        self.gene_of_index =
-            self.world.obstacles().iter().map(|o| self.gene_ids.iter().position(|g| *g == o.id)).collect();
+        let gene_of_id: std::collections::HashMap<crate::world::ObstacleId, usize> =
+            self.gene_ids.iter().enumerate().map(|(g, id)| (*id, g)).collect();
+        self.gene_of_index = self.world.obstacles().iter().map(|o| gene_of_id.get(&o.id).copied()).collect();
         self.population_stale = true;
         self.rrt_limit = self.rrt_iterations + self.config.max_rrt_iterations;
         let old = self.best.take();
@@ -160,8 +165,19 @@ impl ApaApf {
             .ok()
         });
         let fp = self.problem.vehicle.footprint();
+        // A footprint whose bounding circle misses the changed obstacle's bounding box
+        // cannot touch it: only the poses near it need the exact test.
+        let changed_box = changed_shape.as_ref().and_then(|s| s.to_parry().ok()).map(|(p, s)| s.compute_aabb(&p));
+        let may_touch = |p: &Pose| {
+            changed_box.is_none_or(|b| {
+                let c = fp.center(p);
+                let dx = (b.mins.x - c.x).max(c.x - b.maxs.x).max(0.0);
+                let dy = (b.mins.y - c.y).max(c.y - b.maxs.y).max(0.0);
+                dx * dx + dy * dy <= fp.bounding_radius() * fp.bounding_radius()
+            })
+        };
         if let Some(b) = &old {
-            let hit = alone.as_ref().is_some_and(|w| b.plan.poses.iter().any(|p| w.collides(&fp, p)));
+            let hit = alone.as_ref().is_some_and(|w| b.plan.poses.iter().any(|p| may_touch(p) && w.collides(&fp, p)));
             let m = if hit {
                 None
             } else {
@@ -170,6 +186,8 @@ impl ApaApf {
             if let Some(m) = m.filter(|m| m.valid) {
                 let mut kept = b.clone();
                 kept.metrics = m;
+                // Measured in the world before the change, which may have moved them.
+                kept.clearances = Vec::new();
                 self.best = Some(kept);
                 method = ReplanMethod::StillValid;
                 latency = Some(t0.elapsed());
@@ -210,6 +228,11 @@ impl ApaApf {
                     }
                     None => (vec![self.problem.task.start], 0.0),
                 };
+                // Added obstacle: the prefix stays beyond the field's cutoff from it, so
+                // its clearances (capped at the cutoff) are the old plan's. A moved or
+                // removed one may have been near the prefix before: measure again.
+                let known = matches!(update, WorldUpdate::Add(_)) && b.clearances.len() >= prefix.len();
+                let prefix_clearances = if known { &b.clearances[..prefix.len()] } else { &[][..] };
                 let attempts: Vec<Attempt> = priors
                     .iter()
                     .flat_map(|prior| {
@@ -222,7 +245,7 @@ impl ApaApf {
                         })
                     })
                     .collect();
-                if let Some(a) = self.offer_first(attempts, &prefix, steer, t0) {
+                if let Some(a) = self.offer_first(attempts, &prefix, prefix_clearances, steer, t0) {
                     latency = Some(t0.elapsed());
                     method = if a.prior == b.prior {
                         ReplanMethod::BestWeights
@@ -239,7 +262,7 @@ impl ApaApf {
         if self.best.is_none() {
             let attempts = self.bank_attempts(&genes);
             let start = [self.problem.task.start];
-            if self.offer_first(attempts, &start, 0.0, t0).is_some() {
+            if self.offer_first(attempts, &start, &[], 0.0, t0).is_some() {
                 method = ReplanMethod::Bank;
                 latency = Some(t0.elapsed());
             }

@@ -91,8 +91,14 @@ impl ApaApf {
                 if m.valid {
                     let prior = reanchored(&b.prior, here, lookahead).unwrap_or_else(|| vec![here, goal]);
                     let plan = Plan::from_poses("apa-apf", Status::Reached, poses, self.problem.vehicle.dt);
-                    self.best =
-                        Some(BestPlan { plan, metrics: m, weights: b.weights.clone(), genes: b.genes.clone(), prior });
+                    self.best = Some(BestPlan {
+                        plan,
+                        metrics: m,
+                        weights: b.weights.clone(),
+                        genes: b.genes.clone(),
+                        prior,
+                        clearances: Vec::new(),
+                    });
                     method = ReplanMethod::StillValid;
                 }
             }
@@ -107,7 +113,7 @@ impl ApaApf {
             let from_best = attempts.len();
             attempts.extend(self.bank_attempts(&genes));
             let tried: Vec<Vec<Vec2>> = attempts.iter().map(|a| a.prior.clone()).collect();
-            if let Some(a) = self.offer_first(attempts, &[pose], 0.0, t0) {
+            if let Some(a) = self.offer_first(attempts, &[pose], &[], 0.0, t0) {
                 let k = tried.iter().position(|p| *p == a.prior).unwrap_or(from_best);
                 method = if k < from_best { ReplanMethod::BestWeights } else { ReplanMethod::Bank };
             }
