@@ -148,8 +148,14 @@ impl<'a> ForceField<'a> {
 
     /// Components at the vehicle pose.
     pub fn components(&self, pose: &Pose) -> ForceComponents {
+        self.components_heading(pose, pose.heading())
+    }
+
+    /// As [`ForceField::components`], given the pose's heading vector
+    /// `heading = pose.heading()` (a rollout has it from the transfer function).
+    pub fn components_heading(&self, pose: &Pose, heading: Vec2) -> ForceComponents {
         // The footprint at the pose, with its heading's cosine and sine computed once.
-        let rect = self.footprint.oriented_box(pose);
+        let rect = self.footprint.oriented_box_heading(pose, heading);
         let s = rect.center;
         let mut rep = Vec2::ZERO;
         let mut clearance = self.config.cutoff;
@@ -174,7 +180,12 @@ impl<'a> ForceField<'a> {
 
     /// Total weighted force and the clearance at `pose`.
     pub fn force(&self, pose: &Pose) -> (Vec2, f64) {
-        let c = self.components(pose);
+        self.force_heading(pose, pose.heading())
+    }
+
+    /// As [`ForceField::force`], given `heading = pose.heading()`.
+    pub fn force_heading(&self, pose: &Pose, heading: Vec2) -> (Vec2, f64) {
+        let c = self.components_heading(pose, heading);
         let f = c.attractive * self.weights.attractive + c.directive * self.weights.directive + c.repulsive;
         (f, c.clearance)
     }

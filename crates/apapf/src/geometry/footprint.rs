@@ -31,7 +31,12 @@ impl Footprint {
 
     /// The rectangle at `pose`, for the closed-form distances of [`super::contact`].
     pub fn oriented_box(&self, pose: &Pose) -> super::contact::OrientedBox {
-        let axis = pose.heading();
+        self.oriented_box_heading(pose, pose.heading())
+    }
+
+    /// As [`Footprint::oriented_box`], given `axis = pose.heading()`.
+    #[inline]
+    pub fn oriented_box_heading(&self, pose: &Pose, axis: Vec2) -> super::contact::OrientedBox {
         super::contact::OrientedBox {
             center: pose.position() + axis * self.offset,
             axis,

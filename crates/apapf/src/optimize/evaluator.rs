@@ -95,8 +95,10 @@ pub fn resample(poses: &[Pose], spacing: f64) -> (Vec<Pose>, f64) {
 /// [`resample`] on the plan's motion (`sweep::motions(poses)`), also returning where
 /// each resampled pose lies on it.
 fn resample_motion(poses: &[Pose], motion: &[Motion], spacing: f64) -> (Vec<Pose>, Vec<MotionPoint>, f64) {
-    let mut out = Vec::new();
-    let mut at = Vec::new();
+    // About one sample per input pose when the poses are a spacing apart (a rollout's
+    // are): sized once instead of grown by doubling.
+    let mut out = Vec::with_capacity(poses.len() + 2);
+    let mut at = Vec::with_capacity(poses.len() + 2);
     if poses.is_empty() {
         return (out, at, 0.0);
     }

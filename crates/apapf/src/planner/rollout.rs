@@ -156,7 +156,9 @@ pub fn rollout_after(
     let mut clearances = Vec::with_capacity(poses.capacity());
     clearances.resize(offset, f64::NAN);
     let mut checks = 0u64;
-    let (mut force, mut clearance) = field.force(&start);
+    // The heading's unit vector travels with the state (see `TransferFunction::step_heading`).
+    let mut heading = start.heading();
+    let (mut force, mut clearance) = field.force_heading(&start, heading);
     checks += 1;
     clearances.push(clearance);
     let mut min_clearance = clearance;
@@ -171,15 +173,15 @@ pub fn rollout_after(
         if goal.contains(&state.pose) {
             return Rollout { poses, status: Status::Reached, min_clearance, clearances, checks };
         }
-        let next = tf.step(&state, force);
-        let (f2, c2) = field.force(&next.pose);
+        let (next, next_heading) = tf.step_heading(&state, heading, force);
+        let (f2, c2) = field.force_heading(&next.pose, next_heading);
         checks += 1;
         if c2 <= 0.0 || !next.pose.is_finite() {
             // The field pulls backwards here: its equilibrium lies just ahead and a
             // constant-speed car cannot stop at it. That is the paper's local minimum
             // "where any further steps will cause a collision" (Fig. 8c). A field that
             // drives the car forward into the obstacle is a plain collision.
-            let status = if force.dot(state.pose.heading()) < 0.0 {
+            let status = if force.dot(heading) < 0.0 {
                 Status::LocalMinimum { x: state.pose.x, y: state.pose.y }
             } else {
                 Status::Collision { x: next.pose.x, y: next.pose.y }
@@ -187,6 +189,7 @@ pub fn rollout_after(
             return Rollout { poses, status, min_clearance, clearances, checks };
         }
         state = next;
+        heading = next_heading;
         force = f2;
         clearance = c2;
         min_clearance = min_clearance.min(clearance);

@@ -5,7 +5,7 @@
 //! curvature = tan(steer) / wheelbase <= tan(max_steer) / wheelbase.
 
 use crate::error::{require_finite, require_positive, Error, Result};
-use crate::geometry::{angle_diff, wrap_angle, Footprint, Pose, Vec2};
+use crate::geometry::{wrap_angle, Footprint, Pose, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// Vehicle parameters (SI units: metres, radians, seconds).
@@ -217,30 +217,64 @@ impl TransferFunction {
     /// Next state given the force `force` at the current state. A zero or non-finite
     /// force keeps the current heading.
     pub fn step(&self, s: &VehicleState, force: Vec2) -> VehicleState {
-        let desired =
-            if force.is_finite() && force.length_squared() > 1e-300 { force.y.atan2(force.x) } else { s.pose.theta };
-        let err = angle_diff(desired, s.pose.theta);
-        let kappa_des = if err.abs() >= std::f64::consts::FRAC_PI_2 {
-            err.signum() * 1e9
+        self.step_heading(s, s.pose.heading(), force).0
+    }
+
+    /// As [`TransferFunction::step`], given the current heading's unit vector
+    /// `heading` (`s.pose.heading()`), and returning the new one with the state: a
+    /// rollout carries it from step to step instead of taking the sine and cosine of
+    /// the same angle again (the values are the same, bit for bit).
+    ///
+    /// The heading error enters the pure-pursuit curvature `2 sin(err) / lookahead`
+    /// through its sine only, which is the cross product of the heading with the
+    /// unit force (`sin(atan2(f) - theta)`, without the angles); the error is at
+    /// least 90 degrees exactly when their dot product is at most 0.
+    pub fn step_heading(&self, s: &VehicleState, heading: Vec2, force: Vec2) -> (VehicleState, Vec2) {
+        let f2 = force.length_squared();
+        let kappa_des = if force.is_finite() && f2 > 1e-300 {
+            let cross = heading.x * force.y - heading.y * force.x;
+            if heading.dot(force) <= 0.0 {
+                // Behind or beside: full turn toward the force's side.
+                if cross < 0.0 {
+                    -1e9
+                } else {
+                    1e9
+                }
+            } else {
+                2.0 * (cross / f2.sqrt()) / self.lookahead
+            }
         } else {
-            2.0 * err.sin() / self.lookahead
+            0.0
         };
         let steer_des = (self.wheelbase * kappa_des).atan().clamp(-self.max_steer, self.max_steer);
         let steer = steer_des
             .clamp(s.steer - self.max_steer_step, s.steer + self.max_steer_step)
             .clamp(-self.max_steer, self.max_steer);
-        VehicleState { pose: drive_arc(&s.pose, steer.tan() / self.wheelbase, self.step), steer }
+        let (pose, heading) = drive_arc_heading(&s.pose, heading, steer.tan() / self.wheelbase, self.step);
+        (VehicleState { pose, steer }, heading)
     }
 }
 
 /// Drives `distance` metres from `pose` along a constant curvature `kappa` (exact).
 pub fn drive_arc(pose: &Pose, kappa: f64, distance: f64) -> Pose {
+    drive_arc_heading(pose, pose.heading(), kappa, distance).0
+}
+
+/// As [`drive_arc`], given `heading = pose.heading()`, also returning the new pose's
+/// heading vector (the same values as `Pose::heading` of it).
+#[inline]
+pub fn drive_arc_heading(pose: &Pose, heading: Vec2, kappa: f64, distance: f64) -> (Pose, Vec2) {
     let th = pose.theta;
     if kappa.abs() < 1e-9 {
-        return Pose::new(pose.x + distance * th.cos(), pose.y + distance * th.sin(), th);
+        return (Pose::new(pose.x + distance * heading.x, pose.y + distance * heading.y, th), heading);
     }
     let th2 = th + kappa * distance;
-    Pose::new(pose.x + (th2.sin() - th.sin()) / kappa, pose.y - (th2.cos() - th.cos()) / kappa, wrap_angle(th2))
+    let (s2, c2) = (th2.sin(), th2.cos());
+    let wrapped = wrap_angle(th2);
+    let pose = Pose::new(pose.x + (s2 - heading.y) / kappa, pose.y - (c2 - heading.x) / kappa, wrapped);
+    // Wrapping changes the angle's last bits: take its own sine and cosine then.
+    let heading = if wrapped == th2 { Vec2::new(c2, s2) } else { pose.heading() };
+    (pose, heading)
 }
 
 #[cfg(test)]
@@ -271,6 +305,42 @@ mod tests {
         }
         // It turned around toward -x.
         assert!(s.pose.heading().x < 0.0);
+    }
+
+    /// The transfer function as the angles state it: the desired heading, the heading
+    /// error and its sine.
+    fn step_by_angles(tf: &TransferFunction, s: &VehicleState, force: Vec2) -> f64 {
+        let desired =
+            if force.is_finite() && force.length_squared() > 1e-300 { force.y.atan2(force.x) } else { s.pose.theta };
+        let err = crate::geometry::angle_diff(desired, s.pose.theta);
+        let kappa_des =
+            if err.abs() >= std::f64::consts::FRAC_PI_2 { err.signum() * 1e9 } else { 2.0 * err.sin() / tf.lookahead };
+        let steer_des = (tf.wheelbase * kappa_des).atan().clamp(-tf.max_steer, tf.max_steer);
+        steer_des.clamp(s.steer - tf.max_steer_step, s.steer + tf.max_steer_step).clamp(-tf.max_steer, tf.max_steer)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 5000, ..Default::default() })]
+
+        /// The steering from the cross product is the angles' within rounding: the
+        /// same decision behind/ahead except within 1e-9 rad of 90 degrees, and the
+        /// steering angle within 1e-12 rad.
+        #[test]
+        fn steering_from_vectors_is_the_angles(
+            th in -7.0f64..7.0, steer in -0.6f64..0.6, fa in -3.2f64..3.2, fm in 1e-6f64..1e6,
+        ) {
+            let v = Vehicle::paper_car();
+            let tf = TransferFunction::new(&v);
+            let s = VehicleState { pose: Pose::new(1.0, 2.0, th), steer: steer.clamp(-v.max_steer, v.max_steer) };
+            let force = Vec2::new(fa.cos(), fa.sin()) * fm;
+            let err = crate::geometry::angle_diff(fa, th).abs();
+            proptest::prop_assume!((err - std::f64::consts::FRAC_PI_2).abs() > 1e-9);
+            let (next, heading) = tf.step_heading(&s, s.pose.heading(), force);
+            let reference = step_by_angles(&tf, &s, force);
+            proptest::prop_assert!((next.steer - reference).abs() <= 1e-12, "{} vs {}", next.steer, reference);
+            proptest::prop_assert_eq!(heading, next.pose.heading(), "the carried heading is the pose's, bit for bit");
+            proptest::prop_assert_eq!(next, tf.step(&s, force));
+        }
     }
 
     #[test]
