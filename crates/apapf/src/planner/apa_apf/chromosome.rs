@@ -14,7 +14,9 @@ pub fn gene_owners(world: &World) -> Vec<ObstacleId> {
 /// For each weight index of `world` (its static obstacles, then its moving ones), the
 /// gene of that obstacle among `owners`.
 pub fn gene_of_index(world: &World, owners: &[ObstacleId]) -> Vec<Option<usize>> {
-    let gene = |id: ObstacleId| owners.iter().position(|g| *g == id);
+    let gene_of_id: std::collections::HashMap<ObstacleId, usize> =
+        owners.iter().enumerate().map(|(g, id)| (*id, g)).collect();
+    let gene = |id: ObstacleId| gene_of_id.get(&id).copied();
     world.obstacles().iter().map(|o| gene(o.id)).chain(world.moving().iter().map(|m| gene(m.id))).collect()
 }
 

@@ -77,7 +77,7 @@ impl ApaApf {
             if !self.gene_ids.contains(&m.id) {
                 let gene = super::DEFAULT_MOVING_REPULSIVE.log10();
                 self.gene_ids.push(m.id);
-                self.ga.append_gene(gene);
+                self.pending_genes.push(gene);
                 if let Some(b) = self.best.as_mut() {
                     b.genes.push(gene);
                 }
@@ -89,6 +89,8 @@ impl ApaApf {
         self.population_stale = true;
         self.traffic_detours = 0;
         let Some(mut b) = self.best.take() else { return Ok(()) };
+        // The poses change below (timed or not), so the clearances known for them go.
+        b.clearances = Vec::new();
         let mut path = b.plan.poses.clone();
         path.dedup();
         let mut metrics = b.metrics.clone();
@@ -111,7 +113,7 @@ impl ApaApf {
                 let _ = self.bank.insert(d);
             }
             let start = self.problem.task.start;
-            self.offer_first(attempts, &[start], 0.0, Instant::now());
+            self.offer_first(attempts, &[start], &[], 0.0, Instant::now());
         }
         Ok(())
     }
