@@ -166,16 +166,27 @@ def evaluate(scenario: Scenario | str, poses: Any) -> dict[str, Any]:
     return dict(_core.evaluate(scn._inner, poses)["metrics"])
 
 
-def sample_field(scenario: Scenario | str, nx: int = 40, ny: int = 40, prior: Any = None) -> dict[str, np.ndarray]:
+def sample_field(
+    scenario: Scenario | str, nx: int = 40, ny: int = 40, prior: Any = None, field: dict[str, Any] | None = None
+) -> dict[str, np.ndarray]:
     """Samples the force field on an ``nx`` x ``ny`` grid over the scenario's bounds.
 
     Returns ``{"xs": (nx,), "ys": (ny,), "attractive": (ny, nx, 2), "repulsive": (ny, nx, 2),
-    "directive": (ny, nx, 2)}`` (paper eq. 2-5, default weights); ``prior`` is an optional
-    ``(M, 2)`` prior path for the directive force.
+    "directive": (ny, nx, 2), "free": (ny, nx)}`` (paper eq. 2-5); ``prior`` is an optional
+    ``(M, 2)`` prior path for the directive force. With ``field`` (a plan's
+    :attr:`PlanResult.field`) the weights and prior path are that plan's (obstacles it did
+    not know get its default beta); else the default weights.
     """
     scn = load_scenario(scenario)
     nx = check_int("nx", nx, 2)
     ny = check_int("ny", ny, 2)
+    weights = None
+    if field is not None:
+        if not isinstance(field, dict):
+            raise InvalidInputError(f"field: expected a plan's field dict (PlanResult.field), got {field!r:.60}")
+        weights = field
+        if prior is None and len(field.get("prior", ())) >= 2:
+            prior = field["prior"]
     if prior is not None and not isinstance(prior, np.ndarray):
         prior = np.asarray(prior, dtype=np.float64)
-    return dict(_core.sample_field(scn._inner, nx, ny, prior))
+    return dict(_core.sample_field(scn._inner, nx, ny, prior, weights))

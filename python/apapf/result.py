@@ -43,6 +43,11 @@ class PlanResult:
         priors: the planner's prior paths at the end (``apa-apf``: its bank, shortest
             first, each an ``(M, 2)`` float64 polyline, the one-segment start -> goal
             seed included): what it tried; None for planners without.
+        field: the potential field the plan was rolled out in (``apa-apf``'s plans from
+            :class:`apapf.AnytimePlanner`: the GA's weights ``{"attractive", "directive",
+            "repulsive": {obstacle id: beta}, "default_repulsive"}`` and its ``"prior"``
+            path, ``(M, 2)``); pass it to :func:`apapf.sample_field` to draw that field.
+            None where the plan has none.
     """
 
     poses: np.ndarray
@@ -58,6 +63,7 @@ class PlanResult:
     priors: list[np.ndarray] | None = None
     status_detail: str | None = None
     speeds: np.ndarray | None = None
+    field: dict[str, Any] | None = None
 
     @property
     def reached(self) -> bool:
@@ -113,4 +119,5 @@ def plan_result(raw: dict[str, Any], seed: int, metrics: dict[str, Any], timing:
         priors=raw.get("priors"),
         status_detail=raw.get("status_detail"),
         speeds=raw.get("speeds"),
+        field=raw.get("field"),
     )

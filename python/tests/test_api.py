@@ -184,6 +184,27 @@ def test_sample_field_shapes_and_validation(trap):
         apapf.sample_field(trap, nx=1)
 
 
+def test_sample_field_with_a_plans_weights(trap):
+    with apapf.AnytimePlanner(trap, seed=1) as planner:
+        planner.start(time=1.0)
+        plan = planner.join()
+    field = plan.field
+    assert field is not None and set(field["repulsive"]) == {o["id"] for o in trap.obstacles}
+    assert field["prior"].shape[1] == 2 and len(field["prior"]) >= 2
+    tuned = apapf.sample_field(trap, nx=9, ny=9, field=field)
+    defaults = apapf.sample_field(trap, nx=9, ny=9, prior=field["prior"])
+    assert not np.allclose(tuned["repulsive"], defaults["repulsive"]), "the GA's betas are not the defaults"
+    # Other weights, another field: ten times every beta is ten times the repulsion.
+    stronger = dict(field, repulsive={k: 10 * v for k, v in field["repulsive"].items()})
+    assert np.allclose(apapf.sample_field(trap, nx=9, ny=9, field=stronger)["repulsive"], 10 * tuned["repulsive"])
+    with pytest.raises(ValueError, match="weights.directive"):
+        apapf.sample_field(trap, nx=9, ny=9, field={k: v for k, v in field.items() if k != "directive"})
+    with pytest.raises(ValueError, match="weights.repulsive"):
+        apapf.sample_field(trap, nx=9, ny=9, field=dict(field, repulsive={1: -1.0}))
+    with pytest.raises(ValueError, match="field"):
+        apapf.sample_field(trap, nx=9, ny=9, field=[1, 2])
+
+
 def test_docstring_examples_run():
     import apapf._atomic
 

@@ -115,6 +115,7 @@ def test_viewer_replans_on_screen(browser_page):
     page.goto(server.url)
     state = wait_drawn_plan(page, 0)
     load_ms = page.evaluate("() => apapfViewer.state.firstDrawMs")
+    page_load_ms = page.evaluate("() => performance.getEntriesByType('navigation')[0].loadEventEnd")
     first = state["plan"]
     scenario = state["scenario"]
     assert scenario["name"].startswith("paper-city") and len(state["obstacles"]) > 50
@@ -164,14 +165,21 @@ def test_viewer_replans_on_screen(browser_page):
     )
     assert collisions(world, np.asarray(state["plan"]["poses"])) == []
 
+    # The overlay is the field of the plan drawn (its weights, its prior path), fetched
+    # again whenever a new plan arrives.
     page.click("#show-field")
-    page.wait_for_function("() => apapfViewer.state.field !== null", timeout=10000)
+    page.wait_for_function(
+        "() => { const s = apapfViewer.state; return s.field !== null && s.field.plan_seq === s.planSeq; }",
+        timeout=10000,
+    )
+    assert page.evaluate("() => apapfViewer.state.field.weights") is not None, "the plan's weights, not defaults"
     page.wait_for_timeout(150)
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "viewer.png"))
 
     latencies = [round(x["ms"], 1) for x in state["latencies"] if x["kind"] == "add"]
     report = {
+        "page_load_ms": round(page_load_ms, 1),
         "page_load_to_first_plan_ms": round(load_ms, 1),
         "update_to_plan_on_screen_ms": latencies,
         "update_to_plan_on_screen_median_ms": statistics.median(latencies),

@@ -199,8 +199,9 @@ impl PyAnytimePlanner {
     }
 
     /// The best plan so far as a dict (`planner, status, status_location, poses ((N, 4)
-    /// float64), metrics, progress, solve_s, evaluate_s, running`), or None before the
-    /// first plan. Never waits for the solver.
+    /// float64), metrics, progress, solve_s, evaluate_s, running, field` (the weights and
+    /// prior path it was made with, None for planners without a field)), or None before
+    /// the first plan. Never waits for the solver.
     fn best<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(handle) = self.handle() else { return Ok(None) };
         let snap = handle.snapshot();
@@ -217,6 +218,8 @@ impl PyAnytimePlanner {
         d.set_item("solve_s", snap.elapsed_s)?;
         d.set_item("evaluate_s", evaluate_s)?;
         d.set_item("running", snap.running)?;
+        let field = plan.field.as_deref().map(|f| crate::plan_field_dict(py, f)).transpose()?;
+        d.set_item("field", field)?;
         Ok(Some(d))
     }
 

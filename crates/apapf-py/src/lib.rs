@@ -13,7 +13,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 use std::time::Instant;
 
-use apapf::field::{sample_field as core_sample_field, Weights};
+use apapf::field::{sample_field as core_sample_field, PlanField, Weights};
 use apapf::geometry::{Pose, Vec2};
 use apapf::io::{self, ScenarioFormat};
 use apapf::optimize::{evaluate as core_evaluate, EvaluatorConfig};
@@ -23,6 +23,7 @@ use apapf::planner::{ProgressRecord, Termination};
 use apapf::problem::validity::evaluate_timed;
 use apapf::scenario::{builtin, GoalRegion, Scenario};
 use apapf::vehicle::{Vehicle, PRESETS};
+use apapf::world::ObstacleId;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::create_exception;
@@ -533,20 +534,63 @@ fn evaluate<'py>(
     Ok(d)
 }
 
+/// A plan's field as a dict: `{"attractive", "directive", "repulsive": {id: beta},
+/// "default_repulsive", "prior": (M, 2) float64}`.
+pub(crate) fn plan_field_dict<'py>(py: Python<'py>, field: &PlanField) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("attractive", field.attractive)?;
+    d.set_item("directive", field.directive)?;
+    let repulsive = PyDict::new(py);
+    for (id, beta) in &field.repulsive {
+        repulsive.set_item(id.0, beta)?;
+    }
+    d.set_item("repulsive", repulsive)?;
+    d.set_item("default_repulsive", field.default_repulsive)?;
+    d.set_item("prior", crate::rrt::points_to_array(py, &field.prior)?)?;
+    Ok(d)
+}
+
+/// Reads the weights of a field dict (see [`plan_field_dict`]; its `prior` is not read).
+fn extract_field_weights(d: &Bound<'_, PyDict>) -> PyResult<PlanField> {
+    let number = |key: &str| -> PyResult<f64> {
+        let v = d.get_item(key)?.ok_or_else(|| invalid(&format!("weights.{key}"), "missing"))?;
+        v.extract::<f64>().map_err(|_| invalid(&format!("weights.{key}"), format!("expected a number, got {v}")))
+    };
+    let table = d.get_item("repulsive")?.ok_or_else(|| invalid("weights.repulsive", "missing"))?;
+    let table =
+        table.cast::<PyDict>().map_err(|_| invalid("weights.repulsive", "expected a dict {obstacle id: beta}"))?;
+    let mut repulsive = Vec::with_capacity(table.len());
+    for (k, v) in table.iter() {
+        let id =
+            k.extract::<u64>().map_err(|_| invalid("weights.repulsive", format!("expected obstacle ids, got {k}")))?;
+        let beta = v.extract::<f64>().map_err(|_| invalid(&format!("weights.repulsive[{id}]"), "expected a number"))?;
+        repulsive.push((ObstacleId(id), beta));
+    }
+    Ok(PlanField {
+        attractive: number("attractive")?,
+        directive: number("directive")?,
+        repulsive,
+        default_repulsive: number("default_repulsive")?,
+        prior: Vec::new(),
+    })
+}
+
 /// Samples the force components on an `nx` x `ny` grid (paper Fig. 8a, 8b, 8e) with
-/// the naive-APF default weights, or the APA-APF defaults when a `prior` path
-/// ((M, 2) float64, finite, M >= 2) is given.
+/// `weights` (a plan's field, as `AnytimePlanner.best()["field"]`) or else the
+/// naive-APF default weights, or the APA-APF defaults when a `prior` path ((M, 2)
+/// float64, finite, M >= 2) is given.
 ///
 /// Returns `{"xs": (nx,), "ys": (ny,), "attractive", "repulsive", "directive":
 /// (ny, nx, 2) float64, "free": (ny, nx) bool}`.
 #[pyfunction]
-#[pyo3(signature = (scenario, nx=40, ny=40, prior=None))]
+#[pyo3(signature = (scenario, nx=40, ny=40, prior=None, weights=None))]
 fn sample_field<'py>(
     py: Python<'py>,
     scenario: PyRef<'py, PyScenario>,
     nx: usize,
     ny: usize,
     prior: Option<&Bound<'py, PyAny>>,
+    weights: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if nx < 2 || ny < 2 || nx > 2000 || ny > 2000 {
         return Err(invalid("nx, ny", format!("grid size must be within 2..=2000, got {nx} x {ny}")));
@@ -555,10 +599,16 @@ fn sample_field<'py>(
         Some(obj) if !obj.is_none() => Some(extract_points("prior", obj)?),
         _ => None,
     };
+    let field = weights.map(extract_field_weights).transpose()?;
     let scn = Arc::clone(&scenario.inner);
     let samples = without_gil(py, move || {
         let n = scn.world.obstacles().len();
-        let weights = if prior.is_some() { Weights::apa_default(n) } else { Weights::naive_default(n) };
+        let weights = match &field {
+            Some(f) => f.weights_in(&scn.world),
+            None if prior.is_some() => Weights::apa_default(n),
+            None => Weights::naive_default(n),
+        };
+        weights.validate()?;
         Ok(core_sample_field(&scn, &weights, prior.as_deref(), nx, ny))
     })?;
     let (sx, sy) = (samples.xs.len(), samples.ys.len());

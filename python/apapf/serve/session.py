@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core
+from .. import sample_field as apapf_sample_field
 from .._core import InvalidInputError
 from ..anytime import AnytimePlanner
 from ..result import json_safe
@@ -118,6 +118,8 @@ class Session:
         self._frame: dict[str, Any] = {}
         self._plan_key: Any = None
         self._plan: dict[str, Any] | None = None
+        #: The field (weights, prior path) the plan on screen was made in, if it has one.
+        self._plan_field: dict[str, Any] | None = None
         self._plan_seq = 0
         self._plan_versions: dict[Any, tuple[int, bool]] = {}
         self._priors: list[list[list[float]]] = []
@@ -224,6 +226,7 @@ class Session:
             self._field_cache = None
             self._plan_key = None
             self._plan = None
+            self._plan_field = None
             self._plan_seq += 1
             self._plan_versions.clear()
             self._history.clear()
@@ -249,6 +252,13 @@ class Session:
     @property
     def world_version(self) -> int:
         return self._version
+
+    @property
+    def plan_field(self) -> dict[str, Any] | None:
+        """The field (weights, prior path; :attr:`apapf.PlanResult.field`) the plan on
+        screen was made in; None before a plan or for planners without one."""
+        with self._lock:
+            return self._plan_field
 
     def frame(self) -> tuple[int, dict[str, Any]]:
         """The latest frame and its sequence number (frames without obstacles)."""
@@ -300,22 +310,40 @@ class Session:
             return self._seq
 
     def field(self, n: int = 40) -> dict[str, Any]:
-        """The force field on an ``n`` x ``n`` grid (at most 120) in the current world:
-        ``xs``, ``ys``, ``force`` (attractive + repulsive + directive, unit weights,
-        the directive force along the shortest prior path that is more than the
-        straight seed), ``free`` (the car fits there heading +x)."""
+        """The force field on an ``n`` x ``n`` grid (at most 120) in the current world,
+        with the weights and prior path the plan on screen was made with (the GA's
+        current best; the default weights and the shortest bank path before a plan or
+        for planners without a field): ``xs``, ``ys``, ``force`` (attractive + repulsive
+        + directive), ``free`` (the car fits there heading +x), ``plan_seq`` (the plan
+        it is for), ``weights`` (``directive``, ``repulsive`` mean / min / max, or None
+        for the defaults)."""
         if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= 120:
             raise RequestError("n", f"expected an integer from 2 to 120, got {_short(n)}")
         with self._lock:
-            key = (self._version, n, len(self._priors))
+            plan_field = self._plan_field
+            key = (self._version, n, self._plan_seq if plan_field is not None else -len(self._priors))
             if self._field_cache is not None and self._field_cache[0] == key:
                 return self._field_cache[1]
             scenario = self._scenario_now()
+            plan_seq = self._plan_seq
             prior = next((np.asarray(p, dtype=np.float64) for p in self._priors if len(p) > 2), None)
-        f = _core.sample_field(scenario._inner, n, n, prior)
+        if plan_field is not None:
+            f = apapf_sample_field(scenario, n, n, field=plan_field)
+            betas = list(plan_field["repulsive"].values()) or [plan_field["default_repulsive"]]
+            weights = {
+                "directive": plan_field["directive"],
+                "repulsive_mean": float(np.mean(betas)),
+                "repulsive_min": float(np.min(betas)),
+                "repulsive_max": float(np.max(betas)),
+            }
+        else:
+            f = apapf_sample_field(scenario, n, n, prior=prior)
+            weights = None
         force = f["attractive"] + f["repulsive"] + f["directive"]
         out = {
             "world_version": key[0],
+            "plan_seq": plan_seq,
+            "weights": json_safe(weights),
             "xs": _round(f["xs"], 3),
             "ys": _round(f["ys"], 3),
             "force": json_safe(_round(force, 4)),
@@ -440,6 +468,7 @@ class Session:
             if plan_key != self._plan_key:
                 self._plan_key = plan_key
                 self._plan_seq += 1
+                self._plan_field = best.field
                 self._plan = {
                     "status": status,
                     "planner_status": best.status,

@@ -17,7 +17,7 @@ mod directive;
 mod weights;
 
 pub use directive::DirectiveForce;
-pub use weights::{Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
+pub use weights::{PlanField, Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
 
 use crate::geometry::{Footprint, Pose, Vec2};
 use crate::scenario::Scenario;

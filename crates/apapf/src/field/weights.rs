@@ -1,4 +1,7 @@
+use crate::geometry::Vec2;
+use crate::world::{ObstacleId, World};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 
 /// Force weights: the genetic algorithm's chromosome (paper section IV):
 /// the attractive coefficient alpha, the directive coefficient gamma and one
@@ -68,5 +71,75 @@ impl Weights {
             check(&format!("weights.repulsive[{i}]"), *b)?;
         }
         Ok(())
+    }
+}
+
+/// The field a plan was rolled out in: its weights with each repulsive weight tied to
+/// its obstacle's id (indices shift as obstacles come and go, ids do not) and the prior
+/// path of its directive force (empty: none). A viewer draws the field of the plan it
+/// shows with it, not the default weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanField {
+    pub attractive: f64,
+    pub directive: f64,
+    /// beta of every obstacle the plan knew, by id.
+    pub repulsive: Vec<(ObstacleId, f64)>,
+    /// beta of any obstacle the plan did not know.
+    pub default_repulsive: f64,
+    pub prior: Vec<Vec2>,
+}
+
+impl PlanField {
+    /// The field of `weights` (indexed like `world`'s obstacles) and `prior`.
+    pub fn new(weights: &Weights, world: &World, prior: Vec<Vec2>) -> Self {
+        let repulsive = world.obstacles().iter().enumerate().map(|(i, o)| (o.id, weights.repulsive(i))).collect();
+        PlanField {
+            attractive: weights.attractive,
+            directive: weights.directive,
+            repulsive,
+            default_repulsive: weights.default_repulsive,
+            prior,
+        }
+    }
+
+    /// The weights for `world`'s obstacles: each keeps its beta by id, obstacles the
+    /// plan did not know get `default_repulsive`.
+    pub fn weights_in(&self, world: &World) -> Weights {
+        let by_id: HashMap<ObstacleId, f64> = self.repulsive.iter().copied().collect();
+        let repulsive =
+            world.obstacles().iter().map(|o| by_id.get(&o.id).copied().unwrap_or(self.default_repulsive)).collect();
+        Weights {
+            attractive: self.attractive,
+            directive: self.directive,
+            repulsive,
+            default_repulsive: self.default_repulsive,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+    use crate::world::{Bounds, Obstacle};
+
+    fn world(ids: &[u64]) -> World {
+        let obstacles = ids
+            .iter()
+            .map(|&i| Obstacle::new(i, Shape::Circle { center: [10.0 * i as f64, 50.0], radius: 2.0 }))
+            .collect();
+        World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), obstacles).unwrap()
+    }
+
+    #[test]
+    fn a_plan_field_keeps_each_beta_with_its_obstacle() {
+        let weights =
+            Weights { attractive: 1.0, directive: 14.0, repulsive: vec![5.0, 7.0, 9.0], default_repulsive: 7.0 };
+        let field = PlanField::new(&weights, &world(&[1, 2, 3]), Vec::new());
+        // Obstacle 1 removed, 4 added: the others keep their betas by id, not by index.
+        let later = field.weights_in(&world(&[2, 3, 4]));
+        assert_eq!(later.repulsive, vec![7.0, 9.0, 7.0]);
+        assert_eq!((later.attractive, later.directive, later.default_repulsive), (1.0, 14.0, 7.0));
+        assert_eq!(field.weights_in(&world(&[1, 2, 3])), weights);
     }
 }

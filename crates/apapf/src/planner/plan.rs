@@ -1,7 +1,9 @@
 use super::speed_profile::TimedPath;
 use super::Status;
+use crate::field::PlanField;
 use crate::geometry::Pose;
 use crate::optimize::Metrics;
+use std::sync::Arc;
 
 /// A plan: timed poses (rear-axle pose, time in seconds from the start, speed), the
 /// status of the planner that made it and, once scored, its metrics.
@@ -17,6 +19,9 @@ pub struct Plan {
     /// The evaluator's metrics in the world the plan was made for (`None` before it
     /// was scored).
     pub metrics: Option<Metrics>,
+    /// The potential field the plan was rolled out in (APA-APF's plans: the weights
+    /// and prior path it was made with); `None` for planners without one.
+    pub field: Option<Arc<PlanField>>,
 }
 
 impl Plan {
@@ -24,7 +29,7 @@ impl Plan {
     pub fn from_poses(planner: impl Into<String>, status: Status, poses: Vec<Pose>, dt: f64) -> Self {
         let times = (0..poses.len()).map(|i| i as f64 * dt).collect();
         let speeds = step_speeds(&poses, dt);
-        Plan { planner: planner.into(), status, poses, times, speeds, metrics: None }
+        Plan { planner: planner.into(), status, poses, times, speeds, metrics: None, field: None }
     }
 
     /// Plan from a geometric polyline (RRT family): headings along the segments,
@@ -56,13 +61,13 @@ impl Plan {
             times.push(t);
         }
         let speeds = vec![speed; poses.len()];
-        Plan { planner: planner.into(), status, poses, times, speeds, metrics: None }
+        Plan { planner: planner.into(), status, poses, times, speeds, metrics: None, field: None }
     }
 
     /// Plan from a path in time (a speed profile's poses, times and speeds).
     pub fn from_timed(planner: impl Into<String>, status: Status, timed: TimedPath) -> Self {
         let TimedPath { poses, times, speeds } = timed;
-        Plan { planner: planner.into(), status, poses, times, speeds, metrics: None }
+        Plan { planner: planner.into(), status, poses, times, speeds, metrics: None, field: None }
     }
 
     /// Drives the same path in time along `timed` (its metrics, made for the path,

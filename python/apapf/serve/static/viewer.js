@@ -5,7 +5,7 @@
 const viewer = (() => {
   const S = {
     scenario: null, obstacles: [], plan: null, priors: [], history: [], frame: null,
-    field: null, fieldVersion: -1, fieldLoading: false,
+    field: null, fieldVersion: -1, fieldPlanSeq: -1, fieldLoading: false, planSeq: 0,
     worldVersion: 0, selected: null, drag: null, mode: "move",
     pending: [],        // changes sent, waiting for a plan made for their version
     latencies: [],      // {kind, version, ms}: change sent -> plan for it drawn
@@ -250,7 +250,8 @@ const viewer = (() => {
     if (doc.cost) { S.history.push(doc.cost); if (S.history.length > 2000) S.history.shift(); }
     if (typeof doc.world_version === "number") S.worldVersion = doc.world_version;
     S.frame = doc;
-    if ($("show-field").checked && S.fieldVersion !== S.worldVersion) loadField();
+    if (typeof doc.plan_seq === "number") S.planSeq = doc.plan_seq;
+    if ($("show-field").checked && fieldStale()) loadField();
     panel();
     requestDraw();
   }
@@ -287,15 +288,23 @@ const viewer = (() => {
     settlePending();
     return doc;
   }
+  // The overlay is the field of the plan on screen: it is stale after a world change
+  // and after a new plan (made with other weights).
+  function fieldStale() { return S.fieldVersion !== S.worldVersion || S.fieldPlanSeq !== S.planSeq; }
   async function loadField() {
     if (S.fieldLoading) return;
     S.fieldLoading = true;
-    const version = S.worldVersion;
     try {
       const resp = await fetch("/api/field?n=48");
-      if (resp.ok) { S.field = await resp.json(); S.fieldVersion = version; requestDraw(); }
+      if (resp.ok) {
+        S.field = await resp.json();
+        S.fieldVersion = S.field.world_version; S.fieldPlanSeq = S.field.plan_seq;
+        const w = S.field.weights;
+        $("field-weights").textContent = w ? `plan's weights: gamma ${fmt(w.directive)}, beta ${fmt(w.repulsive_min)}..${fmt(w.repulsive_max)}` : "default weights";
+        requestDraw();
+      }
     } finally { S.fieldLoading = false; }
-    if ($("show-field").checked && S.fieldVersion !== S.worldVersion) setTimeout(loadField, 200);
+    if ($("show-field").checked && fieldStale()) setTimeout(loadField, 200);
   }
   function connect() {
     const es = new EventSource("/api/stream");

@@ -31,7 +31,7 @@ pub use replanning::{ReplanMethod, ReplanRecord};
 
 use super::{ImprovementListener, Plan, Planner, Progress, ProgressRecord, Status, Termination};
 use crate::error::Result;
-use crate::field::Weights;
+use crate::field::{PlanField, Weights};
 use crate::geometry::Vec2;
 use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::evaluate_in;
@@ -45,6 +45,7 @@ use crate::world::{ObstacleId, World, WorldUpdateSender};
 use candidate::{evaluate_weights, unevaluated};
 use rand_chacha::ChaCha8Rng;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// How one `evolve` call ended.
@@ -271,8 +272,11 @@ impl ApaApf {
         if let Some(cb) = self.on_improvement.as_mut() {
             cb(&rec);
         }
-        if let (Some(listener), Some(best)) = (self.plan_listener.as_mut(), self.best.as_ref()) {
-            listener(&best.scored_plan());
+        if self.plan_listener.is_some() {
+            let plan = self.best().expect("just set");
+            if let Some(listener) = self.plan_listener.as_mut() {
+                listener(&plan);
+            }
         }
         true
     }
@@ -495,8 +499,13 @@ impl Planner for ApaApf {
         }
     }
 
+    /// The best plan with its metrics and the field it was made in: its genes' weights
+    /// for the world as it is now (what a rollout of them would use) and its prior path.
     fn best(&self) -> Option<Plan> {
-        self.best.as_ref().map(BestPlan::scored_plan)
+        self.best.as_ref().map(|b| {
+            let field = PlanField::new(&self.weights(&b.genes), &self.world, b.prior.clone());
+            Plan { field: Some(Arc::new(field)), ..b.scored_plan() }
+        })
     }
 
     fn clear(&mut self) {
