@@ -65,6 +65,28 @@ fn removing_or_moving_away_keeps_a_valid_plan_and_bad_updates_change_nothing() {
 }
 
 #[test]
+fn chromosomes_stay_as_long_as_the_world_through_adds_and_removes() {
+    let s = builtin::load("trap").unwrap();
+    let mut p = ApaApf::new(&s, 1, config()).unwrap();
+    p.solve(&Termination::Iterations(2));
+    let genes = s.world.obstacles().len() + 1;
+    // A post in a corner, far from the plan, added and removed again and again (a
+    // viewer session): each add brings a gene, each remove takes it away.
+    let b = *s.world.bounds();
+    let corner = [b.min[0] + 1.0, b.min[1] + 1.0];
+    for _ in 0..200 {
+        let id = p.world().fresh_id();
+        p.apply_update(&WorldUpdate::Add(Obstacle::new(id.0, Shape::Circle { center: corner, radius: 0.3 }))).unwrap();
+        assert_eq!(p.best_plan().unwrap().genes.len(), genes + 1);
+        p.apply_update(&WorldUpdate::Remove { id }).unwrap();
+    }
+    p.solve(&Termination::Iterations(1));
+    assert_eq!(p.best_plan().expect("a plan").genes.len(), genes);
+    assert!(p.ga().population().iter().all(|i| i.genes.len() == genes), "every chromosome lost the removed genes");
+    assert!(p.best().unwrap().metrics.as_ref().is_some_and(|m| m.is_valid()));
+}
+
+#[test]
 fn thousands_of_updates_from_another_thread_during_solve_are_all_applied() {
     let s = builtin::load("paper-city:seed=3").unwrap();
     let mut p = ApaApf::new(&s, 2, ApaApfConfig { threads: 2, ..config() }).unwrap();

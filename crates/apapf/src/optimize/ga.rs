@@ -310,6 +310,16 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         }
     }
 
+    /// Removes gene `index` from every individual that has it (a removed obstacle's
+    /// weight); the evaluations are stale afterwards, as after [`append_gene`](Self::append_gene).
+    pub fn remove_gene(&mut self, index: usize) {
+        for ind in Arc::make_mut(&mut self.population) {
+            if index < ind.genes.len() {
+                ind.genes.remove(index);
+            }
+        }
+    }
+
     /// Replaces the evaluation of the whole population (after the world changed),
     /// keeping the genes.
     pub fn reevaluate<F>(&mut self, pool: Option<&rayon::ThreadPool>, eval: &F)

@@ -188,6 +188,11 @@ impl ApaApf {
         self.bank.insert(points).map(|_| ())
     }
 
+    /// The genetic algorithm: its population of chromosomes (weights) and counters.
+    pub fn ga(&self) -> &GeneticAlgorithm<Candidate> {
+        &self.ga
+    }
+
     pub fn best_plan(&self) -> Option<&BestPlan> {
         self.best.as_ref()
     }

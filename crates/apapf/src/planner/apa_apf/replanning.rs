@@ -142,6 +142,17 @@ impl ApaApf {
                 b.genes.push(mean);
             }
         }
+        if let WorldUpdate::Remove { id } = update {
+            // A removed obstacle's gene goes with it: a session that adds and removes
+            // obstacles for hours keeps chromosomes as long as its world, not its past.
+            if let Some(g) = self.gene_ids.iter().position(|g| g == id) {
+                self.gene_ids.remove(g);
+                self.ga.remove_gene(g + 1);
+                if let Some(b) = self.best.as_mut().filter(|b| b.genes.len() > g + 1) {
+                    b.genes.remove(g + 1);
+                }
+            }
+        }
         self.gene_of_index =
             self.world.obstacles().iter().map(|o| self.gene_ids.iter().position(|g| *g == o.id)).collect();
         self.population_stale = true;
