@@ -1,21 +1,27 @@
 """A long session against ``apapf serve``: obstacles added (at most 30 at a time), moved
-and removed and the task changed a few times a second for ``--seconds``, the server's resident memory read
+and removed and the task changed a few times a second for ``--seconds``, a stream open
+as the page keeps one, the server's resident memory read
 from /proc every ``--every`` seconds. Prints one line per sample and a summary (first,
-last, peak RSS), so a session that grows memory shows it.
+last, peak RSS; range and slope over the second half), so a session that grows memory shows it.
 
     python scripts/serve_soak.py --seconds 600 --scenario paper-city
+    python scripts/serve_soak.py --seconds 600 --probe probe.jsonl   # + malloc / Python figures
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import random
 import subprocess
 import sys
+import threading
 import time
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 #: Obstacles the session has added and not yet removed, at most.
 MAX_OBSTACLES = 30
@@ -42,9 +48,20 @@ def main() -> int:
     p.add_argument("--every", type=float, default=30.0)
     p.add_argument("--scenario", default="paper-city")
     p.add_argument("--rate", type=float, default=5.0, help="changes per second (default 5)")
+    p.add_argument(
+        "--probe",
+        metavar="FILE",
+        help="run the server under scripts/serve_memory_probe.py, its samples (malloc, Python) into FILE",
+    )
     args = p.parse_args()
+    server = [sys.executable, "-m", "apapf"]
+    env = None
+    if args.probe:
+        server = [sys.executable, str(Path(__file__).with_name("serve_memory_probe.py"))]
+        env = dict(os.environ, APAPF_PROBE_OUT=args.probe, APAPF_PROBE_EVERY=str(args.every))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "apapf", "serve", args.scenario, "--port", "0"],
+        [*server, "serve", args.scenario, "--port", "0"],
+        env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         text=True,
@@ -59,6 +76,16 @@ def main() -> int:
         proc.kill()
         print("apapf serve did not start", file=sys.stderr)
         return 1
+    # The page keeps a stream open all along: so does the soak (its frames are read and dropped).
+    frames = [0]
+
+    def read_stream() -> None:
+        with contextlib.suppress(OSError), urllib.request.urlopen(url + "/api/stream", timeout=60) as resp:
+            for line in resp:
+                if line.startswith(b"event: frame"):
+                    frames[0] += 1
+
+    threading.Thread(target=read_stream, daemon=True).start()
     rng = random.Random(0)
     with urllib.request.urlopen(url + "/api/state", timeout=30) as resp:
         state = json.loads(resp.read())
@@ -72,7 +99,7 @@ def main() -> int:
         while (now := time.monotonic() - started) < args.seconds:
             if now >= next_sample:
                 samples.append((now, rss_mb(proc.pid)))
-                print(f"{now:7.1f} s  RSS {samples[-1][1]:7.1f} MB  changes {changes}", flush=True)
+                print(f"{now:7.1f} s  RSS {samples[-1][1]:7.1f} MB  changes {changes}  frames {frames[0]}", flush=True)
                 next_sample += args.every
             pick = rng.random()
             point = [rng.uniform(x0, x1), rng.uniform(y0, y1)]
@@ -101,6 +128,18 @@ def main() -> int:
     print(
         f"{changes} changes in {samples[-1][0]:.0f} s: RSS first {first:.1f} MB, last {last:.1f} MB, peak {peak:.1f} MB"
     )
+    # Flat after warm-up: over the second half of the run, the least-squares slope of RSS
+    # (MB per minute) and its range.
+    half = [s for s in samples if s[0] >= samples[-1][0] / 2]
+    if len(half) >= 3:
+        t = [s[0] / 60 for s in half]
+        m = [s[1] for s in half]
+        tm, mm = sum(t) / len(t), sum(m) / len(m)
+        slope = sum((a - tm) * (b - mm) for a, b in zip(t, m)) / sum((a - tm) ** 2 for a in t)
+        print(
+            f"second half ({half[0][0]:.0f}-{half[-1][0]:.0f} s): RSS {min(m):.1f}-{max(m):.1f} MB, "
+            f"mean {mm:.1f} MB, slope {slope:+.2f} MB/min"
+        )
     return 0
 
 

@@ -8,7 +8,7 @@
 | ``POST /api/task`` | ``{"start": [x, y, theta], "goal": [x, y]}`` -> ``{"world_version"}`` |
 | ``POST /api/update`` | an :meth:`apapf.AnytimePlanner.update` event -> ``{"world_version", "id"}`` |
 | ``GET /api/stream`` | server-sent events: one ``frame`` event per new frame (plan, obstacles, priors only when changed) |
-| ``GET /api/field?n=40`` | the force field on an n x n grid |
+| ``GET /api/field?n=40`` | the force field of the plan on screen (its weights, its prior path) on an n x n grid |
 
 Bad requests get status 400 and ``{"error": "...", "field": "..."}``; nothing a
 client sends stops the server (an unexpected error is a 500 with a JSON error).

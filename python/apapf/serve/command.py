@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import ctypes
 import sys
+import threading
 from typing import Any
 
 from ..cli_common import EXIT_OK, interruption_of, nonneg_int, positive_int, scenario_from_args
@@ -64,6 +65,31 @@ def steady_malloc() -> bool:
     return bool(mallopt(_M_MMAP_THRESHOLD, SERVER_MMAP_THRESHOLD)) and bool(mallopt(_M_ARENA_MAX, SERVER_ARENAS))
 
 
+#: Seconds between two returns of free heap memory to the system while serving.
+TRIM_EVERY_S = 5.0
+
+
+def release_free_memory() -> bool:
+    """Returns the free pages inside glibc's heaps to the system (``malloc_trim(0)``);
+    True if any were (False also where it is not glibc).
+
+    A serving process frees as much as it allocates (each task builds a planner and
+    drops the old one; every rollout allocates and frees), yet glibc only gives back
+    the top of a heap: free chunks between live ones stay resident. Measured over a
+    10-minute soak, the memory in use stayed at 60-85 MB while the free memory held in
+    the heaps grew to ~70 MB, and RSS with it (``scripts/serve_soak.py``, docs/cli.md)."""
+    try:
+        trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):  # not glibc
+        return False
+    return bool(trim(0))
+
+
+def _release_periodically(stop: threading.Event, every_s: float) -> None:
+    while not stop.wait(every_s):
+        release_free_memory()
+
+
 def run(args: Any) -> int:
     """Serves until SIGINT / SIGTERM; exits 130 / 143 then (0 if the server ended by itself)."""
     interruption = interruption_of(args)
@@ -91,9 +117,15 @@ def run(args: Any) -> int:
     def ready(url: str) -> None:
         print(f"apapf serve: {scenario.name} with {args.planner} on {url} (Ctrl-C stops)", flush=True)
 
+    stop_releasing = threading.Event()
+    releaser = threading.Thread(
+        target=_release_periodically, args=(stop_releasing, TRIM_EVERY_S), name="apapf-serve-trim", daemon=True
+    )
+    releaser.start()
     try:
         serve(session, host=args.host, port=args.port, on_ready=ready)
     finally:
+        stop_releasing.set()
         session.close(wait=False)
     if args.record:
         print(f"wrote {args.record}", flush=True)
