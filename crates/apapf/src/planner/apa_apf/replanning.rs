@@ -146,6 +146,23 @@ impl ApaApf {
                 b.genes.push(mean);
             }
         }
+        if let WorldUpdate::Remove { id } = update {
+            // A removed obstacle's gene goes with it: a session that adds and removes
+            // obstacles for hours keeps chromosomes as long as its world, not its past.
+            if let Some(g) = self.gene_ids.iter().position(|g| g == id) {
+                // The last genes may still wait to join the population.
+                let in_population = self.gene_ids.len() - self.pending_genes.len();
+                self.gene_ids.remove(g);
+                if g < in_population {
+                    self.ga.remove_gene(g + 1);
+                } else {
+                    self.pending_genes.remove(g - in_population);
+                }
+                if let Some(b) = self.best.as_mut().filter(|b| b.genes.len() > g + 1) {
+                    b.genes.remove(g + 1);
+                }
+            }
+        }
         self.gene_of_index = gene_of_index(&self.world, &self.gene_ids);
         self.population_stale = true;
         self.rrt_limit = self.rrt_iterations + self.config.max_rrt_iterations;
