@@ -346,16 +346,20 @@ def save_final_png(log: dict[str, Any], scenario: Scenario, path: str | os.PathL
 
 def obstacles_at(log: dict[str, Any], scenario: Scenario, t: float) -> list[dict[str, Any]]:
     """The obstacles of a simulated world at ``t``: the prior map with the scripted
-    events up to ``t`` applied, and the hidden obstacles revealed by ``t``."""
+    events up to ``t`` applied, the hidden obstacles revealed by ``t``, and the moving
+    cars the sensor has tracked by ``t``, where they truly are then."""
     known, seen, _ = _obstacles_at(log, t)
     touched = {e["id"] for e in log["events"] if e["time"] <= t + 1e-9 and not e.get("error")}
-    return [o for o in scenario.obstacles if o["id"] not in touched] + known + seen
+    tracked = {s["id"] for s in log.get("sightings", []) if s["time"] <= t + 1e-9}
+    cars = [o for o in scenario.moving_at(t) if o["id"] in tracked] if tracked else []
+    return [o for o in scenario.obstacles if o["id"] not in touched] + known + seen + cars
 
 
 def write_sim_mcap(log: dict[str, Any], scenario: Scenario, path: str | os.PathLike[str]) -> Path:
     """A simulated drive as a ROS 2 MCAP file (the ``mcap`` extra; topics in
     :mod:`apapf.mcap_export`): ``/map`` (the prior map) at t = 0, ``/obstacles`` at
-    t = 0 and whenever an event or a sensor reveal changes the world, ``/plan`` at each
+    t = 0 and whenever an event, a sensor reveal or a sighting of a moving car changes
+    the world (tracked cars where they truly are), ``/plan`` at each
     logged plan, ``/vehicle`` and ``/tf`` at every trajectory row. sim.json keeps no
     prior paths, so there is no ``/prior_paths``. Written whole or not at all."""
     from .mcap_export import McapRecorder
@@ -363,6 +367,8 @@ def write_sim_mcap(log: dict[str, Any], scenario: Scenario, path: str | os.PathL
     changes = {0.0}
     changes.update(float(e["time"]) for e in log["events"] if not e.get("error"))
     changes.update(float(h["revealed_at"]) for h in log["hidden"] if h["revealed_at"] is not None)
+    # Tracked moving cars move: the obstacles again at every cycle they were seen in.
+    changes.update(float(s["time"]) for s in log.get("sightings", []))
     with McapRecorder(path) as rec:
         rec.map(scenario, 0.0)
         for t in sorted(changes):

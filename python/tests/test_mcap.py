@@ -131,6 +131,41 @@ def test_sim_export_mcap_matches_sim_json(tmp_path):
     check_map(topics["/map"][0].ros_msg, apapf.load_scenario("street-drive"))
 
 
+def test_sim_export_mcap_shows_the_tracked_moving_cars_where_they_are(tmp_path):
+    road = tmp_path / "crossing.toml"
+    road.write_text(
+        """
+name = "crossing"
+bounds = { min = [0.0, 0.0], max = [120.0, 40.0] }
+vehicle = { preset = "paper-car" }
+start = { x = 10.0, y = 20.0, theta = 0.0 }
+goal = { x = 90.0, y = 20.0, tolerance = 2.0 }
+[[moving]]
+id = 7
+shape = { type = "rectangle", center = [0.0, 0.0], size = [4.5, 2.0] }
+start = [50.0, -10.0, 1.5707963]
+velocity = [0.0, 4.0]
+"""
+    )
+    out = tmp_path / "out"
+    r = run_cli("sim", str(road), "--no-animation", "--no-timing", "--export", "mcap", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    log = json.loads((out / "sim.json").read_text())
+    seen = [s for s in log["sightings"] if s["id"] == 7]
+    assert seen, "the sensor tracked the crossing car"
+    by_time = {round(m.log_time_ns * 1e-9, 6): m.ros_msg for m in read(out / "sim.mcap")["/obstacles"]}
+    for s in seen[:: max(1, len(seen) // 5)]:
+        msg = by_time[round(s["time"], 6)]
+        car = [mk for mk in msg.markers if mk.id == 7 and mk.action == 0]
+        assert len(car) == 1, f"the car at t = {s['time']}"
+        xs = [p.x for p in car[0].points]
+        ys = [p.y for p in car[0].points]
+        # Its triangles cover where the sighting says it is.
+        assert min(xs) <= s["pose"][0] <= max(xs) and min(ys) <= s["pose"][1] <= max(ys)
+    before = min(by_time)
+    assert not [mk for mk in by_time[before].markers if mk.id == 7 and mk.action == 0], "not before it is seen"
+
+
 def test_message_definitions_carry_their_dependencies():
     text = mcap_export.full_msgdef("visualization_msgs/MarkerArray")
     for dep in ("visualization_msgs/Marker", "std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Point"):
