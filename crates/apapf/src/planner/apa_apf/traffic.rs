@@ -71,9 +71,10 @@ impl ApaApf {
         if speed < 0.0 {
             return Err(crate::Error::argument("speed", format!("must be >= 0, got {speed}")));
         }
-        let mut world = self.world.clone();
-        world.set_moving(moving)?;
-        for m in world.moving() {
+        // `set_moving` checks the ids before it changes anything, so a refused set
+        // leaves the world as it was without a copy of it (this runs every sim cycle).
+        self.world.set_moving(moving)?;
+        for m in self.world.moving() {
             if !self.gene_ids.contains(&m.id) {
                 let gene = super::DEFAULT_MOVING_REPULSIVE.log10();
                 self.gene_ids.push(m.id);
@@ -83,7 +84,6 @@ impl ApaApf {
                 }
             }
         }
-        self.world = world;
         self.problem.start_speed = Some(speed);
         self.gene_of_index = super::chromosome::gene_of_index(&self.world, &self.gene_ids);
         self.population_stale = true;
