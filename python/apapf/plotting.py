@@ -242,7 +242,9 @@ def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: boo
         draw_plan(ax, scenario, result.poses, label="best attempt" if failed else "plan")
     if result.status_location is not None:
         ax.plot(*result.status_location, "x", color="black", ms=12, mew=2, zorder=6, label=status_text(result))
-    reason = STATUS_REASONS.get(result.status)
+    # The planner's own account (e.g. no speed profile among the traffic) is more exact
+    # than the status's generic reason.
+    reason = getattr(result, "status_detail", None) or STATUS_REASONS.get(result.status)
     if failed and reason:
         ax.text(
             0.01,
@@ -307,6 +309,13 @@ def plan_figure(scenario: Scenario, result: PlanResult) -> Figure:
     fig, ax = plt.subplots(figsize=figure_size(x1 - x0, y1 - y0))
     draw_scenario(ax, scenario)
     norm = draw_traffic(ax, scenario, result) if result.status == "reached" else None
+    if norm is None and scenario.moving_count:
+        # No timed plan to meet them along: the traffic where it starts.
+        patches = [p for o in scenario.moving_at(0.0) for p in shape_patches(o)]
+        if patches:
+            colour = plt.get_cmap("viridis")(0.0)
+            ax.add_collection(PatchCollection(patches, facecolor=colour, edgecolor="black", lw=0.4, zorder=3))
+            ax.plot([], [], "s", color=colour, label="traffic at t = 0")
     draw_attempt(ax, scenario, result, poses=norm is None)
     if norm is not None:
         scale = matplotlib.cm.ScalarMappable(norm=norm, cmap="viridis")

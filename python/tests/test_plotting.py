@@ -39,6 +39,38 @@ def test_failed_run_shows_where_it_stopped_and_why(trap):
     plotting.plt.close(fig)
 
 
+def test_a_plan_blocked_in_time_says_so_and_draws_the_traffic():
+    """A path the traffic blocks is not an obstacle touched: the picture gives the
+    planner's reason and shows the car that blocks it."""
+    tunnel = apapf.Scenario.from_dict(
+        {
+            "name": "tunnel",
+            "bounds": {"min": [0, 0], "max": [200, 40]},
+            "vehicle": "paper-car",
+            "start": [10, 20, 0],
+            "goal": {"x": 90, "y": 20, "tolerance": 2.0},
+            "obstacles": [
+                {"type": "rectangle", "center": [100, 10], "size": [200, 17]},
+                {"type": "rectangle", "center": [100, 31], "size": [200, 17]},
+            ],
+            "moving": [
+                {
+                    "shape": {"type": "rectangle", "center": [0, 0], "size": [4.5, 2]},
+                    "start": [50, 20, 0],
+                    "velocity": [0, 0],
+                }
+            ],
+        }
+    )
+    result = apapf.plan(tunnel, "apa-apf", seed=0, time=1.0)
+    assert result.status == "collision" and "speed profile" in result.status_detail
+    fig = plotting.plan_figure(tunnel, result)
+    text = _texts(fig)
+    assert "no speed profile" in text and "touched an obstacle" not in text
+    assert "traffic at t = 0" in text
+    plotting.plt.close(fig)
+
+
 def test_failed_apa_apf_run_draws_its_prior_paths(trap):
     """What APA-APF tried is the bank of prior paths that plan() now returns."""
     raw = apapf.plan(trap, "apa-apf", seed=0, time=0.2)
