@@ -172,6 +172,22 @@ fn an_oncoming_car_on_our_line_is_passed_beside_it() {
 }
 
 #[test]
+fn regression_a_car_standing_on_the_start_is_an_invalid_start_at_once() {
+    // It used to spend the whole budget and end as a collision "with no speed profile".
+    let on_start = r#"
+[[moving]]
+shape = { type = "rectangle", center = [0.0, 0.0], size = [4.5, 2.0] }
+start = [12.0, 20.0, 0.0]
+velocity = [0.0, 0.0]
+"#;
+    let s = road(on_start);
+    for planner in ["apa-apf", "rrt"] {
+        let mut p = registry::create(planner, &s, &PlannerOptions::default()).unwrap();
+        assert_eq!(p.solve(&Termination::time_secs(5.0)), Status::InvalidStart, "{planner}");
+    }
+}
+
+#[test]
 fn moving_tables_round_trip_through_toml() {
     let s = road(&format!("{CROSSING}{SLOW_LEAD}"));
     assert_eq!(s.world.moving().len(), 2);

@@ -128,7 +128,9 @@ pub enum Precheck {
 pub fn precheck(world: &World, problem: &Problem, planner: &str) -> Precheck {
     let task = &problem.task;
     let fp = problem.vehicle.footprint();
-    if world.collides(&fp, &task.start) {
+    // A moving obstacle on the start at time 0 is as fatal as a static one: no plan
+    // can begin there.
+    if world.collides(&fp, &task.start) || world.moving_collides(&fp, &task.start, 0.0, 0.0) {
         return Precheck::Done { status: Status::InvalidStart, plan: None };
     }
     if world.point_clearance(task.goal.position(), 1.0) <= 0.0 {
