@@ -49,7 +49,7 @@ STATUS_REASONS: dict[str, str] = {
     "unreachable": "the goal cannot be reached by this vehicle",
     "blocked_start": "the vehicle cannot drive forward out of its start",
     "interrupted": "stopped by the user; the best plan so far",
-    "invalid_start": "the start pose collides or leaves the bounds",
+    "invalid_start": "the start pose collides (also with a moving obstacle at t = 0) or leaves the bounds",
     "invalid_goal": "the goal region lies in an obstacle or outside the bounds",
 }
 
