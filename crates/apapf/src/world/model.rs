@@ -257,14 +257,7 @@ impl World {
         if !(p.x.is_finite() && p.y.is_finite()) || self.bounds.inner_distance(p) < radius {
             return true;
         }
-        let aabb = Aabb::new(p - Vec2::splat(radius), p + Vec2::splat(radius));
-        let ball = parry2d_f64::shape::Ball::new(radius.max(1e-9));
-        let place = PPose::new(p, 0.0);
-        let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
-            let c = &self.colliders[i as usize];
-            query::intersection_test(&place, &ball, &c.pose, c.shape.as_ref()).map(|r| r.intersecting).unwrap_or(true)
-        });
-        hit
+        self.capsule_collides(p, p, radius)
     }
 
     /// True if a disc of `radius` swept along the segment `a`-`b` hits anything.
@@ -276,14 +269,25 @@ impl World {
         if self.bounds.inner_distance(a) < radius || self.bounds.inner_distance(b) < radius {
             return true;
         }
-        let capsule = parry2d_f64::shape::Capsule::new(a, b, radius.max(1e-9));
+        self.capsule_collides(a, b, radius)
+    }
+
+    /// The obstacle test of [`Self::segment_collides`] and [`Self::disc_collides`]: the
+    /// closed form of [`Solid::touches_capsule`], parry's GJK for a shape without one.
+    fn capsule_collides(&self, a: Vec2, b: Vec2, radius: f64) -> bool {
         let r = Vec2::splat(radius);
         let aabb = Aabb::new(a.min(b) - r, a.max(b) + r);
         let hit = self.bvh.intersect_aabb(&aabb).any(|i| {
             let c = &self.colliders[i as usize];
-            query::intersection_test(&PPose::IDENTITY, &capsule, &c.pose, c.shape.as_ref())
-                .map(|r| r.intersecting)
-                .unwrap_or(true)
+            match &c.solid {
+                Some(solid) => solid.touches_capsule(a, b, radius),
+                None => {
+                    let capsule = parry2d_f64::shape::Capsule::new(a, b, radius.max(1e-9));
+                    query::intersection_test(&PPose::IDENTITY, &capsule, &c.pose, c.shape.as_ref())
+                        .map(|r| r.intersecting)
+                        .unwrap_or(true)
+                }
+            }
         });
         hit
     }

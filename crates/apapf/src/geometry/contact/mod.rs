@@ -29,6 +29,7 @@
 //! a contact is not unique (two overlapping shapes with two equally shallow axes),
 //! the closed form takes the first axis in a fixed order; the distance is the same.
 
+mod capsule_solid;
 mod cuboid_ball;
 mod cuboid_convex_polygon;
 mod cuboid_cuboid;

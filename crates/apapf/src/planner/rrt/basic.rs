@@ -170,7 +170,7 @@ impl RrtSearch {
                 }
             }
         };
-        let Some(near) = self.grid.nearest(target, self.tree.points()) else {
+        let Some(near) = self.grid.nearest(target) else {
             return self.state;
         };
         let from = self.tree.points()[near];

@@ -31,7 +31,7 @@ impl Growing {
 
     /// One step of at most `step` from the node nearest to `target`; the new node, if free.
     fn extend(&mut self, world: &World, target: Vec2, step: f64, radius: f64, checks: &mut u64) -> Option<usize> {
-        let near = self.grid.nearest(target, self.tree.points())?;
+        let near = self.grid.nearest(target)?;
         let from = self.tree.points()[near];
         let d = target - from;
         let dist = d.length();

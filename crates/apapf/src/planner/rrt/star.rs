@@ -162,7 +162,7 @@ impl StarSearch {
                 None => return,
             }
         };
-        let Some(nearest) = self.grid.nearest(target, self.tree.points()) else { return };
+        let Some(nearest) = self.grid.nearest(target) else { return };
         let from = self.tree.points()[nearest];
         let d = target - from;
         let dist = d.length();
@@ -176,7 +176,7 @@ impl StarSearch {
         let r = self.rewire_radius(self.tree.len() + 1, config);
         let mut near = std::mem::take(&mut self.near);
         near.clear();
-        self.grid.within(new, r, self.tree.points(), &mut near);
+        self.grid.within(new, r, &mut near);
 
         // Choose the parent: candidates in increasing cost, the first with a free edge wins
         // (the nearest node's edge is already known to be free).

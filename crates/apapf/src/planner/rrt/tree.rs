@@ -89,7 +89,9 @@ pub(crate) struct NodeGrid {
     min_cell: f64,
     nx: usize,
     ny: usize,
-    cells: Vec<Vec<u32>>,
+    /// Each cell's nodes with their positions, so a query reads one contiguous run
+    /// per cell instead of gathering from the tree's arrays.
+    cells: Vec<Vec<(Vec2, u32)>>,
     count: usize,
     /// Occupied cell range `[min_x, min_y, max_x, max_y]` (empty when min > max).
     occupied: [usize; 4],
@@ -127,7 +129,7 @@ impl NodeGrid {
 
     fn place(&mut self, index: usize, p: Vec2) {
         let (cx, cy) = self.cell_of(p);
-        self.cells[cy * self.nx + cx].push(index as u32);
+        self.cells[cy * self.nx + cx].push((p, index as u32));
         self.count += 1;
         let o = &mut self.occupied;
         if o[0] == usize::MAX {
@@ -152,9 +154,12 @@ impl NodeGrid {
 
     /// Index of the node nearest to `p` (None for an empty grid).
     ///
-    /// Searches square rings of cells outward from `p`'s cell and stops when the
-    /// distance to the unsearched area exceeds the best distance found.
-    pub(crate) fn nearest(&self, p: Vec2, points: &[Vec2]) -> Option<usize> {
+    /// Searches square rings of cells outward from `p`'s cell, from the first ring
+    /// that reaches an occupied cell, and stops when every occupied cell not yet
+    /// searched is farther than the best node found: such a cell lies beyond a side
+    /// of the searched square past which the occupied range extends, so the nearest
+    /// of those sides bounds its distance.
+    pub(crate) fn nearest(&self, p: Vec2) -> Option<usize> {
         if self.count == 0 {
             return None;
         }
@@ -163,46 +168,51 @@ impl NodeGrid {
         let [ox0, oy0, ox1, oy1] = self.occupied.map(|v| v as isize);
         let mut best = f64::INFINITY;
         let mut best_i = None;
-        let mut r: isize = 0;
+        // Rings nearer than this hold no occupied cell.
+        let mut r: isize = (ox0 - qx).max(qx - ox1).max(oy0 - qy).max(qy - oy1).max(0);
         loop {
-            if r > 0 {
+            if best_i.is_some() {
                 let c = self.cell;
-                let lo_x = self.origin.x + (qx - r + 1) as f64 * c;
-                let hi_x = self.origin.x + (qx + r) as f64 * c;
-                let lo_y = self.origin.y + (qy - r + 1) as f64 * c;
-                let hi_y = self.origin.y + (qy + r) as f64 * c;
-                let lower_bound = (p.x - lo_x).min(hi_x - p.x).min(p.y - lo_y).min(hi_y - p.y);
-                if lower_bound > 0.0 && lower_bound * lower_bound >= best {
-                    break;
+                let mut lower_bound = f64::INFINITY;
+                if ox0 <= qx - r {
+                    lower_bound = lower_bound.min(p.x - (self.origin.x + (qx - r + 1) as f64 * c));
                 }
-                if qx - r < ox0 && qx + r > ox1 && qy - r < oy0 && qy + r > oy1 {
-                    break; // the ring is outside every occupied cell, and so are all later ones
+                if ox1 >= qx + r {
+                    lower_bound = lower_bound.min(self.origin.x + (qx + r) as f64 * c - p.x);
+                }
+                if oy0 <= qy - r {
+                    lower_bound = lower_bound.min(p.y - (self.origin.y + (qy - r + 1) as f64 * c));
+                }
+                if oy1 >= qy + r {
+                    lower_bound = lower_bound.min(self.origin.y + (qy + r) as f64 * c - p.y);
+                }
+                if lower_bound == f64::INFINITY || (lower_bound > 0.0 && lower_bound * lower_bound >= best) {
+                    break;
                 }
             }
             let y0 = (qy - r).max(oy0);
             let y1 = (qy + r).min(oy1);
+            let (x0, x1) = ((qx - r).max(ox0), (qx + r).min(ox1));
+            let mut visit = |cx: isize, cy: isize| {
+                for &(q, i) in &self.cells[cy as usize * self.nx + cx as usize] {
+                    let d = (q - p).length_squared();
+                    if d < best {
+                        best = d;
+                        best_i = Some(i as usize);
+                    }
+                }
+            };
             for cy in y0..=y1 {
-                let full_row = cy == qy - r || cy == qy + r;
-                let mut visit = |cx: isize| {
-                    if cx < ox0 || cx > ox1 {
-                        return;
-                    }
-                    for &i in &self.cells[cy as usize * self.nx + cx as usize] {
-                        let d = (points[i as usize] - p).length_squared();
-                        if d < best {
-                            best = d;
-                            best_i = Some(i as usize);
-                        }
-                    }
-                };
-                if full_row {
-                    for cx in (qx - r).max(ox0)..=(qx + r).min(ox1) {
-                        visit(cx);
+                if cy == qy - r || cy == qy + r {
+                    for cx in x0..=x1 {
+                        visit(cx, cy);
                     }
                 } else {
-                    visit(qx - r);
-                    if r > 0 {
-                        visit(qx + r);
+                    if qx - r >= ox0 {
+                        visit(qx - r, cy);
+                    }
+                    if r > 0 && qx + r <= ox1 {
+                        visit(qx + r, cy);
                     }
                 }
             }
@@ -212,7 +222,7 @@ impl NodeGrid {
     }
 
     /// Appends to `out` every node within `radius` of `p`.
-    pub(crate) fn within(&self, p: Vec2, radius: f64, points: &[Vec2], out: &mut Vec<usize>) {
+    pub(crate) fn within(&self, p: Vec2, radius: f64, out: &mut Vec<usize>) {
         if self.count == 0 {
             return;
         }
@@ -222,8 +232,8 @@ impl NodeGrid {
         let r2 = radius * radius;
         for cy in y0.max(oy0)..=y1.min(oy1) {
             for cx in x0.max(ox0)..=x1.min(ox1) {
-                for &i in &self.cells[cy * self.nx + cx] {
-                    if (points[i as usize] - p).length_squared() <= r2 {
+                for &(q, i) in &self.cells[cy * self.nx + cx] {
+                    if (q - p).length_squared() <= r2 {
                         out.push(i as usize);
                     }
                 }
@@ -255,16 +265,42 @@ mod tests {
                 let brute = (0..points.len())
                     .min_by(|&a, &b| (points[a] - q).length_squared().total_cmp(&(points[b] - q).length_squared()))
                     .unwrap();
-                let got = grid.nearest(q, &points).unwrap();
+                let got = grid.nearest(q).unwrap();
                 assert_eq!((points[got] - q).length_squared(), (points[brute] - q).length_squared(), "query {q:?}");
                 let mut near = Vec::new();
-                grid.within(q, 7.5, &points, &mut near);
+                grid.within(q, 7.5, &mut near);
                 near.sort();
                 let brute_near: Vec<usize> = (0..points.len()).filter(|&k| (points[k] - q).length() <= 7.5).collect();
                 assert_eq!(near, brute_near);
             }
         }
         assert!(grid.cell < 300.0 / 8.0, "grid refined as it filled");
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 300, ..Default::default() })]
+
+        /// A tree grown in one corner of the world and asked from anywhere (the first
+        /// rings of a far query hold nothing; the search starts where they reach it).
+        #[test]
+        fn nearest_is_the_brute_force_nearest_for_a_clustered_tree(
+            seed in 0u64..1000, n in 1usize..400, cx in 0.0f64..200.0, cy in 0.0f64..100.0, spread in 0.5f64..40.0,
+        ) {
+            let bounds = Bounds::new(0.0, 0.0, 200.0, 100.0);
+            let mut grid = NodeGrid::new(&bounds, 0.5);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut points = Vec::new();
+            for i in 0..n {
+                points.push(vec2(cx + spread * rng.random_range(-1.0..1.0), cy + spread * rng.random_range(-1.0..1.0)));
+                grid.insert(i, &points);
+            }
+            for _ in 0..20 {
+                let q = vec2(rng.random_range(-50.0..250.0), rng.random_range(-50.0..150.0));
+                let brute = points.iter().map(|p| (*p - q).length_squared()).fold(f64::INFINITY, f64::min);
+                let got = grid.nearest(q).expect("a node");
+                proptest::prop_assert_eq!((points[got] - q).length_squared(), brute);
+            }
+        }
     }
 
     #[test]
