@@ -23,16 +23,10 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+from rss import rss_mb, summarize
+
 #: Obstacles the session has added and not yet removed, at most.
 MAX_OBSTACLES = 30
-
-
-def rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    raise RuntimeError(f"no VmRSS for process {pid}")
 
 
 def post(url: str, path: str, body: dict) -> dict:
@@ -123,23 +117,8 @@ def main() -> int:
     finally:
         proc.terminate()
         proc.wait(timeout=30)
-    first, last = samples[0][1], samples[-1][1]
-    peak = max(s[1] for s in samples)
-    print(
-        f"{changes} changes in {samples[-1][0]:.0f} s: RSS first {first:.1f} MB, last {last:.1f} MB, peak {peak:.1f} MB"
-    )
-    # Flat after warm-up: over the second half of the run, the least-squares slope of RSS
-    # (MB per minute) and its range.
-    half = [s for s in samples if s[0] >= samples[-1][0] / 2]
-    if len(half) >= 3:
-        t = [s[0] / 60 for s in half]
-        m = [s[1] for s in half]
-        tm, mm = sum(t) / len(t), sum(m) / len(m)
-        slope = sum((a - tm) * (b - mm) for a, b in zip(t, m)) / sum((a - tm) ** 2 for a in t)
-        print(
-            f"second half ({half[0][0]:.0f}-{half[-1][0]:.0f} s): RSS {min(m):.1f}-{max(m):.1f} MB, "
-            f"mean {mm:.1f} MB, slope {slope:+.2f} MB/min"
-        )
+    for line in summarize(samples, f"{changes} changes"):
+        print(line)
     return 0
 
 
