@@ -24,7 +24,7 @@ import numpy as np
 from . import _core
 from ._core import InvalidInputError, StopToken
 from .anytime import AnytimePlanner
-from .arguments import MAX_TIME_S, check_budget, check_int, check_number
+from .arguments import MAX_TIME_S, check_budget, check_int, check_number, check_threads
 from .inputs import load_scenario
 from .result import PlanResult, plan_result
 from .scenario import Scenario
@@ -78,7 +78,7 @@ def plan(
     planner: str = "naive-apf",
     seed: int = 0,
     time: float = 1.0,
-    threads: int = 1,
+    threads: int | None = None,
     stop: StopToken | None = None,
     prior: str = "auto",
     stop_at_first: bool = False,
@@ -92,7 +92,9 @@ def plan(
         seed: seed of every random choice; one seed and one thread give identical plans.
         time: wall-clock budget of the solve in seconds, at most :data:`MAX_TIME_S`
             (anytime planners use all of it).
-        threads: worker threads for planners that parallelise (e.g. the genetic algorithm).
+        threads: worker threads for planners that parallelise (e.g. the genetic
+            algorithm); None (default): one per core this process may use. The plan
+            does not depend on it.
         stop: a :class:`StopToken`; setting it (from another thread or a signal
             handler) ends the solve within milliseconds with the best plan so far and
             status ``interrupted``.
@@ -115,7 +117,7 @@ def plan(
     scn = load_scenario(scenario)
     seed = check_int("seed", seed, 0)
     time = check_budget("time", time)
-    threads = check_int("threads", threads, 1)
+    threads = check_threads("threads", threads)
     if stop is not None and not isinstance(stop, StopToken):
         raise InvalidInputError(f"stop: must be an apapf.StopToken or None, got {type(stop).__name__}")
     if prior not in PRIOR_KINDS:

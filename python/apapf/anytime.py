@@ -25,7 +25,7 @@ import numpy as np
 
 from . import _core
 from ._core import InvalidInputError
-from .arguments import check_budget, check_int, check_seconds
+from .arguments import check_budget, check_int, check_seconds, check_threads
 from .inputs import load_scenario
 from .result import PlanResult, plan_result
 from .scenario import Scenario
@@ -40,7 +40,8 @@ class AnytimePlanner:
         scenario: a :class:`~apapf.Scenario` or anything :func:`~apapf.load_scenario` accepts.
         planner: planner name (see :func:`~apapf.list_planners`); ``apa-apf`` by default.
         seed: seed of every random choice.
-        threads: worker threads of planners that parallelise (the genetic algorithm).
+        threads: worker threads of planners that parallelise (the genetic algorithm);
+            None (default): one per core this process may use.
         prior: APA-APF's prior-path generator (see :func:`apapf.plan`; default ``auto``).
 
     ``start(time)`` returns at once; ``best()`` gives the best plan so far as a
@@ -56,13 +57,18 @@ class AnytimePlanner:
     """
 
     def __init__(
-        self, scenario: Scenario | str, planner: str = "apa-apf", seed: int = 0, threads: int = 1, prior: str = "auto"
+        self,
+        scenario: Scenario | str,
+        planner: str = "apa-apf",
+        seed: int = 0,
+        threads: int | None = None,
+        prior: str = "auto",
     ):
         self.scenario = load_scenario(scenario)
         if not isinstance(planner, str):
             raise InvalidInputError(f"planner: must be a planner name, got {planner!r}")
         self.seed = check_int("seed", seed, 0)
-        threads = check_int("threads", threads, 1)
+        threads = check_threads("threads", threads)
         self._inner = _core.AnytimePlanner(self.scenario._inner, planner, self.seed, threads, prior)
 
     @property

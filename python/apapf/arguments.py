@@ -4,13 +4,22 @@ raises :class:`apapf.InvalidInputError` naming the argument and the reason."""
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import numpy as np
 
 from ._core import MAX_TIME_S, InvalidInputError
 
-__all__ = ["MAX_TIME_S", "check_budget", "check_int", "check_number", "check_seconds"]
+__all__ = [
+    "MAX_TIME_S",
+    "available_cores",
+    "check_budget",
+    "check_int",
+    "check_number",
+    "check_seconds",
+    "check_threads",
+]
 
 
 def check_number(name: str, value: Any, *, positive: bool = False) -> float:
@@ -29,6 +38,20 @@ def check_int(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < minimum:
         raise InvalidInputError(f"{name}: must be an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the OS tells it), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def check_threads(name: str, value: Any) -> int:
+    """Worker threads: an int >= 1, or None for one per available core. The plan does
+    not depend on the count (each individual of the GA has its own random stream)."""
+    return available_cores() if value is None else check_int(name, value, 1)
 
 
 def check_budget(name: str, value: Any) -> float:

@@ -24,7 +24,7 @@ import apapf
 from apapf.prior_file import read_prior_path
 
 from ._atomic import write_text_atomic
-from .arguments import add_prior_option
+from .arguments import add_prior_option, available_cores
 from .cli_common import (
     EXIT_BAD_INPUT,
     EXIT_OK,
@@ -134,7 +134,12 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--planner", default="apa-apf", help="planner name (see `apapf planners`; default apa-apf)")
     pl.add_argument("--seed", type=nonneg_int, default=0, help="random seed (default 0)")
     pl.add_argument("--time", type=_budget, default=1.0, help=TIME_HELP)
-    pl.add_argument("--threads", type=positive_int, default=1, help="worker threads (default 1)")
+    pl.add_argument(
+        "--threads",
+        type=positive_int,
+        default=None,
+        help=f"worker threads (default: one per core this process may use, {available_cores()} here)",
+    )
     add_prior_option(pl)
     pl.add_argument("--stop-at-first", action="store_true", help="stop at the first valid plan")
     pl.add_argument(

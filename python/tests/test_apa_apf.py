@@ -40,3 +40,17 @@ def test_history_only_for_apa_apf():
     r = apapf.plan(scn, "apa-apf", time=0.2)
     assert r.history is not None and r.history.shape[1] == len(apapf.HISTORY_COLUMNS) == 8
     assert r.history.dtype == np.float64
+
+
+def test_threads_default_to_the_available_cores_and_do_not_change_the_plan(monkeypatch):
+    from apapf import arguments
+
+    assert arguments.check_threads("threads", None) == arguments.available_cores() >= 1
+    monkeypatch.setattr(arguments, "available_cores", lambda: 2)
+    assert arguments.check_threads("threads", None) == 2
+    # The first valid plan is the same on one thread and on the default count.
+    scn = apapf.load_scenario("paper-city:seed=2")
+    one = apapf.plan(scn, "apa-apf", seed=3, time=30.0, threads=1, prior="rrt", stop_at_first=True)
+    default = apapf.plan(scn, "apa-apf", seed=3, time=30.0, prior="rrt", stop_at_first=True)
+    assert one.reached and default.reached
+    assert np.array_equal(one.poses, default.poses)
