@@ -38,6 +38,10 @@ struct MidpointGrid {
 /// segments are then all at similar distances and pruning saves little.
 const MAX_OUTSIDE_RINGS: i64 = 8;
 
+/// Largest square (in grid cells) [`DirectiveForce::nearest_segment_from`] searches
+/// before it leaves the point to the ring search.
+pub const MAX_HINT_CELLS: usize = 36;
+
 /// Most pieces one prior-path segment is cut into by [`DirectiveForce::subdivided`]
 /// (100 km at 1 m pieces).
 pub const MAX_PIECES_PER_SEGMENT: usize = 100_000;
@@ -220,6 +224,73 @@ impl DirectiveForce {
         }
     }
 
+    /// [`Self::nearest_segment`] started from a guess: `hint` (and the segment after
+    /// it) give an upper bound `d*` on eq. 5's minimum, and by the bound of
+    /// [`MidpointGrid`] only segments whose midpoint lies within `d* max_len / 2` of
+    /// `s` can reach it, so only the grid cells that square meets are searched. A
+    /// rollout passes the previous step's segment: the car moves half a metre a step,
+    /// so `d*` is the minimum or close to it and the square covers a few cells instead
+    /// of the ring search's nine or more. The result does not depend on `hint`: it is
+    /// the linear scan's, bit for bit (ties included), whatever the guess (a margin
+    /// covers rounding; the cell of a point is a monotone function of its coordinates,
+    /// so the square's cells contain every midpoint within it). A far point (a square
+    /// of more than [`MAX_HINT_CELLS`] cells), a non-finite one or a hint out of range
+    /// use the ring search.
+    pub fn nearest_segment_from(&self, s: Vec2, hint: usize) -> usize {
+        let n = self.starts.len();
+        if hint >= n || !(s.x.is_finite() && s.y.is_finite()) {
+            return self.nearest_segment(s);
+        }
+        let g = &self.grid;
+        let mut best = hint;
+        let mut best_d = self.elliptic_distance(s, hint);
+        if hint + 1 < n {
+            let d = self.elliptic_distance(s, hint + 1);
+            if d <= best_d {
+                best_d = d;
+                best = hint + 1;
+            }
+        }
+        let margin = 1e-9 * (1.0 + g.scale + s.abs().max_element());
+        let reach = best_d * (1.0 + 1e-9) * 0.5 * g.max_len * (1.0 + 1e-9) + margin;
+        if !reach.is_finite() {
+            return self.nearest_segment(s);
+        }
+        // Truncation instead of `floor` (a library call on baseline x86-64): both are
+        // monotone, and they differ only on (-1, 0), where the clamps below make the
+        // lower ends equal and the truncated upper end at most one cell wider, so the
+        // square's cells still contain every midpoint within it.
+        let cell_x = |x: f64| ((x - g.origin.x) / g.cell) as i64;
+        let cell_y = |y: f64| ((y - g.origin.y) / g.cell) as i64;
+        let (nx, ny) = (g.nx as i64, g.ny as i64);
+        let x0 = cell_x(s.x - reach).max(0);
+        let x1 = cell_x(s.x + reach).min(nx - 1);
+        let y0 = cell_y(s.y - reach).max(0);
+        let y1 = cell_y(s.y + reach).min(ny - 1);
+        if x1 < x0 || y1 < y0 {
+            return best; // no midpoint within reach: nothing can match the guess
+        }
+        if (x1 - x0 + 1).saturating_mul(y1 - y0 + 1) > MAX_HINT_CELLS as i64 {
+            return self.nearest_segment(s);
+        }
+        let (x0, x1, y0, y1) = (x0 as usize, x1 as usize, y0 as usize, y1 as usize);
+        for iy in y0..=y1 {
+            let row = iy * g.nx;
+            // The cells of one row are contiguous in `segments`.
+            let cells = &g.segments[g.cell_start[row + x0] as usize..g.cell_start[row + x1 + 1] as usize];
+            for &i in cells {
+                let i = i as usize;
+                let d = self.elliptic_distance(s, i);
+                // The linear scan's tie rule: the later segment wins.
+                if d < best_d || (d == best_d && i > best) {
+                    best_d = d;
+                    best = i;
+                }
+            }
+        }
+        best
+    }
+
     /// Eq. 5 by a scan over all segments: the reference [`Self::nearest_segment`]
     /// must agree with, and its fallback far from the path.
     fn nearest_segment_linear(&self, s: Vec2) -> usize {
@@ -246,7 +317,18 @@ impl DirectiveForce {
     /// eq. 4; off it, it steers back, which a car that cannot turn on the spot
     /// needs after every corner. `lateral_length <= 0` or infinite gives eq. 4.
     pub fn converging_at(&self, s: Vec2, lateral_length: f64) -> Vec2 {
-        let i = self.nearest_segment(s);
+        self.converging_from(s, lateral_length, usize::MAX).0
+    }
+
+    /// As [`Self::converging_at`], with the nearest segment found by
+    /// [`Self::nearest_segment_from`] from `hint` (the same segment, so the same
+    /// force); also returns that segment, the hint for the next point.
+    pub fn converging_from(&self, s: Vec2, lateral_length: f64, hint: usize) -> (Vec2, usize) {
+        let i = self.nearest_segment_from(s, hint);
+        (self.converging_to(s, lateral_length, i), i)
+    }
+
+    fn converging_to(&self, s: Vec2, lateral_length: f64, i: usize) -> Vec2 {
         let t = self.units[i];
         if !(lateral_length > 0.0 && lateral_length.is_finite()) {
             return t;
@@ -319,7 +401,43 @@ mod tests {
         Ok(())
     }
 
+    /// The warm-started search from every hint (and a few past the end) against the scan.
+    fn hinted_agrees_with_linear_scan(path: &[Vec2], max_segment: f64, points: &[Vec2]) -> Result<(), TestCaseError> {
+        let Some(f) = DirectiveForce::subdivided(path, max_segment) else { return Ok(()) };
+        for &p in points.iter().chain(path).chain(&f.starts) {
+            let want = f.nearest_segment_linear(p);
+            let n = f.segment_count();
+            let stride = (n / 8).max(1);
+            let near = [want.saturating_sub(1), want, want + 1, n - 1, n, n + 1, usize::MAX];
+            for hint in (0..n).step_by(stride).chain(near) {
+                prop_assert_eq!(f.nearest_segment_from(p, hint), want, "point {:?}, hint {}", p, hint);
+            }
+            prop_assert_eq!(f.converging_from(p, 3.0, want).0, f.converging_at(p, 3.0));
+        }
+        Ok(())
+    }
+
     proptest! {
+        #[test]
+        fn hinted_search_is_the_linear_scan_on_lattices(
+            path in lattice_path(),
+            max_segment in prop_oneof![Just(f64::INFINITY), Just(1.0), Just(2.5), Just(5.0)],
+            points in prop::collection::vec((-60i32..60, -60i32..60), 1..20),
+        ) {
+            let points: Vec<Vec2> = points.into_iter().map(|(x, y)| vec2(x as f64 * 0.5, y as f64 * 0.5)).collect();
+            hinted_agrees_with_linear_scan(&path, max_segment, &points)?;
+        }
+
+        #[test]
+        fn hinted_search_is_the_linear_scan_on_real_paths(
+            path in real_path(),
+            max_segment in prop_oneof![Just(f64::INFINITY), 0.5..20.0f64],
+            points in prop::collection::vec((-400.0..400.0f64, -400.0..400.0f64), 1..20),
+        ) {
+            let points: Vec<Vec2> = points.into_iter().map(|(x, y)| vec2(x, y)).collect();
+            hinted_agrees_with_linear_scan(&path, max_segment, &points)?;
+        }
+
         #[test]
         fn pruned_search_is_the_linear_scan_on_lattices(
             path in lattice_path(),

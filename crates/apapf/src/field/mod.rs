@@ -22,7 +22,7 @@ pub use weights::{PlanField, Weights, DEFAULT_DIRECTIVE, DEFAULT_REPULSIVE};
 use crate::geometry::{Footprint, Pose, Vec2};
 use crate::scenario::Scenario;
 use crate::world::{Neighbourhood, World};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 /// Constants of the field that the optimiser does not tune.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,6 +119,10 @@ pub struct ForceField<'a> {
     /// The obstacles near the last query, shared by the next ones (a rollout's
     /// consecutive poses are 0.5 m apart); does not change any force.
     hood: RefCell<Neighbourhood>,
+    /// The prior-path segment nearest the last query's look-ahead point: where the
+    /// next query's search starts ([`DirectiveForce::converging_from`], whose result
+    /// does not depend on it).
+    segment_hint: Cell<usize>,
 }
 
 impl<'a> ForceField<'a> {
@@ -130,7 +134,16 @@ impl<'a> ForceField<'a> {
         directive: Option<&'a DirectiveForce>,
         config: FieldConfig,
     ) -> Self {
-        ForceField { world, footprint, goal, weights, directive, config, hood: RefCell::default() }
+        ForceField {
+            world,
+            footprint,
+            goal,
+            weights,
+            directive,
+            config,
+            hood: RefCell::default(),
+            segment_hint: Cell::new(usize::MAX),
+        }
     }
 
     pub fn footprint(&self) -> &Footprint {
@@ -177,8 +190,14 @@ impl<'a> ForceField<'a> {
             clearance = clearance.min(self.world.bounds().inner_distance(c));
         }
         let ahead = s + rect.axis * self.config.directive_lookahead;
-        let directive =
-            self.directive.map(|d| d.converging_at(ahead, self.config.directive_lateral_length)).unwrap_or(Vec2::ZERO);
+        let directive = match self.directive {
+            Some(d) => {
+                let (v, i) = d.converging_from(ahead, self.config.directive_lateral_length, self.segment_hint.get());
+                self.segment_hint.set(i);
+                v
+            }
+            None => Vec2::ZERO,
+        };
         ForceComponents { attractive: self.attractive_at(s), directive, repulsive: rep, clearance }
     }
 

@@ -69,7 +69,9 @@ pub struct Rollout {
     pub checks: u64,
 }
 
-/// Arc-length position of the point of `path` nearest to `p`.
+/// Arc-length position of the point of `path` nearest to `p` (the first segment
+/// wins a tie): the reference [`Progress::arc_position`] must agree with.
+#[cfg(test)]
 fn arc_position(path: &[Vec2], cum: &[f64], p: Vec2) -> f64 {
     let mut best = (f64::INFINITY, 0.0);
     for i in 0..path.len().saturating_sub(1) {
@@ -79,6 +81,89 @@ fn arc_position(path: &[Vec2], cum: &[f64], p: Vec2) -> f64 {
         }
     }
     best.1
+}
+
+/// The progress reference of a rollout (a polyline) and the arc position of the
+/// point of it nearest to the car, found incrementally along the rollout.
+///
+/// The distance to a segment is 1-Lipschitz in the point, so after a step of length
+/// `delta` the distance to segment `i` is at least its last computed value less
+/// `delta`. Each segment keeps that lower bound; only segments whose bound does not
+/// exceed the distance to the last nearest segment are measured again. A segment
+/// that is skipped is strictly farther than that one, so the result is the full
+/// scan's (nearest segment, first of equals), bit for bit; a margin of 1e-9
+/// (relative to the coordinates) covers the rounding of the distances.
+struct Progress {
+    path: Vec<Vec2>,
+    cum: Vec<f64>,
+    /// Lower bound on the distance from `last` to each segment.
+    lower: Vec<f64>,
+    last: Vec2,
+    nearest: usize,
+    margin: f64,
+}
+
+impl Progress {
+    fn new(path: Vec<Vec2>) -> Self {
+        let mut cum = Vec::with_capacity(path.len());
+        cum.push(0.0);
+        for w in path.windows(2) {
+            cum.push(cum.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
+        }
+        let scale = path.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+        let segments = path.len().saturating_sub(1);
+        Progress {
+            path,
+            cum,
+            lower: vec![f64::NEG_INFINITY; segments],
+            last: Vec2::ZERO,
+            nearest: 0,
+            margin: 1e-9 * (1.0 + scale),
+        }
+    }
+
+    fn length(&self) -> f64 {
+        self.cum.last().copied().unwrap_or(0.0)
+    }
+
+    /// The arc position of the point of the path nearest to `p`.
+    fn arc_position(&mut self, p: Vec2) -> f64 {
+        let n = self.lower.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let moved = (p - self.last).length();
+        let slack = if moved.is_finite() && p.is_finite() {
+            moved + self.margin * (1.0 + p.abs().max_element())
+        } else {
+            f64::INFINITY
+        };
+        self.last = p;
+        let measure = |i: usize| crate::geometry::point_segment_distance(p, self.path[i], self.path[i + 1]);
+        let j = self.nearest;
+        let (dj, qj) = measure(j);
+        let threshold = dj;
+        let mut best = (f64::INFINITY, 0.0, 0usize);
+        for i in 0..n {
+            let (d, q) = if i == j {
+                (dj, qj)
+            } else {
+                let bound = self.lower[i] - slack;
+                // NaN bounds (non-finite points) are measured.
+                if bound > threshold {
+                    self.lower[i] = bound;
+                    continue;
+                }
+                measure(i)
+            };
+            self.lower[i] = d;
+            if d < best.0 {
+                best = (d, self.cum[i] + (q - self.path[i]).length(), i);
+            }
+        }
+        self.nearest = best.2;
+        best.1
+    }
 }
 
 /// Rolls out the field for `scenario` with `weights` and an optional prior path
@@ -133,15 +218,11 @@ pub fn rollout_after(
     let step = vehicle.step_length();
 
     // Progress reference: the prior path, or the straight line start -> goal.
-    let reference: Vec<Vec2> = match prior {
+    let mut progress = Progress::new(match prior {
         Some(p) if p.len() >= 2 => p.to_vec(),
         _ => vec![start.position(), goal.position()],
-    };
-    let mut cum = vec![0.0];
-    for w in reference.windows(2) {
-        cum.push(cum.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
-    }
-    let ref_len = cum.last().copied().unwrap_or(0.0);
+    });
+    let ref_len = progress.length();
     // Lengths of the tests below follow the field's length unit (1 m for the paper car).
     let unit = config.field.length_scale;
     let max_steps = config
@@ -170,7 +251,7 @@ pub fn rollout_after(
         return Rollout { poses, status: Status::InvalidStart, min_clearance, clearances, checks };
     }
     let mut best_goal = (start.position() - goal.position()).length();
-    let mut best_arc = arc_position(&reference, &cum, start.position());
+    let mut best_arc = progress.arc_position(start.position());
     let mut last_progress_step = 0usize;
 
     for k in 1..=max_steps {
@@ -204,7 +285,7 @@ pub fn rollout_after(
         // Local-minimum detection.
         let p = state.pose.position();
         let dg = (p - goal.position()).length();
-        let arc = arc_position(&reference, &cum, p);
+        let arc = progress.arc_position(p);
         if dg < best_goal - 0.5 * unit || arc > best_arc + 0.5 * unit {
             best_goal = best_goal.min(dg);
             best_arc = best_arc.max(arc);
@@ -238,6 +319,35 @@ pub fn rollout_after(
 mod tests {
     use super::*;
     use crate::scenario::builtin;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Walks of small and large steps (and jumps) near random polylines, some
+        /// doubling back over themselves: the incremental arc position is the scan's.
+        #[test]
+        fn incremental_arc_position_is_the_scan(
+            path in prop::collection::vec((-50i32..50, -50i32..50), 2..10),
+            walk in prop::collection::vec((-8.0..8.0f64, -8.0..8.0f64, 0u8..10), 1..80),
+            start in (-60.0..60.0f64, -60.0..60.0f64),
+        ) {
+            let path: Vec<Vec2> = path.into_iter().map(|(x, y)| Vec2::new(x as f64, y as f64)).collect();
+            let mut cum = vec![0.0];
+            for w in path.windows(2) {
+                cum.push(cum.last().unwrap() + (w[1] - w[0]).length());
+            }
+            let mut progress = Progress::new(path.clone());
+            let mut p = Vec2::new(start.0, start.1);
+            for (dx, dy, kind) in walk {
+                // Mostly half-metre steps, sometimes a jump, sometimes a lattice point (ties).
+                p = match kind {
+                    0 => Vec2::new(dx * 8.0, dy * 8.0),
+                    1 => Vec2::new((dx * 4.0).round() * 0.5, (dy * 4.0).round() * 0.5),
+                    _ => p + Vec2::new(dx, dy) / 16.0,
+                };
+                prop_assert_eq!(progress.arc_position(p), arc_position(&path, &cum, p), "at {:?}", p);
+            }
+        }
+    }
 
     #[test]
     fn continuing_after_a_prefix_of_a_rollout_drives_the_same_plan() {
