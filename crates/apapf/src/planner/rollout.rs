@@ -9,6 +9,8 @@ use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::vehicle::{TransferFunction, VehicleState};
 use crate::world::World;
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// Cap of the default step limit, so a huge world or a tiny vehicle step cannot make
 /// one rollout run (practically) forever; an explicit `max_steps` is not capped.
@@ -166,6 +168,42 @@ impl Progress {
     }
 }
 
+/// Directive forces of the prior paths this thread rolled out on last, most recent
+/// first: a GA generation rolls hundreds of individuals out on the few paths of its
+/// bank, and the subdivided pieces and their grid are the same every time.
+const DIRECTIVE_MEMO: usize = 16;
+
+type DirectiveMemo = Vec<(Vec<Vec2>, u64, Rc<DirectiveForce>)>;
+
+thread_local! {
+    static DIRECTIVES: RefCell<DirectiveMemo> = const { RefCell::new(Vec::new()) };
+}
+
+/// [`DirectiveForce::subdivided`] of `path`, built once per path (and piece length)
+/// among the [`DIRECTIVE_MEMO`] this thread used last. A pure function of its
+/// arguments (the paths are compared vertex by vertex, bit for bit), so the memo
+/// changes no rollout.
+fn directive_of(path: &[Vec2], max_segment: f64) -> Option<Rc<DirectiveForce>> {
+    let key = max_segment.to_bits();
+    let same = |p: &[Vec2]| {
+        p.len() == path.len()
+            && p.iter().zip(path).all(|(a, b)| a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits())
+    };
+    DIRECTIVES.with(|memo| {
+        let mut memo = memo.borrow_mut();
+        if let Some(i) = memo.iter().position(|(p, k, _)| *k == key && same(p)) {
+            let hit = memo.remove(i);
+            let force = hit.2.clone();
+            memo.insert(0, hit);
+            return Some(force);
+        }
+        let force = Rc::new(DirectiveForce::subdivided(path, max_segment)?);
+        memo.truncate(DIRECTIVE_MEMO - 1);
+        memo.insert(0, (path.to_vec(), key, force.clone()));
+        Some(force)
+    })
+}
+
 /// Rolls out the field for `scenario` with `weights` and an optional prior path
 /// (`None`: naive APF, eq. 2; `Some`: APA-APF with the directive force, eq. 3-5).
 pub fn rollout(scenario: &Scenario, weights: &Weights, prior: Option<&[Vec2]>, config: &RolloutConfig) -> Rollout {
@@ -211,9 +249,9 @@ pub fn rollout_after(
     let offset = prefix.len() - 1;
     let vehicle = &problem.vehicle;
     let goal = &problem.task.goal;
-    let directive = prior.and_then(|p| DirectiveForce::subdivided(p, config.field.directive_max_segment));
-    let field =
-        ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive.as_ref(), config.field.clone());
+    let directive = prior.and_then(|p| directive_of(p, config.field.directive_max_segment));
+    let directive = directive.as_deref();
+    let field = ForceField::new(world, vehicle.footprint(), goal.position(), weights, directive, config.field.clone());
     let tf = TransferFunction::new(vehicle);
     let step = vehicle.step_length();
 
@@ -320,6 +358,28 @@ mod tests {
     use super::*;
     use crate::scenario::builtin;
     use proptest::prelude::*;
+
+    #[test]
+    fn the_directive_memo_gives_each_path_its_own_force() {
+        let paths: Vec<Vec<Vec2>> = (0..DIRECTIVE_MEMO + 3)
+            .map(|k| vec![Vec2::new(0.0, 0.0), Vec2::new(30.0, k as f64), Vec2::new(60.0, 0.0)])
+            .collect();
+        // Twice round more paths than the memo holds, and with two piece lengths.
+        for _ in 0..2 {
+            for p in &paths {
+                for max_segment in [5.0, 2.5] {
+                    let memo = directive_of(p, max_segment).unwrap();
+                    assert_eq!(*memo, DirectiveForce::subdivided(p, max_segment).unwrap());
+                }
+            }
+        }
+        // A path that differs in one bit of one vertex is another path.
+        let mut q = paths[0].clone();
+        q[1].x = f64::from_bits(q[1].x.to_bits() + 1);
+        assert_eq!(*directive_of(&q, 5.0).unwrap(), DirectiveForce::subdivided(&q, 5.0).unwrap());
+        assert!(directive_of(&[Vec2::new(1.0, 1.0)], 5.0).is_none());
+        DIRECTIVES.with(|m| assert!(m.borrow().len() <= DIRECTIVE_MEMO));
+    }
 
     proptest! {
         /// Walks of small and large steps (and jumps) near random polylines, some
