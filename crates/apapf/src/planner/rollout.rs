@@ -169,9 +169,12 @@ impl Progress {
 }
 
 /// Directive forces of the prior paths this thread rolled out on last, most recent
-/// first: a GA generation rolls hundreds of individuals out on the few paths of its
-/// bank, and the subdivided pieces and their grid are the same every time.
-const DIRECTIVE_MEMO: usize = 16;
+/// first: a GA generation rolls hundreds of individuals out on the paths of its bank,
+/// and the subdivided pieces and their grid are the same every time. As many as a
+/// bank of the paper's capacity holds ([`crate::optimize::bank::DEFAULT_CAPACITY`]),
+/// and some to spare (a path replaced in the bank is forgotten here in time); a
+/// few tens of kilobytes each for a city-sized path.
+const DIRECTIVE_MEMO: usize = 128;
 
 type DirectiveMemo = Vec<(Vec<Vec2>, u64, Rc<DirectiveForce>)>;
 
