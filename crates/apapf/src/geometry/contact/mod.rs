@@ -165,8 +165,24 @@ impl Solid {
             return Some(Solid::Box(OrientedBox { center: pose.translation, axis, half: c.half_extents }));
         }
         if let Some(p) = shape.as_convex_polygon() {
-            let vertices = p.points().iter().map(|&v| pose.transform_point(v)).collect();
-            let normals = p.normals().iter().map(|&n| pose.rotation.transform_vector(n)).collect();
+            let mut vertices: Vec<Vec2> = p.points().iter().map(|&v| pose.transform_point(v)).collect();
+            vertices.dedup_by(|b, a| (*b - *a).length_squared() == 0.0);
+            if vertices.len() > 1 && vertices[0] == vertices[vertices.len() - 1] {
+                vertices.pop();
+            }
+            if vertices.len() < 3 {
+                return None;
+            }
+            // The outward normals from the vertices themselves: parry keeps a normal per
+            // hull edge, which can disagree with the edges once a nearly collinear
+            // vertex is dropped, and the separating axes must be the edges' own.
+            let n = vertices.len();
+            let normals = (0..n)
+                .map(|i| {
+                    let e = vertices[(i + 1) % n] - vertices[i];
+                    Vec2::new(e.y, -e.x).normalize()
+                })
+                .collect();
             return Some(Solid::Polygon(ConvexPolygon { vertices, normals }));
         }
         if let Some(c) = shape.as_compound() {
@@ -249,6 +265,44 @@ mod tests {
         (b, place, Cuboid::new(Vec2::new(hx, hy)))
     }
 
+    /// parry's EPA stops at its own tolerance inside deep overlaps: ~1e-5 relative.
+    fn overlap_tolerance(d: f64) -> f64 {
+        1e-4 * (1.0 + d.abs())
+    }
+
+    /// An overlap's signed distance by the separating axes, from the vertices alone:
+    /// the largest gap between the two projections over every edge normal of both
+    /// (the reference where parry's EPA is the less exact side). `None` for discs.
+    fn separating_axes_distance(fp: &OrientedBox, solid: &Solid) -> Option<f64> {
+        fn normals(v: &[Vec2]) -> Vec<Vec2> {
+            (0..v.len()).map(|i| (v[(i + 1) % v.len()] - v[i]).perp().normalize()).collect()
+        }
+        let vertices = |s: &Solid| match s {
+            Solid::Box(b) => Some(b.corners().to_vec()),
+            Solid::Polygon(p) => Some(p.vertices.clone()),
+            _ => None,
+        };
+        match solid {
+            Solid::Union { parts, .. } => parts
+                .iter()
+                .map(|p| separating_axes_distance(fp, p))
+                .try_fold(f64::INFINITY, |m, d| d.map(|d| m.min(d))),
+            _ => {
+                let (a, b) = (fp.corners().to_vec(), vertices(solid)?);
+                let gap = |n: Vec2| {
+                    let span = |v: &[Vec2]| {
+                        v.iter()
+                            .map(|p| p.dot(n))
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+                    };
+                    let ((alo, ahi), (blo, bhi)) = (span(&a), span(&b));
+                    (blo - ahi).max(alo - bhi)
+                };
+                Some(normals(&a).into_iter().chain(normals(&b)).map(gap).fold(f64::NEG_INFINITY, f64::max))
+            }
+        }
+    }
+
     /// Compares the closed form with parry's `query::contact` for one pair.
     fn check(fp: (OrientedBox, PPose, Cuboid), pose: PPose, shape: SharedShape, prediction: f64) {
         let (b, place, cuboid) = fp;
@@ -262,12 +316,14 @@ mod tests {
         };
         match (ours, theirs) {
             (Some(o), Some(t)) => {
-                assert!(
-                    (o.distance - t.dist).abs() <= tolerance(t.dist),
-                    "distance {} vs parry {}",
-                    o.distance,
-                    t.dist
-                );
+                // In a deep overlap parry's EPA may be the inexact side: then the
+                // vertex-only separating-axes value is the reference.
+                let exact = (o.distance - t.dist).abs() <= tolerance(t.dist)
+                    || (t.dist < 0.0
+                        && (o.distance - t.dist).abs() <= overlap_tolerance(t.dist)
+                        && separating_axes_distance(&b, &solid)
+                            .is_some_and(|d| (o.distance - d).abs() <= 1e-9 * (1.0 + d.abs())));
+                assert!(exact, "distance {} vs parry {}", o.distance, t.dist);
                 if t.dist > 1e-3 {
                     let away = -t.normal1;
                     assert!(
@@ -348,6 +404,24 @@ mod tests {
             }).collect();
             check(footprint(x, y, th, 2.5, 1.25), PPose::IDENTITY, SharedShape::compound(shapes), prediction);
         }
+    }
+
+    /// parry's hull of these points drops a nearly collinear vertex but its normals did
+    /// not follow, so a box deep inside took a wrong axis (4e-5 m off in depth).
+    #[test]
+    fn regression_polygon_normals_are_its_own_edges() {
+        let fp = footprint(0.0, -0.6733680835401454, 0.0, 0.1, 0.1);
+        let pts = [
+            (-3.022640671065381, -1.249499727176312),
+            (0.0, 3.21293099816535),
+            (-3.5255213792006015, -1.0852279104474445),
+            (3.833657118241069, -3.489069189397534),
+        ];
+        let solid = Solid::from_parry(&PPose::IDENTITY, &convex(&pts).expect("a hull")).expect("a polygon");
+        let ours = solid.contact(&fp.0, 0.0).expect("overlapping").distance;
+        let reference = separating_axes_distance(&fp.0, &solid).expect("convex");
+        assert!((ours - reference).abs() <= 1e-12, "{ours} vs {reference}");
+        check(fp, PPose::IDENTITY, convex(&pts).expect("a hull"), 0.0);
     }
 
     #[test]
