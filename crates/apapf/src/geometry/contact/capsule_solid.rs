@@ -112,6 +112,7 @@ impl Solid {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::{compound, convex};
     use super::*;
     use parry2d_f64::math::Pose as PPose;
     use parry2d_f64::query;
@@ -137,10 +138,6 @@ mod tests {
             reference <= r,
             "segment {a:?}-{b:?} radius {r} at parry distance {reference}"
         );
-    }
-
-    fn convex(points: &[(f64, f64)]) -> Option<SharedShape> {
-        SharedShape::convex_hull(&points.iter().map(|&(x, y)| Vec2::new(x, y)).collect::<Vec<_>>())
     }
 
     proptest! {
@@ -177,16 +174,7 @@ mod tests {
             ax in -10.0f64..10.0, ay in -10.0f64..10.0, bx in -10.0f64..10.0, by in -10.0f64..10.0, r in 0.0f64..3.0,
             parts in proptest::collection::vec((-6.0f64..6.0, -6.0f64..6.0, -2.0f64..2.0, 0.1f64..2.0, 0.1f64..2.0, 0u8..3), 1..6),
         ) {
-            let shapes: Vec<(PPose, SharedShape)> = parts.iter().map(|&(px, py, ang, sx, sy, kind)| {
-                let place = PPose::new(Vec2::new(px, py), ang);
-                let s = match kind {
-                    0 => SharedShape::cuboid(sx, sy),
-                    1 => SharedShape::ball(sx),
-                    _ => convex(&[(0.0, 0.0), (sx, 0.0), (0.3 * sx, sy)]).expect("a triangle"),
-                };
-                (place, s)
-            }).collect();
-            check(Vec2::new(ax, ay), Vec2::new(bx, by), r, PPose::IDENTITY, SharedShape::compound(shapes));
+            check(Vec2::new(ax, ay), Vec2::new(bx, by), r, PPose::IDENTITY, compound(&parts));
         }
     }
 

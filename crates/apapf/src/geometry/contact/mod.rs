@@ -349,8 +349,27 @@ mod tests {
         }
     }
 
-    fn convex(points: &[(f64, f64)]) -> Option<SharedShape> {
+    /// The convex hull of `points` (None when they are degenerate).
+    pub(super) fn convex(points: &[(f64, f64)]) -> Option<SharedShape> {
         SharedShape::convex_hull(&points.iter().map(|&(x, y)| Vec2::new(x, y)).collect::<Vec<_>>())
+    }
+
+    /// A compound of the proptest parts `(x, y, angle, size x, size y, kind)`: kind 0 a
+    /// box, 1 a disc, else a triangle.
+    pub(super) fn compound(parts: &[(f64, f64, f64, f64, f64, u8)]) -> SharedShape {
+        let shapes: Vec<(PPose, SharedShape)> = parts
+            .iter()
+            .map(|&(px, py, a, sx, sy, kind)| {
+                let place = PPose::new(Vec2::new(px, py), a);
+                let s = match kind {
+                    0 => SharedShape::cuboid(sx, sy),
+                    1 => SharedShape::ball(sx),
+                    _ => convex(&[(0.0, 0.0), (sx, 0.0), (0.3 * sx, sy)]).expect("a triangle"),
+                };
+                (place, s)
+            })
+            .collect();
+        SharedShape::compound(shapes)
     }
 
     proptest! {
@@ -393,16 +412,7 @@ mod tests {
             parts in proptest::collection::vec((-6.0f64..6.0, -6.0f64..6.0, -2.0f64..2.0, 0.1f64..2.0, 0.1f64..2.0, 0u8..3), 1..6),
             prediction in -1.0f64..12.0,
         ) {
-            let shapes: Vec<(PPose, SharedShape)> = parts.iter().map(|&(px, py, a, sx, sy, kind)| {
-                let place = PPose::new(Vec2::new(px, py), a);
-                let s = match kind {
-                    0 => SharedShape::cuboid(sx, sy),
-                    1 => SharedShape::ball(sx),
-                    _ => convex(&[(0.0, 0.0), (sx, 0.0), (0.3 * sx, sy)]).expect("a triangle"),
-                };
-                (place, s)
-            }).collect();
-            check(footprint(x, y, th, 2.5, 1.25), PPose::IDENTITY, SharedShape::compound(shapes), prediction);
+            check(footprint(x, y, th, 2.5, 1.25), PPose::IDENTITY, compound(&parts), prediction);
         }
     }
 
