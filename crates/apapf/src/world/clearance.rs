@@ -50,6 +50,10 @@ pub const CELLS_PER_VEHICLE_WIDTH: f64 = 8.0;
 /// vehicle ([`ClearanceMap::block_for`]).
 pub const DEFAULT_BLOCK: usize = 4;
 
+/// Longest table of stored values by squared distance (in quarter cells squared)
+/// that a map build makes: 256 KiB, for caps up to 128 cells.
+const MAX_QUARTERS: usize = 1 << 16;
+
 /// Relative tolerance with which grid-aligned rectangle edges snap onto cell edges.
 const SNAP: f64 = 1e-7;
 
@@ -97,6 +101,11 @@ pub struct ClearanceMap {
 /// The largest `f32` not above `v`, so stored clearances never round up.
 fn f32_down(v: f64) -> f32 {
     let f = v as f32;
+    if v >= 0.0 {
+        // The usual case, without branches: one step down (f > 0 then) when the
+        // conversion rounded up.
+        return f32::from_bits(f.to_bits() - u32::from(f64::from(f) > v));
+    }
     if f64::from(f) <= v || f.is_nan() {
         f
     } else if f > 0.0 {
@@ -342,6 +351,15 @@ impl ClearanceMap {
                 (x - bounds.min[0]).min(bounds.max[0] - x)
             })
             .collect();
+        // The stored value of every squared distance the transform reports up to the
+        // limit, by quarter cells squared (each is a multiple of 1/4): a look-up
+        // instead of a square root per cell. `f32_down` is monotone, so rounding each
+        // term of the minimum first gives the same value; beyond the limit the
+        // distance term exceeds the cap, which the other terms do not.
+        let quarters = (4.0 * limit).floor();
+        let by_quarter: Option<Vec<f32>> = (quarters <= MAX_QUARTERS as f64)
+            .then(|| (0..=quarters as usize).map(|k| f32_down((0.25 * k as f64).sqrt() * cell)).collect());
+        let side_down: Vec<f32> = to_side.iter().map(|&d| f32_down(d)).collect();
         squared_distances(
             w,
             h,
@@ -356,8 +374,19 @@ impl ClearanceMap {
                 // `Bounds::inner_distance` split by axis (min is exact in any order).
                 let cap_y = (y - bounds.min[1]).min(bounds.max[1] - y).min(cap);
                 let row = &row[window[0] - src[0]..window[2] - src[0]];
-                for ((v, &sq), &dx) in values[window[0]..window[2]].iter_mut().zip(row).zip(&to_side) {
-                    *v = f32_down((sq.sqrt() * cell).min(dx).min(cap_y));
+                let values = &mut values[window[0]..window[2]];
+                if let Some(table) = &by_quarter {
+                    let cap_y = f32_down(cap_y);
+                    let lesser = |a: f32, b: f32| if a < b { a } else { b };
+                    for ((v, &sq), &dx) in values.iter_mut().zip(row).zip(&side_down) {
+                        // `as` saturates: `inf` is past the table.
+                        let d = table.get((4.0 * sq) as usize).copied().unwrap_or(f32::INFINITY);
+                        *v = lesser(lesser(d, dx), cap_y);
+                    }
+                } else {
+                    for ((v, &sq), &dx) in values.iter_mut().zip(row).zip(&to_side) {
+                        *v = f32_down((sq.sqrt() * cell).min(dx).min(cap_y));
+                    }
                 }
             },
         );
@@ -379,8 +408,10 @@ impl ClearanceMap {
             maxima.fill(f32::NEG_INFINITY);
             for r in br * k..((br + 1) * k).min(rows) {
                 let row = &values[r * cols + bc0 * k..r * cols + (bc1 * k).min(cols)];
+                // `a > b ? a : b` (values are never NaN): one instruction, unlike `f32::max`.
+                let greater = |a: f32, b: f32| if a > b { a } else { b };
                 for (best, part) in maxima.iter_mut().zip(row.chunks(k)) {
-                    *best = part.iter().copied().fold(*best, f32::max);
+                    *best = part.iter().copied().fold(*best, greater);
                 }
             }
         });
@@ -742,8 +773,19 @@ mod tests {
 
     #[test]
     fn f32_rounding_never_goes_up() {
-        for v in [0.1f64, 1.0 / 3.0, 2047.9999999, -0.3, 0.0, 1e-50] {
-            assert!(f64::from(f32_down(v)) <= v, "{v}");
+        for v in [0.1f64, 1.0 / 3.0, 2047.9999999, -0.3, 0.0, 1e-50, -1e-50, 0.5, f64::INFINITY] {
+            let f = f32_down(v);
+            assert!(f64::from(f) <= v, "{v}");
+            // The largest such f32: the next one up is above v.
+            let up = match f {
+                f if f.is_infinite() && f > 0.0 => f,
+                f if f > 0.0 => f32::from_bits(f.to_bits() + 1),
+                0.0 => f32::from_bits(1),
+                f => f32::from_bits(f.to_bits() - 1),
+            };
+            assert!(f.is_infinite() || f64::from(up) > v, "{v}: {f}");
         }
+        assert_eq!(f32_down(0.5), 0.5);
+        assert_eq!(f32_down(0.0).to_bits(), 0.0f32.to_bits());
     }
 }

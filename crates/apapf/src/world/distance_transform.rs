@@ -71,34 +71,42 @@ pub(crate) fn squared_distances<B: Blocked, T: Send>(
     if cols == 0 || rows == 0 || stride == 0 {
         return;
     }
-    // Column pass: offset to the nearest blocked cell below, then the nearer of that
-    // and the one above; strip `s` holds columns `s * STRIP ..` as `rows x width`,
-    // row-major.
-    let strips: Vec<Vec<u32>> = (0..cols.div_ceil(STRIP))
-        .into_par_iter()
-        .map(|s| {
-            let (c0, w) = (s * STRIP, STRIP.min(cols - s * STRIP));
-            let src = |r: usize| &raster[r * raster_stride + c0..r * raster_stride + c0 + w];
-            let mut strip = Vec::with_capacity(w * rows);
-            strip.extend(src(0).iter().map(|b| if b.blocked() { 0 } else { NO_BLOCK }));
-            for r in 1..rows {
-                let below = strip.len() - w;
-                for (k, b) in src(r).iter().enumerate() {
-                    let v = if b.blocked() { 0 } else { strip[below + k].saturating_add(1) };
-                    strip.push(v);
+    if let Some(reach) = tap_reach(limit) {
+        // Offsets past the reach all mean "too far"; they saturate at `reach + 1`.
+        let far = u8::try_from(reach + 1).expect("the tap reach is below 255");
+        let strips = column_pass(cols, rows, raster, raster_stride, far);
+        // Row pass, short reach: the minimum over the few columns that can matter.
+        // `table[off] = phi(off)` up to the reach, `inf` beyond; exact in f32 (a
+        // multiple of 1/4 at most `limit`, far below 2^22).
+        let mut table = [f32::INFINITY; 256];
+        for (d, t) in table.iter_mut().enumerate().take(reach + 1) {
+            *t = phi(d) as f32;
+        }
+        let taps = &table[..=reach];
+        let lanes = cols.div_ceil(TAP_LANES) * TAP_LANES;
+        let strips = &strips;
+        out.par_chunks_mut(stride).enumerate().for_each_init(
+            || (vec![f32::INFINITY; lanes + 2 * reach], vec![0.0; lanes]),
+            |(g, row), (k, sink)| {
+                let r = first_row + k;
+                if r >= rows {
+                    return;
                 }
-            }
-            for r in (0..rows - 1).rev() {
-                let (here, above) = strip[r * w..(r + 2) * w].split_at_mut(w);
-                for (v, &a) in here.iter_mut().zip(above.iter()) {
-                    *v = (*v).min(a.saturating_add(1));
+                for (gs, strip) in g[reach..reach + cols].chunks_mut(STRIP).zip(strips) {
+                    let w = gs.len();
+                    for (gc, &off) in gs.iter_mut().zip(&strip[r * w..(r + 1) * w]) {
+                        *gc = table[usize::from(off)];
+                    }
                 }
-            }
-            strip
-        })
-        .collect();
-    // Row pass: lower envelope of parabolas, evaluated at the half-integers.
+                min_over_taps(g, taps, row);
+                emit(r, &row[..cols], sink);
+            },
+        );
+        return;
+    }
+    let strips = column_pass(cols, rows, raster, raster_stride, NO_BLOCK);
     let strips = &strips;
+    // Row pass: lower envelope of parabolas, evaluated at the half-integers.
     out.par_chunks_mut(stride).enumerate().for_each_init(
         || RowScratch::new(cols),
         |scratch, (k, sink)| {
@@ -110,9 +118,7 @@ pub(crate) fn squared_distances<B: Blocked, T: Send>(
             for (gs, strip) in g.chunks_mut(STRIP).zip(strips) {
                 let w = gs.len();
                 for (gc, &off) in gs.iter_mut().zip(&strip[r * w..(r + 1) * w]) {
-                    // phi(off) = max(0, off - 1/2)^2: 0 on a blocked cell; exact.
-                    let t = (f64::from(off) - 0.5).max(0.0);
-                    let v = t * t;
+                    let v = phi(off as usize);
                     *gc = if v > limit || off == NO_BLOCK { f64::INFINITY } else { v };
                 }
             }
@@ -123,6 +129,110 @@ pub(crate) fn squared_distances<B: Blocked, T: Send>(
             emit(r, row, sink);
         },
     );
+}
+
+/// A vertical offset in cells, saturating at a given "too far" value.
+trait Offset: Copy + Ord + Send + Sync {
+    const ZERO: Self;
+    fn step(self, far: Self) -> Self;
+}
+
+impl Offset for u8 {
+    const ZERO: Self = 0;
+    fn step(self, far: Self) -> Self {
+        self.saturating_add(1).min(far)
+    }
+}
+
+impl Offset for u32 {
+    const ZERO: Self = 0;
+    fn step(self, far: Self) -> Self {
+        self.saturating_add(1).min(far)
+    }
+}
+
+/// Column pass: the offset to the nearest blocked cell below, then the nearer of
+/// that and the one above, saturating at `far`. Strip `s` holds columns
+/// `s * STRIP ..` as `rows x width`, row-major; strips run in parallel, each alone.
+fn column_pass<B: Blocked, O: Offset>(
+    cols: usize,
+    rows: usize,
+    raster: &[B],
+    raster_stride: usize,
+    far: O,
+) -> Vec<Vec<O>> {
+    (0..cols.div_ceil(STRIP))
+        .into_par_iter()
+        .map(|s| {
+            let (c0, w) = (s * STRIP, STRIP.min(cols - s * STRIP));
+            let src = |r: usize| &raster[r * raster_stride + c0..r * raster_stride + c0 + w];
+            let mut strip = vec![far; w * rows];
+            for (v, b) in strip[..w].iter_mut().zip(src(0)) {
+                *v = if b.blocked() { O::ZERO } else { far };
+            }
+            for r in 1..rows {
+                let (below, here) = strip[(r - 1) * w..(r + 1) * w].split_at_mut(w);
+                for ((v, b), &p) in here.iter_mut().zip(src(r)).zip(below.iter()) {
+                    // Both sides computed, then one selected: the loop vectorises.
+                    let up = p.step(far);
+                    *v = if b.blocked() { O::ZERO } else { up };
+                }
+            }
+            for r in (0..rows - 1).rev() {
+                let (here, above) = strip[r * w..(r + 2) * w].split_at_mut(w);
+                for (v, &a) in here.iter_mut().zip(above.iter()) {
+                    *v = (*v).min(a.step(far));
+                }
+            }
+            strip
+        })
+        .collect()
+}
+
+/// `phi(d) = max(0, d - 1/2)^2`: the squared distance along one axis from a cell
+/// centre to the square of the cell `d` cells away (exact in `f64`).
+fn phi(d: usize) -> f64 {
+    let t = (d as f64 - 0.5).max(0.0);
+    t * t
+}
+
+/// Largest reach (in cells along a row) that [`min_over_taps`] serves; beyond it
+/// the lower envelope, linear whatever the reach, is faster (both measured on the
+/// clearance bench: 25 taps about 3x faster than the envelope, 81 about even).
+const MAX_TAP_REACH: usize = 32;
+
+/// Cells computed together by [`min_over_taps`] (its vector width, in registers).
+const TAP_LANES: usize = 16;
+
+/// The largest `d` with `phi(d) <= limit`, when it is at most [`MAX_TAP_REACH`]:
+/// only the columns that close can bring a cell within the limit (`None` for a
+/// negative or NaN limit too).
+fn tap_reach(limit: f64) -> Option<usize> {
+    (0..=MAX_TAP_REACH).take_while(|&d| phi(d) <= limit).last().filter(|&d| phi(d + 1) > limit)
+}
+
+/// `row[c] = min_{|d| <= reach} phi(d) + g[reach + c + d]` with `taps[d] = phi(d)`:
+/// the row pass by its definition (`g` holds `reach` cells of `inf` either side and
+/// its middle is padded with `inf` to a whole number of [`TAP_LANES`]). Sums are of
+/// multiples of 1/4 far below 2^22, so exact in `f32`.
+fn min_over_taps(g: &[f32], taps: &[f32], row: &mut [f64]) {
+    let reach = taps.len() - 1;
+    // `a < b ? a : b`, which is one vector instruction (no NaN can occur here).
+    let lesser = |a: f32, b: f32| if a < b { a } else { b };
+    for (k, out) in row.chunks_exact_mut(TAP_LANES).enumerate() {
+        let centre = reach + k * TAP_LANES;
+        let mut acc: [f32; TAP_LANES] = g[centre..centre + TAP_LANES].try_into().expect("one chunk");
+        for (d, &p) in taps.iter().enumerate().skip(1) {
+            let left = &g[centre - d..centre - d + TAP_LANES];
+            let right = &g[centre + d..centre + d + TAP_LANES];
+            for ((a, &l), &r) in acc.iter_mut().zip(left).zip(right) {
+                *a = lesser(*a, lesser(l, r) + p);
+            }
+        }
+        for (o, &a) in out.iter_mut().zip(&acc) {
+            *o = f64::from(a);
+        }
+    }
 }
 
 /// Buffers of one row of the row pass (one set per worker).
@@ -253,6 +363,38 @@ mod tests {
         }
     }
 
+    proptest! {
+        /// Both row passes (a few taps for short limits, the lower envelope for long
+        /// ones) give the exact distance at or below the limit and something above
+        /// it otherwise.
+        #[test]
+        fn a_capped_transform_is_exact_up_to_its_limit(
+            cols in 1usize..70, rows in 1usize..12, density in 0.0f64..0.3, seed in any::<u64>(),
+            limit in prop_oneof![0.0f64..40.0, 900.0f64..1300.0, Just(0.25), Just(2.25), Just(6.25)],
+        ) {
+            use rand::{RngExt, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < density).collect();
+            let want = brute(cols, rows, &blocked);
+            let got = transform_capped(cols, rows, &blocked, limit);
+            for (i, (a, b)) in want.iter().zip(&got).enumerate() {
+                prop_assert!(if *a <= limit { a.to_bits() == b.to_bits() } else { *b > limit }, "cell {i}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_tap_reach_is_the_farthest_column_within_the_limit() {
+        assert_eq!(tap_reach(0.0), Some(0));
+        assert_eq!(tap_reach(0.25), Some(1));
+        assert_eq!(tap_reach(2.2), Some(1));
+        assert_eq!(tap_reach(2.25), Some(2));
+        assert_eq!(tap_reach(f64::INFINITY), None);
+        assert_eq!(tap_reach(f64::NAN), None);
+        assert_eq!(tap_reach(phi(MAX_TAP_REACH)), Some(MAX_TAP_REACH));
+        assert_eq!(tap_reach(phi(MAX_TAP_REACH + 1)), None);
+    }
+
     #[test]
     fn strips_of_columns_join_exactly_and_any_thread_count_gives_the_same_values() {
         use rand::{RngExt, SeedableRng};
@@ -261,10 +403,16 @@ mod tests {
         let (cols, rows) = (2 * STRIP + 9, 13);
         let blocked: Vec<bool> = (0..cols * rows).map(|_| rng.random::<f64>() < 0.02).collect();
         let want = brute(cols, rows, &blocked);
-        for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let got = pool.install(|| transform(cols, rows, &blocked));
-            assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads");
+        // An unlimited transform (the lower envelope) and a short one (taps).
+        for limit in [f64::INFINITY, 20.0] {
+            let one = transform_capped(cols, rows, &blocked, limit);
+            let exact = |(a, b): (&f64, &f64)| if *b <= limit { a.to_bits() == b.to_bits() } else { *a > limit };
+            assert!(one.iter().zip(&want).all(exact), "limit {limit}");
+            for threads in [1, 2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let got = pool.install(|| transform_capped(cols, rows, &blocked, limit));
+                assert!(got.iter().zip(&one).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads, {limit}");
+            }
         }
     }
 
