@@ -202,23 +202,23 @@ enum Fill {
 
 /// Span flood fills over the free cells of a map (value at least `threshold`),
 /// each cell filled at most once over all fills.
-struct FloodFill<'a> {
-    values: &'a [f32],
+struct FloodFill {
     cols: usize,
-    threshold: f64,
-    filled: Vec<bool>,
+    /// Free and not filled yet (one pass over the values up front, so each test
+    /// during the fill reads one byte).
+    open: Vec<bool>,
     /// Seeds of spans still to fill.
     stack: Vec<usize>,
 }
 
-impl<'a> FloodFill<'a> {
-    fn new(map: &'a ClearanceMap, threshold: f64) -> Self {
-        let values = map.values();
-        FloodFill { values, cols: map.cols(), threshold, filled: vec![false; values.len()], stack: Vec::new() }
+impl FloodFill {
+    fn new(map: &ClearanceMap, threshold: f64) -> Self {
+        let open = map.values().iter().map(|&v| f64::from(v) >= threshold).collect();
+        FloodFill { cols: map.cols(), open, stack: Vec::new() }
     }
 
     fn open(&self, i: usize) -> bool {
-        !self.filled[i] && f64::from(self.values[i]) >= self.threshold
+        self.open[i]
     }
 
     /// Fills the component of `seed`; [`Fill::Met`] as soon as it fills one of `stop`.
@@ -226,7 +226,7 @@ impl<'a> FloodFill<'a> {
         if !self.open(seed) {
             return Fill::Blocked;
         }
-        let (cols, rows) = (self.cols, self.values.len() / self.cols);
+        let (cols, rows) = (self.cols, self.open.len() / self.cols);
         // Rows and columns holding `stop` cells, so most spans skip the list.
         let (mut rows_lo, mut rows_hi, mut cols_lo, mut cols_hi) = (usize::MAX, 0, usize::MAX, 0);
         for &t in stop {
@@ -249,7 +249,7 @@ impl<'a> FloodFill<'a> {
             while b + 1 < base + cols && self.open(b + 1) {
                 b += 1;
             }
-            self.filled[a..=b].fill(true);
+            self.open[a..=b].fill(false);
             size += b - a + 1;
             let near = (rows_lo..=rows_hi).contains(&row) && a - base <= cols_hi && b - base >= cols_lo;
             if near && stop.iter().any(|&t| (a..=b).contains(&t)) {
