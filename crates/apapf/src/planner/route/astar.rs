@@ -136,6 +136,24 @@ impl CellSearch {
         goal: usize,
         target_reach: f64,
     ) -> Option<CellPath> {
+        self.run_with_steps(cols, rows, cell, weight, |_, _| true, starts, targets, goal, target_reach)
+    }
+
+    /// As [`Self::run`], taking a step from cell `i` to its neighbour `j` only where
+    /// `step(i, j)` (besides both being passable and, for a diagonal, both side cells).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_with_steps(
+        &mut self,
+        cols: usize,
+        rows: usize,
+        cell: f64,
+        weight: impl Fn(usize) -> f64,
+        step: impl Fn(usize, usize) -> bool,
+        starts: &[(usize, f64)],
+        targets: &[(usize, f64)],
+        goal: usize,
+        target_reach: f64,
+    ) -> Option<CellPath> {
         self.begin(cols * rows);
         let (gc, gr) = (goal % cols, goal / cols);
         let scale = cell * self.inflation.max(1.0);
@@ -207,6 +225,9 @@ impl CellSearch {
                     if !around[side_c].is_finite() || !around[side_r].is_finite() {
                         continue;
                     }
+                }
+                if !step(i, j) {
+                    continue;
                 }
                 let len = if k >= 4 { std::f64::consts::SQRT_2 } else { 1.0 };
                 let gj = gi + len * cell * 0.5 * (wi + wj);

@@ -7,12 +7,14 @@
 //! - [`find_route`]: coarse to fine. A* first runs on the map's blocks
 //!   ([`ClearanceMap::block`] cells a side, each as passable and as cheap
 //!   as its best cell; weighted A*, [`BLOCK_INFLATION`]), then on the cells of the blocks along that coarse route
-//!   and their neighbours (a corridor of [`CORRIDOR_CELLS`] a side). Every cell
-//!   route maps onto a block route, so no block route means no cell route at all.
-//!   Where the block route passes and the cells cannot (passable cells that touch
-//!   only across a corner), the stuck block is closed and the block search runs
-//!   again ([`BLOCK_REPAIRS`] times at most); then the cell search covers the whole
-//!   map, so a route is found whenever one exists.
+//!   and their neighbours (a corridor of [`CORRIDOR_CELLS`] a side). A block step
+//!   needs passable cells facing each other across the blocks' common edge (or a
+//!   passable corner, [`block_step_has_cells`]); every cell route maps onto a block
+//!   route, so no block route means no cell route at all. Where the block route
+//!   passes and the cells cannot (a block whose passable cells are not joined
+//!   inside it), the stuck block is closed and the block search runs again
+//!   ([`BLOCK_REPAIRS`] times at most); then the cell search covers the whole map,
+//!   so a route is found whenever one exists.
 //! - [`simplify`]: string pulling and corner easing on the map.
 //! - [`GridRouteSource`]: the [`crate::optimize::bank::PriorPathSource`] that gives the
 //!   best route, then alternatives of other homotopy.
@@ -251,6 +253,32 @@ fn anchors(
         .collect()
 }
 
+/// Whether a cell route can step from block `a` to its neighbour block `b`: for
+/// blocks side by side, two passable cells face each other across their common
+/// edge; for diagonal blocks, the four cells at their common corner are passable.
+///
+/// Every cell route still maps onto a block route that takes only such steps: a
+/// cell step into a side block has its two cells (or, for a diagonal cell step, a
+/// cell and a side cell, both passable) facing across the edge, and a cell step
+/// across a block corner has all four corner cells passable. So the block level
+/// still finds a route whenever the cells have one, and it no longer offers blocks
+/// whose passable cells touch only across a corner, which no cell route joins.
+fn block_step_has_cells(map: &ClearanceMap, a: usize, b: usize, passable: &impl Fn(usize, usize) -> bool) -> bool {
+    let (bcols, k) = (map.block_cols(), map.block());
+    let (ac, ar, bc, br) = (a % bcols, a / bcols, b % bcols, b / bcols);
+    // The first column and row of the later block of each axis.
+    let (x, y) = (ac.max(bc) * k, ar.max(br) * k);
+    let (cols, rows) = (map.cols(), map.rows());
+    match (ac != bc, ar != br) {
+        // Side by side: cells `x - 1` and `x` of a row both blocks span.
+        (true, false) => (ar * k..((ar + 1) * k).min(rows)).any(|r| passable(x - 1, r) && passable(x, r)),
+        // One above the other.
+        (false, true) => (ac * k..((ac + 1) * k).min(cols)).any(|c| passable(c, y - 1) && passable(c, y)),
+        (true, true) => passable(x - 1, y - 1) && passable(x, y - 1) && passable(x - 1, y) && passable(x, y),
+        (false, false) => true,
+    }
+}
+
 /// A cheap route for `cost` from `start` to `goal` on `map` (built from `world`),
 /// with `penalty` added to the cells' weights (alternatives raise it near earlier
 /// routes): the cheapest within the corridor of the cheapest block route (module
@@ -320,11 +348,13 @@ pub fn find_route(
             reach / s + 2.0,
         )
     };
+    let passable = |c: usize, r: usize| cost.cell_weight(map, f64::from(values[r * map.cols() + c])).is_finite();
+    let block_step = |a: usize, b: usize| block_step_has_cells(map, a, b, &passable);
     search.closed.clear();
     let mut path = None;
     for _ in 0..=BLOCK_REPAIRS {
         let closed = &search.closed;
-        let blocks = search.coarse.run(
+        let blocks = search.coarse.run_with_steps(
             map.block_cols(),
             map.block_rows(),
             block_side,
@@ -335,6 +365,7 @@ pub fn find_route(
                     cost.cell_weight(map, f64::from(block_max[b])) + penalty.block(b)
                 }
             },
+            block_step,
             &block_starts,
             &block_targets,
             map.block_of(goal_index),
@@ -524,6 +555,29 @@ mod tests {
                 .expect("through the door");
         assert!(!search.fell_back(), "the corridor of the block route holds the route");
         assert!(r.points.iter().any(|p| (p.y - 42.0).abs() < 2.5), "{:?}", r.points);
+    }
+
+    #[test]
+    fn a_block_step_needs_passable_cells_facing_across_the_edge_or_a_passable_corner() {
+        // 8 x 8 cells of 1 m in blocks of 2: block (bc, br) is index br * 4 + bc.
+        let w = World::new(Bounds::new(0.0, 0.0, 8.0, 8.0), vec![]).unwrap();
+        let map = ClearanceMap::with_block(&w, 1.0, 4.0, 2).unwrap();
+        let open = |cells: &'static [(usize, usize)]| move |c: usize, r: usize| cells.contains(&(c, r));
+        // Side by side (blocks 0 and 1, common edge between columns 1 and 2).
+        assert!(!block_step_has_cells(&map, 0, 1, &open(&[(1, 0), (2, 1)])), "cells touch only across a corner");
+        assert!(block_step_has_cells(&map, 0, 1, &open(&[(1, 1), (2, 1)])));
+        assert!(block_step_has_cells(&map, 1, 0, &open(&[(1, 0), (2, 0)])), "either direction");
+        // One above the other (blocks 0 and 4, edge between rows 1 and 2).
+        assert!(!block_step_has_cells(&map, 0, 4, &open(&[(0, 1), (1, 2)])));
+        assert!(block_step_has_cells(&map, 4, 0, &open(&[(1, 1), (1, 2)])));
+        // Diagonal (blocks 0 and 5, corner at (2, 2)): all four corner cells.
+        let corner: &[(usize, usize)] = &[(1, 1), (2, 1), (1, 2), (2, 2)];
+        assert!(block_step_has_cells(&map, 0, 5, &open(&[(1, 1), (2, 1), (1, 2), (2, 2)])));
+        assert!(block_step_has_cells(&map, 5, 0, &move |c, r| corner.contains(&(c, r))));
+        assert!(!block_step_has_cells(&map, 0, 5, &open(&[(1, 1), (2, 1), (2, 2)])));
+        // Blocks 1 and 4 (anti-diagonal) share the same corner.
+        assert!(block_step_has_cells(&map, 1, 4, &open(&[(1, 1), (2, 1), (1, 2), (2, 2)])));
+        assert!(!block_step_has_cells(&map, 1, 4, &open(&[(2, 1), (1, 2)])));
     }
 
     fn random_world(posts: &[(f64, f64, f64)]) -> World {
