@@ -199,22 +199,19 @@ impl CellSearch {
                 best = Some((done, i));
             }
             let wi = self.nodes[i].w;
-            // Weights of the eight neighbours (infinite off the raster), in `STEPS` order.
+            // Weights of the neighbours seen so far (infinite off the raster), in `STEPS`
+            // order: the four sides come first, so a diagonal finds both of its sides.
             let mut around = [f64::INFINITY; 8];
             for (k, &(dc, dr)) in STEPS.iter().enumerate() {
-                let (nc, nr) = (c as isize + dc, r as isize + dr);
-                if nc >= 0 && nr >= 0 && nc < cols as isize && nr < rows as isize {
-                    around[k] = self.touch(nr as usize * cols + nc as usize, &weight);
-                }
-            }
-            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
-                let wj = around[k];
-                if !wj.is_finite() {
+                // Off the raster on either side, the wrapped index is past the end.
+                let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+                if nc >= cols || nr >= rows {
                     continue;
                 }
-                let (nc, nr) = ((c as isize + dc) as usize, (r as isize + dr) as usize);
                 let j = nr * cols + nc;
-                if self.nodes[j].state == done_state {
+                let wj = self.touch(j, &weight);
+                around[k] = wj;
+                if !wj.is_finite() || self.nodes[j].state == done_state {
                     continue;
                 }
                 // A diagonal step needs both side cells passable: it must not cut a corner.

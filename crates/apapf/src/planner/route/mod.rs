@@ -201,12 +201,21 @@ pub struct RouteCost {
 impl RouteCost {
     /// Weight of a cell of clearance `v` (infinite when the disc does not fit).
     pub fn cell_weight(&self, map: &ClearanceMap, v: f64) -> f64 {
+        self.weights(map)(v)
+    }
+
+    /// [`Self::cell_weight`] on `map` as a function of the value, with the terms that
+    /// depend only on the map and the cost computed once (searches call it per cell).
+    pub fn weights(&self, map: &ClearanceMap) -> impl Fn(f64) -> f64 {
         let hard = self.radius + 0.5 * std::f64::consts::SQRT_2 * map.cell();
-        if v < hard {
-            return f64::INFINITY;
-        }
         let span = (self.preferred - hard).max(1e-9);
-        1.0 + self.weight * ((self.preferred - v) / span).clamp(0.0, 1.0)
+        let (preferred, weight) = (self.preferred, self.weight);
+        move |v| {
+            if v < hard {
+                return f64::INFINITY;
+            }
+            1.0 + weight * ((preferred - v) / span).clamp(0.0, 1.0)
+        }
     }
 }
 
@@ -326,7 +335,8 @@ pub fn find_route(
     let goal_cell = map.cell_of(goal)?;
     let goal_index = goal_cell.1 * map.cols() + goal_cell.0;
     let values = map.values();
-    let cell_weight = |i: usize| cost.cell_weight(map, f64::from(values[i])) + penalty.cell(i);
+    let weight_of = cost.weights(map);
+    let cell_weight = |i: usize| weight_of(f64::from(values[i])) + penalty.cell(i);
 
     let block_max = map.block_max();
     let to_blocks = |anchors: &[(usize, f64)]| -> Vec<(usize, f64)> {
@@ -348,7 +358,7 @@ pub fn find_route(
             reach / s + 2.0,
         )
     };
-    let passable = |c: usize, r: usize| cost.cell_weight(map, f64::from(values[r * map.cols() + c])).is_finite();
+    let passable = |c: usize, r: usize| weight_of(f64::from(values[r * map.cols() + c])).is_finite();
     let block_step = |a: usize, b: usize| block_step_has_cells(map, a, b, &passable);
     search.closed.clear();
     let mut path = None;
@@ -362,7 +372,7 @@ pub fn find_route(
                 if closed.contains(&b) {
                     f64::INFINITY
                 } else {
-                    cost.cell_weight(map, f64::from(block_max[b])) + penalty.block(b)
+                    weight_of(f64::from(block_max[b])) + penalty.block(b)
                 }
             },
             block_step,
