@@ -196,9 +196,11 @@ fn phi(d: usize) -> f64 {
     t * t
 }
 
-/// Largest reach (in cells along a row) that [`min_over_taps`] serves; beyond it
-/// the lower envelope, linear whatever the reach, is faster (both measured on the
-/// clearance bench: 25 taps about 3x faster than the envelope, 81 about even).
+/// Largest reach (in cells along a row) that [`min_over_taps`] serves: its work
+/// grows with the reach, the lower envelope's does not. On the clearance bench a
+/// reach of 12 (25 taps) took about half the envelope's time for the row pass, and
+/// a reach of 38 (paper-city's map) was about even, so the envelope keeps the
+/// longer reaches.
 const MAX_TAP_REACH: usize = 32;
 
 /// Cells computed together by [`min_over_taps`] (its vector width, in registers).
