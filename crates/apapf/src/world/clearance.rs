@@ -732,6 +732,26 @@ mod tests {
         assert!((map.clearance_bound(door).unwrap() - 2.0).abs() < 0.25);
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        /// A short cap (few taps, values by table) and a long one (lower envelope,
+        /// square roots) give the same bits wherever the long one is below the short cap.
+        #[test]
+        fn short_and_long_caps_agree_below_the_short_one(
+            shapes in proptest::collection::vec(shape_strategy(), 0..5), cell in 0.05f64..0.4, short in 0.3f64..3.0
+        ) {
+            let w = world(&shapes);
+            let near = ClearanceMap::new(&w, cell, short).unwrap();
+            // Over 128 cells: past the taps' reach and the table's length.
+            let far = ClearanceMap::new(&w, cell, 130.0 * cell).unwrap();
+            let cap = f32_down(short);
+            for (i, (a, b)) in near.values().iter().zip(far.values()).enumerate() {
+                prop_assert!(if *b < cap { a.to_bits() == b.to_bits() } else { *a == cap }, "cell {i}: {a} vs {b}");
+            }
+        }
+    }
+
     #[test]
     fn any_thread_count_builds_the_same_map() {
         // Several strips of columns and block rows; circles, rectangles and a polygon.
