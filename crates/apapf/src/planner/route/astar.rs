@@ -136,6 +136,24 @@ impl CellSearch {
         goal: usize,
         target_reach: f64,
     ) -> Option<CellPath> {
+        self.run_with_steps(cols, rows, cell, weight, |_, _| true, starts, targets, goal, target_reach)
+    }
+
+    /// As [`Self::run`], taking a step from cell `i` to its neighbour `j` only where
+    /// `step(i, j)` (besides both being passable and, for a diagonal, both side cells).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_with_steps(
+        &mut self,
+        cols: usize,
+        rows: usize,
+        cell: f64,
+        weight: impl Fn(usize) -> f64,
+        step: impl Fn(usize, usize) -> bool,
+        starts: &[(usize, f64)],
+        targets: &[(usize, f64)],
+        goal: usize,
+        target_reach: f64,
+    ) -> Option<CellPath> {
         self.begin(cols * rows);
         let (gc, gr) = (goal % cols, goal / cols);
         let scale = cell * self.inflation.max(1.0);
@@ -181,22 +199,19 @@ impl CellSearch {
                 best = Some((done, i));
             }
             let wi = self.nodes[i].w;
-            // Weights of the eight neighbours (infinite off the raster), in `STEPS` order.
+            // Weights of the neighbours seen so far (infinite off the raster), in `STEPS`
+            // order: the four sides come first, so a diagonal finds both of its sides.
             let mut around = [f64::INFINITY; 8];
             for (k, &(dc, dr)) in STEPS.iter().enumerate() {
-                let (nc, nr) = (c as isize + dc, r as isize + dr);
-                if nc >= 0 && nr >= 0 && nc < cols as isize && nr < rows as isize {
-                    around[k] = self.touch(nr as usize * cols + nc as usize, &weight);
-                }
-            }
-            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
-                let wj = around[k];
-                if !wj.is_finite() {
+                // Off the raster on either side, the wrapped index is past the end.
+                let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+                if nc >= cols || nr >= rows {
                     continue;
                 }
-                let (nc, nr) = ((c as isize + dc) as usize, (r as isize + dr) as usize);
                 let j = nr * cols + nc;
-                if self.nodes[j].state == done_state {
+                let wj = self.touch(j, &weight);
+                around[k] = wj;
+                if !wj.is_finite() || self.nodes[j].state == done_state {
                     continue;
                 }
                 // A diagonal step needs both side cells passable: it must not cut a corner.
@@ -207,6 +222,9 @@ impl CellSearch {
                     if !around[side_c].is_finite() || !around[side_r].is_finite() {
                         continue;
                     }
+                }
+                if !step(i, j) {
+                    continue;
                 }
                 let len = if k >= 4 { std::f64::consts::SQRT_2 } else { 1.0 };
                 let gj = gi + len * cell * 0.5 * (wi + wj);
