@@ -301,3 +301,11 @@ def test_bad_input_is_one_line_and_exit_1(server):
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and named in lines[0] and "Traceback" not in r.stderr, (args, r.stderr)
     assert server.alive()
+
+
+def test_regression_an_oversized_body_gets_its_400_not_a_broken_pipe(server):
+    # The server answered before reading the body and closed the connection while the
+    # client was still sending: the client saw EPIPE instead of the error.
+    for size in (2 << 20, 6 << 20):
+        status, doc = server.request("POST", "/api/update", raw=b" " * size)
+        assert status == 400 and doc["field"] == "body", (size, status, doc)

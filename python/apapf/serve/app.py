@@ -40,6 +40,9 @@ __all__ = ["MAX_BODY_BYTES", "STATIC_DIR", "create_app"]
 STATIC_DIR = Path(__file__).with_name("static")
 #: Largest request body accepted.
 MAX_BODY_BYTES = 1 << 20
+#: Largest refused body still read to its end before the 400 goes out; beyond it the
+#: connection is dropped without reading on.
+MAX_DRAINED_BYTES = 16 << 20
 #: Seconds between keep-alive comments on an idle stream.
 KEEPALIVE_S = 10.0
 
@@ -57,17 +60,31 @@ def _reject_constant(name: str) -> float:
     raise ValueError(f"{name} is not a number JSON allows")
 
 
+async def _discard_rest(request: Request, already: int) -> None:
+    """Reads and drops what is left of a refused body, up to :data:`MAX_DRAINED_BYTES`
+    in all: a client still sending when the answer goes out would otherwise see a
+    broken pipe instead of the 400 (the connection closes under it)."""
+    async for chunk in request.stream():
+        already += len(chunk)
+        if already > MAX_DRAINED_BYTES:
+            return
+
+
 async def _json_body(request: Request) -> Any:
     """The request's JSON body; RequestError (field ``body``) when it is too large,
     not UTF-8 or not JSON (NaN and Infinity are refused)."""
+    too_large = RequestError("body", f"at most {MAX_BODY_BYTES} bytes")
     declared = request.headers.get("content-length")
     if declared is not None and (not declared.isdigit() or int(declared) > MAX_BODY_BYTES):
-        raise RequestError("body", f"at most {MAX_BODY_BYTES} bytes")
+        if declared.isdigit() and int(declared) <= MAX_DRAINED_BYTES:
+            await _discard_rest(request, 0)
+        raise too_large
     chunks, size = [], 0
     async for chunk in request.stream():
         size += len(chunk)
         if size > MAX_BODY_BYTES:
-            raise RequestError("body", f"at most {MAX_BODY_BYTES} bytes")
+            await _discard_rest(request, size)
+            raise too_large
         chunks.append(chunk)
     raw = b"".join(chunks)
     try:
