@@ -367,10 +367,19 @@ impl World {
             hood.searched = true;
         }
         let (lo, hi) = (c - Vec2::splat(need), c + Vec2::splat(need));
+        // The footprint lies within `rect.half.length()` of its centre and an obstacle
+        // within its bounding box, so a box farther than `need` from the centre holds
+        // no obstacle within `radius`: the contact would be rejected, at ten times the
+        // cost. The margin keeps every pair the contact could accept by rounding.
+        let reach2 = need * need * (1.0 + 1e-9);
         for &i in &hood.candidates {
             // The index's own test for this query's square: cheaper than a distance.
             let b = &self.colliders[i as usize].aabb;
             if b.mins.x > hi.x || b.mins.y > hi.y || b.maxs.x < lo.x || b.maxs.y < lo.y {
+                continue;
+            }
+            let gap = (b.mins - c).max(c - b.maxs).max(Vec2::ZERO);
+            if gap.length_squared() > reach2 {
                 continue;
             }
             if let Some(p) = self.proximity(i as usize, rect, radius) {
