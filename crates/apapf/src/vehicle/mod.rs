@@ -246,11 +246,15 @@ impl TransferFunction {
         } else {
             0.0
         };
-        let steer_des = (self.wheelbase * kappa_des).atan().clamp(-self.max_steer, self.max_steer);
-        let steer = steer_des
+        let unlimited = (self.wheelbase * kappa_des).atan();
+        let steer = unlimited
+            .clamp(-self.max_steer, self.max_steer)
             .clamp(s.steer - self.max_steer_step, s.steer + self.max_steer_step)
             .clamp(-self.max_steer, self.max_steer);
-        let (pose, heading) = drive_arc_heading(&s.pose, heading, steer.tan() / self.wheelbase, self.step);
+        // Where no limit applied, the curvature is the one asked for: tan(atan(x)) is x
+        // up to rounding, so the round trip through the angle is skipped.
+        let kappa = if steer == unlimited { kappa_des } else { steer.tan() / self.wheelbase };
+        let (pose, heading) = drive_arc_heading(&s.pose, heading, kappa, self.step);
         (VehicleState { pose, steer }, heading)
     }
 }
