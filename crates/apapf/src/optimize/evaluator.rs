@@ -7,7 +7,7 @@
 //! 45 degrees off the chord is treated as a kink, i.e. a straight chord), and points
 //! are taken every `spacing` metres along it.
 
-use super::sweep::{motions, sweep_contact, Motion, MotionPoint};
+use super::sweep::{asin_over, motions, sweep_contact, Motion, MotionPoint};
 use crate::geometry::{angle_diff, Pose, Vec2};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
@@ -146,18 +146,6 @@ fn resample_motion(poses: &[Pose], motion: &[Motion], spacing: f64) -> (Vec<Pose
         at.push(motion.len().checked_sub(1).map_or((0, 0.0), |k| (k, motion[k].extent())));
     }
     (out, at, total)
-}
-
-/// Menger curvature of three points: 4 * area / (|ab| |bc| |ca|).
-fn menger(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    let ab = (b - a).length();
-    let bc = (c - b).length();
-    let ca = (a - c).length();
-    let denom = ab * bc * ca;
-    if denom < 1e-18 {
-        return 0.0;
-    }
-    2.0 * (b - a).perp_dot(c - a).abs() / denom
 }
 
 fn squared_distance(a: &Pose, b: &Pose) -> f64 {
@@ -328,12 +316,18 @@ pub fn evaluate_known(
             continue;
         }
         curvature_triples += 1;
-        // OMPL PathGeometric::smoothness: angle at b between (a - b) and (c - b).
-        let cos = ((a - b).dot(c - b) / (la * lb)).clamp(-1.0, 1.0);
-        let angle = cos.acos();
-        let k = 2.0 * (std::f64::consts::PI - angle) / (la + lb);
+        // OMPL PathGeometric::smoothness: pi minus the angle at b between (a - b) and
+        // (c - b), i.e. the turn from (b - a) to (c - b); a small turn from its sine by
+        // asin's series (more accurate than acos of a cosine near -1), else by acos.
+        let (u, w) = (b - a, c - b);
+        let cross = u.perp_dot(w);
+        let sin = cross.abs() / (la * lb);
+        let turn = if sin <= 0.125 { sin * asin_over(sin) } else { (u.dot(w) / (la * lb)).clamp(-1.0, 1.0).acos() };
+        let k = 2.0 * turn / (la + lb);
         smoothness += k * k;
-        let m = menger(a, b, c);
+        // Menger curvature 4 area / (|ab| |bc| |ca|), the area from the same cross product.
+        let denom = la * lb * (a - c).length();
+        let m = if denom < 1e-18 { 0.0 } else { 2.0 * cross.abs() / denom };
         if !drivable_curvature(m) && too_tight.is_none() {
             too_tight = Some(b);
         }
@@ -456,6 +450,51 @@ mod tests {
             );
             let (cq, cp) = (s.world.clearance(&fp, &q, 20.0), s.world.clearance(&fp, &p, 20.0));
             assert!(clearance_lower_bound(&q, cq, &p, reach) <= cp, "{q:?} -> {p:?}: {cq} vs {cp}");
+        }
+    }
+
+    #[test]
+    fn smoothness_and_curvature_are_the_angle_forms() {
+        // The reference: OMPL's angle by acos of the cosine, Menger's curvature from
+        // the three side lengths and the cross product at a, over the same resampling.
+        use rand::{RngExt, SeedableRng};
+        let s = scenario();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for plan in 0..300 {
+            let mut p = Pose::new(30.0, 30.0, rng.random_range(-3.0..3.0));
+            let mut poses = vec![p];
+            let step = [0.5, 0.2, 3.0][plan % 3];
+            for _ in 0..rng.random_range(2..60) {
+                let kappa =
+                    if rng.random_bool(0.1) { rng.random_range(-3.0..3.0) } else { rng.random_range(-0.3..0.3) };
+                p = drive_arc(&p, kappa, step);
+                poses.push(p);
+            }
+            let (rs, _) = resample(&poses, 0.5);
+            let (mut smooth, mut max_k) = (0.0, 0.0f64);
+            for t in rs.windows(3) {
+                let (a, b, c) = (t[0].position(), t[1].position(), t[2].position());
+                let (la, lb) = ((b - a).length(), (c - b).length());
+                if la < 1e-9 || lb < 1e-9 || (b - a).dot(c - b) < 0.0 {
+                    continue;
+                }
+                let angle = ((a - b).dot(c - b) / (la * lb)).clamp(-1.0, 1.0).acos();
+                smooth += (2.0 * (std::f64::consts::PI - angle) / (la + lb)).powi(2);
+                let denom = la * lb * (a - c).length();
+                max_k = max_k.max(if denom < 1e-18 { 0.0 } else { 2.0 * (b - a).perp_dot(c - a).abs() / denom });
+            }
+            let m = evaluate(&s, &poses);
+            // acos near a cosine of -1 is good to ~1e-8 rad only: that is the reference's error.
+            assert!(
+                (m.smoothness - smooth).abs() <= 1e-7 * (1.0 + smooth),
+                "plan {plan}: {} vs {smooth}",
+                m.smoothness
+            );
+            assert!(
+                (m.max_curvature - max_k).abs() <= 1e-12 * (1.0 + max_k),
+                "plan {plan}: {} vs {max_k}",
+                m.max_curvature
+            );
         }
     }
 
