@@ -118,13 +118,14 @@ fn resample_motion(poses: &[Pose], motion: &[Motion], spacing: f64) -> (Vec<Pose
         }
         // At most MAX_SAMPLES_PER_SEGMENT samples on one segment, so a hostile
         // 1e300 m segment cannot loop or allocate without bound.
-        let spacing = spacing.max(len / MAX_SAMPLES_PER_SEGMENT);
+        let spacing =
+            if len > spacing * MAX_SAMPLES_PER_SEGMENT { spacing.max(len / MAX_SAMPLES_PER_SEGMENT) } else { spacing };
         let mut u = (spacing - carry).max(0.0);
         while u < len - 1e-9 {
             let p = m.pose_at(u);
             // A sample a rounding error away from the previous one would make a
             // near-degenerate triple and a false curvature spike.
-            if (p.position() - out.last().expect("non-empty").position()).length() > 1e-6 {
+            if (p.position() - out.last().expect("non-empty").position()).length_squared() > 1e-12 {
                 out.push(p);
                 at.push((k, u));
             }
@@ -321,13 +322,14 @@ pub fn evaluate_known(
         // asin's series (more accurate than acos of a cosine near -1), else by acos.
         let (u, w) = (b - a, c - b);
         let cross = u.perp_dot(w);
-        let sin = cross.abs() / (la * lb);
-        let turn = if sin <= 0.125 { sin * asin_over(sin) } else { (u.dot(w) / (la * lb)).clamp(-1.0, 1.0).acos() };
+        let inv_ab = 1.0 / (la * lb);
+        let sin = cross.abs() * inv_ab;
+        let turn = if sin <= 0.125 { sin * asin_over(sin) } else { (u.dot(w) * inv_ab).clamp(-1.0, 1.0).acos() };
         let k = 2.0 * turn / (la + lb);
         smoothness += k * k;
         // Menger curvature 4 area / (|ab| |bc| |ca|), the area from the same cross product.
-        let denom = la * lb * (a - c).length();
-        let m = if denom < 1e-18 { 0.0 } else { 2.0 * cross.abs() / denom };
+        let ca = (a - c).length();
+        let m = if la * lb * ca < 1e-18 { 0.0 } else { 2.0 * sin / ca };
         if !drivable_curvature(m) && too_tight.is_none() {
             too_tight = Some(b);
         }
