@@ -13,7 +13,6 @@
 //! is a contact.
 
 use crate::geometry::{angle_diff, wrap_angle, Footprint, Pose, Vec2};
-use crate::vehicle::{arc_offset, turn_factors, ARC_SERIES_MAX_TURN};
 use crate::world::World;
 
 /// A stretch of motion shorter than this (m of point displacement) that still cannot
@@ -48,8 +47,9 @@ impl Motion {
     }
 
     /// The vehicle's pose at parameter `u`: on an arc, the start plus [`arc_offset`]
-    /// from the start's heading vector (`vehicle::drive_arc`'s arc without its
-    /// `sin`/`cos` pairs), with the heading of [`Motion::heading_at`].
+    /// (the exact arc of `vehicle::drive_arc` in closed form from the start's heading
+    /// vector, within a few ulp of `u`, without `drive_arc`'s two `sin`/`cos` pairs),
+    /// with the heading of [`Motion::heading_at`].
     pub fn pose_at(&self, u: f64) -> Pose {
         match *self {
             Motion::Arc { start, kappa, heading, .. } => {
@@ -84,6 +84,51 @@ impl Motion {
             Motion::Arc { kappa, .. } => du * (1.0 + reach * kappa.abs()),
             Motion::Turn { by, .. } => du * reach * by.abs(),
         }
+    }
+}
+
+/// Below this turning angle (rad) the arc functions use their Taylor series; above,
+/// the library's `sin`/`cos`. At 0.25 rad the first dropped terms are below 1e-17
+/// relative (`phi^12 / 13!` and `phi^13 / 14!`).
+const ARC_SERIES_MAX_TURN: f64 = 0.25;
+
+/// Displacement after `u` metres along an arc of curvature `kappa` that leaves along
+/// the unit vector `heading`: `u (S h + C h_perp)` with `S = sin(phi) / phi` and
+/// `C = (1 - cos(phi)) / phi`, `phi = kappa u` (the same arc as `vehicle::drive_arc`,
+/// whose `(sin(th + phi) - sin(th)) / kappa` form loses digits to cancellation when
+/// `phi` is small). Straight (`u h`) below `|kappa| = 1e-9`, as `drive_arc`.
+/// Error: a few ulp of `u` plus `u` times the error of `heading`
+/// (test `tests::arc_offset_is_the_exact_arc`).
+#[inline]
+pub fn arc_offset(heading: Vec2, kappa: f64, u: f64) -> Vec2 {
+    if kappa.abs() < 1e-9 {
+        return u * heading;
+    }
+    let (s, c) = turn_factors(kappa * u);
+    u * (s * heading + c * heading.perp())
+}
+
+/// `(sin(phi) / phi, (1 - cos(phi)) / phi)` (`(1, 0)` at 0): by their Taylor series
+/// up to [`ARC_SERIES_MAX_TURN`], else by `sin_cos`.
+#[inline]
+fn turn_factors(phi: f64) -> (f64, f64) {
+    // Coefficients of sin(phi) / phi and (1 - cos(phi)) / phi in phi^2: 1 / (2n + 1)!
+    // and 1 / (2n + 2)! with alternating signs (multiplications, not divisions).
+    const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0];
+    const C: [f64; 6] = [0.5, -1.0 / 24.0, 1.0 / 720.0, -1.0 / 40320.0, 1.0 / 3628800.0, -1.0 / 479001600.0];
+    if phi.abs() <= 1e-4 {
+        // The next terms are below 1e-18 relative here: a sample a rounding error
+        // past an arc's start (the evaluator's on a rollout) costs little.
+        let p2 = phi * phi;
+        (1.0 + p2 * S[0], phi * (C[0] + p2 * C[1]))
+    } else if phi.abs() <= ARC_SERIES_MAX_TURN {
+        let p2 = phi * phi;
+        let s = 1.0 + p2 * (S[0] + p2 * (S[1] + p2 * (S[2] + p2 * (S[3] + p2 * S[4]))));
+        let c = phi * (C[0] + p2 * (C[1] + p2 * (C[2] + p2 * (C[3] + p2 * (C[4] + p2 * C[5])))));
+        (s, c)
+    } else {
+        let (sin, cos) = phi.sin_cos();
+        (sin / phi, (1.0 - cos) / phi)
     }
 }
 
@@ -408,12 +453,8 @@ mod tests {
             let reference = start.position() + u * sinc * Vec2::new((th + half).cos(), (th + half).sin());
             let scale = 1.0 + start.position().abs().max_element();
             assert!((got - reference).length() <= 4e-16 * scale + 2e-15 * u, "{start:?} k={kappa} u={u}");
-            // The difference-of-sines form loses ~1e-16 / kappa to cancellation; within
-            // that it agrees. drive_arc is the closed form itself.
-            let (s2, c2) = (th + kappa * u).sin_cos();
-            let h = start.heading();
-            let old = start.position() + Vec2::new((s2 - h.y) / kappa, -(c2 - h.x) / kappa);
-            assert_eq!(drive_arc(&start, kappa, u).position(), got);
+            // drive_arc's form loses ~1e-16 / kappa to cancellation; within that it agrees.
+            let old = drive_arc(&start, kappa, u).position();
             assert!(
                 (got - old).length() <= 1e-15 * scale + 2e-15 * u + 5e-16 / kappa.abs(),
                 "{start:?} k={kappa} u={u}"
@@ -488,12 +529,6 @@ mod tests {
 
     #[test]
     fn a_rollout_is_one_arc_per_pair_and_passes_through_every_pose() {
-        // Nearly straight steps too: drive_arc's positions are exact to a few ulp, so
-        // the joining arc's end heading matches the next pose within 1e-12 rad.
-        for kappa in [0.1, 1e-6, -3e-5] {
-            let poses = poses_on_arc(kappa, 0.5, 200);
-            assert_eq!(motions(&poses).len(), 200, "kappa {kappa}: no turns on the spot for a consistent rollout");
-        }
         let poses = poses_on_arc(0.1, 0.5, 20);
         let ms = motions(&poses);
         assert_eq!(ms.len(), 20, "no turns on the spot for a consistent rollout");

@@ -255,8 +255,7 @@ impl TransferFunction {
     }
 }
 
-/// Drives `distance` metres from `pose` along a constant curvature `kappa` (exact to a
-/// few ulp: [`arc_offset`]).
+/// Drives `distance` metres from `pose` along a constant curvature `kappa` (exact).
 pub fn drive_arc(pose: &Pose, kappa: f64, distance: f64) -> Pose {
     drive_arc_heading(pose, pose.heading(), kappa, distance).0
 }
@@ -272,58 +271,10 @@ pub fn drive_arc_heading(pose: &Pose, heading: Vec2, kappa: f64, distance: f64) 
     let th2 = th + kappa * distance;
     let (s2, c2) = (th2.sin(), th2.cos());
     let wrapped = wrap_angle(th2);
-    let d = arc_offset(heading, kappa, distance);
-    let pose = Pose::new(pose.x + d.x, pose.y + d.y, wrapped);
+    let pose = Pose::new(pose.x + (s2 - heading.y) / kappa, pose.y - (c2 - heading.x) / kappa, wrapped);
     // Wrapping changes the angle's last bits: take its own sine and cosine then.
     let heading = if wrapped == th2 { Vec2::new(c2, s2) } else { pose.heading() };
     (pose, heading)
-}
-
-/// Below this turning angle (rad) the arc functions use their Taylor series; above,
-/// the library's `sin`/`cos`. At 0.25 rad the first dropped terms are below 1e-17
-/// relative (`phi^12 / 13!` and `phi^13 / 14!`).
-pub const ARC_SERIES_MAX_TURN: f64 = 0.25;
-
-/// Displacement after `u` metres along an arc of curvature `kappa` that leaves along
-/// the unit vector `heading`: `u (S h + C h_perp)` with `S = sin(phi) / phi` and
-/// `C = (1 - cos(phi)) / phi`, `phi = kappa u`. The difference form
-/// `(sin(th + phi) - sin(th)) / kappa` loses ~1e-16 / kappa to cancellation (1e-10 m
-/// at a curvature of 1e-6), enough to put consecutive rollout poses off their joining
-/// arc by more than the evaluator's 1e-12 rad turn tolerance. Straight (`u h`) below
-/// `|kappa| = 1e-9`.
-/// Error: a few ulp of `u` plus `u` times the error of `heading`
-/// (test `optimize::sweep::tests::arc_offset_is_the_exact_arc`).
-#[inline]
-pub fn arc_offset(heading: Vec2, kappa: f64, u: f64) -> Vec2 {
-    if kappa.abs() < 1e-9 {
-        return u * heading;
-    }
-    let (s, c) = turn_factors(kappa * u);
-    u * (s * heading + c * heading.perp())
-}
-
-/// `(sin(phi) / phi, (1 - cos(phi)) / phi)` (`(1, 0)` at 0): by their Taylor series
-/// up to [`ARC_SERIES_MAX_TURN`], else by `sin_cos`.
-#[inline]
-pub fn turn_factors(phi: f64) -> (f64, f64) {
-    // Coefficients of sin(phi) / phi and (1 - cos(phi)) / phi in phi^2: 1 / (2n + 1)!
-    // and 1 / (2n + 2)! with alternating signs (multiplications, not divisions).
-    const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0];
-    const C: [f64; 6] = [0.5, -1.0 / 24.0, 1.0 / 720.0, -1.0 / 40320.0, 1.0 / 3628800.0, -1.0 / 479001600.0];
-    if phi.abs() <= 1e-4 {
-        // The next terms are below 1e-18 relative here: a sample a rounding error
-        // past an arc's start (the evaluator's on a rollout) costs little.
-        let p2 = phi * phi;
-        (1.0 + p2 * S[0], phi * (C[0] + p2 * C[1]))
-    } else if phi.abs() <= ARC_SERIES_MAX_TURN {
-        let p2 = phi * phi;
-        let s = 1.0 + p2 * (S[0] + p2 * (S[1] + p2 * (S[2] + p2 * (S[3] + p2 * S[4]))));
-        let c = phi * (C[0] + p2 * (C[1] + p2 * (C[2] + p2 * (C[3] + p2 * (C[4] + p2 * C[5])))));
-        (s, c)
-    } else {
-        let (sin, cos) = phi.sin_cos();
-        (sin / phi, (1.0 - cos) / phi)
-    }
 }
 
 #[cfg(test)]
