@@ -9,6 +9,9 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+mod queue;
+use queue::{OpenList, RadixQueue};
+
 /// Neighbour offsets `(dc, dr)`: four sides, then four diagonals.
 const STEPS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
 
@@ -29,9 +32,11 @@ struct Node {
     state: u32,
     /// Index into `STEPS` of the step that reached the cell, or `NO_PARENT`.
     parent: u8,
+    /// A target cell (its final cost is in `exits`): spares the other cells the lookup.
+    target: bool,
 }
 
-const STALE: Node = Node { g: 0.0, w: 0.0, state: 0, parent: NO_PARENT };
+const STALE: Node = Node { g: 0.0, w: 0.0, state: 0, parent: NO_PARENT, target: false };
 
 /// Reusable buffers of an A* search, so repeated searches on one raster do not
 /// allocate or clear. 24 bytes a cell.
@@ -43,8 +48,13 @@ pub struct CellSearch {
     /// Target cells with their final costs, sorted by cell.
     exits: Vec<(usize, f64)>,
     /// Open cells keyed by `f` (its bits: `f >= 0`) above the cell index, so one
-    /// integer comparison orders them as `(f, cell)`.
+    /// integer comparison orders them as `(f, cell)`. The inflated search's keys are
+    /// not monotone, so it keeps a binary heap.
     heap: BinaryHeap<Reverse<u128>>,
+    /// The same keys for exact A*: with the consistent octile heuristic every key
+    /// pushed is at least the last one popped (to rounding, which the queue
+    /// absorbs), so a radix queue gives the same pops at a fraction of the cost.
+    radix: RadixQueue,
     expanded: usize,
     /// Factor on the heuristic (1: exact A*; `w > 1`: weighted A*, whose path costs at
     /// most `w` times the cheapest and which expands far fewer cells when the cell
@@ -69,7 +79,8 @@ fn key(f: f64, i: usize) -> u128 {
 /// Octile distance in cells.
 fn octile(dx: usize, dy: usize) -> f64 {
     let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
-    (hi - lo) as f64 + std::f64::consts::SQRT_2 * lo as f64
+    // Through `i64`: one instruction a conversion (a raster side is far below 2^63).
+    (hi - lo) as i64 as f64 + std::f64::consts::SQRT_2 * lo as i64 as f64
 }
 
 impl CellSearch {
@@ -83,6 +94,7 @@ impl CellSearch {
             self.generation = 2;
         }
         self.heap.clear();
+        self.radix.clear();
         self.exits.clear();
         self.expanded = 0;
     }
@@ -92,8 +104,9 @@ impl CellSearch {
     fn touch(&mut self, i: usize, weight: &impl Fn(usize) -> f64) -> f64 {
         let generation = self.generation;
         let node = &mut self.nodes[i];
-        if node.state != generation && node.state != generation + 1 {
-            *node = Node { g: f64::INFINITY, w: weight(i), state: generation, parent: NO_PARENT };
+        // Neither touched (`generation`) nor expanded (`generation + 1`) by this search.
+        if node.state.wrapping_sub(generation) > 1 {
+            *node = Node { g: f64::INFINITY, w: weight(i), state: generation, parent: NO_PARENT, target: false };
         }
         node.w
     }
@@ -116,6 +129,9 @@ impl CellSearch {
 
     /// The final cost of target cell `i`, infinite for other cells.
     fn exit(&self, i: usize) -> f64 {
+        if !self.nodes[i].target {
+            return f64::INFINITY;
+        }
         self.exits.binary_search_by(|e| e.0.cmp(&i)).map_or(f64::INFINITY, |k| self.exits[k].1)
     }
 
@@ -154,88 +170,51 @@ impl CellSearch {
         goal: usize,
         target_reach: f64,
     ) -> Option<CellPath> {
+        let heap = self.inflation > 1.0;
+        self.run_on(heap, cols, rows, cell, weight, step, starts, targets, goal, target_reach)
+    }
+
+    /// As [`Self::run_with_steps`], on the binary heap if `heap`, else on the radix
+    /// queue (which needs the monotone keys of exact A*).
+    #[allow(clippy::too_many_arguments)]
+    fn run_on(
+        &mut self,
+        heap: bool,
+        cols: usize,
+        rows: usize,
+        cell: f64,
+        weight: impl Fn(usize) -> f64,
+        step: impl Fn(usize, usize) -> bool,
+        starts: &[(usize, f64)],
+        targets: &[(usize, f64)],
+        goal: usize,
+        target_reach: f64,
+    ) -> Option<CellPath> {
         self.begin(cols * rows);
         let (gc, gr) = (goal % cols, goal / cols);
         let scale = cell * self.inflation.max(1.0);
         let h_at = |c: usize, r: usize| (octile(c.abs_diff(gc), r.abs_diff(gr)) - target_reach).max(0.0) * scale;
-        let h = |i: usize| h_at(i % cols, i / cols);
         for &(t, cost) in targets {
             if self.touch(t, &weight).is_finite() {
                 self.exits.push((t, cost));
+                self.nodes[t].target = true;
             }
         }
         // The cheapest final cost of each target cell.
         self.exits.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
         self.exits.dedup_by_key(|e| e.0);
-        for &(s, cost) in starts {
-            if !self.touch(s, &weight).is_finite() {
-                continue;
-            }
-            if cost < self.nodes[s].g {
-                self.nodes[s].g = cost;
-                self.heap.push(Reverse(key(cost + h(s), s)));
-            }
-        }
-        let done_state = self.generation + 1;
-        let mut best: Option<(f64, usize)> = None;
-        while let Some(Reverse(entry)) = self.heap.pop() {
-            let (f, i) = (f64::from_bits((entry >> 32) as u64), entry as u32);
-            if best.is_some_and(|(b, _)| f >= b) {
-                break;
-            }
-            let i = i as usize;
-            if self.nodes[i].state == done_state {
-                continue; // a stale entry
-            }
-            let (c, r) = (i % cols, i / cols);
-            let gi = self.nodes[i].g;
-            if f > gi + h_at(c, r) {
-                continue; // a stale entry
-            }
-            self.nodes[i].state = done_state;
-            self.expanded += 1;
-            let done = gi + self.exit(i);
-            if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
-                best = Some((done, i));
-            }
-            let wi = self.nodes[i].w;
-            // Weights of the neighbours seen so far (infinite off the raster), in `STEPS`
-            // order: the four sides come first, so a diagonal finds both of its sides.
-            let mut around = [f64::INFINITY; 8];
-            for (k, &(dc, dr)) in STEPS.iter().enumerate() {
-                // Off the raster on either side, the wrapped index is past the end.
-                let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
-                if nc >= cols || nr >= rows {
-                    continue;
-                }
-                let j = nr * cols + nc;
-                let wj = self.touch(j, &weight);
-                around[k] = wj;
-                if !wj.is_finite() || self.nodes[j].state == done_state {
-                    continue;
-                }
-                // A diagonal step needs both side cells passable: it must not cut a corner.
-                // Side cells of diagonal k (4..8): the steps (dc, 0) and (0, dr).
-                if k >= 4 {
-                    let side_c = if dc < 0 { 0 } else { 1 };
-                    let side_r = if dr < 0 { 2 } else { 3 };
-                    if !around[side_c].is_finite() || !around[side_r].is_finite() {
-                        continue;
-                    }
-                }
-                if !step(i, j) {
-                    continue;
-                }
-                let len = if k >= 4 { std::f64::consts::SQRT_2 } else { 1.0 };
-                let gj = gi + len * cell * 0.5 * (wi + wj);
-                let node = &mut self.nodes[j];
-                if gj < node.g {
-                    node.g = gj;
-                    node.parent = k as u8;
-                    self.heap.push(Reverse(key(gj + h_at(nc, nr), j)));
-                }
-            }
-        }
+        let raster = Raster { cols, rows, cell };
+        let best = if heap {
+            let mut heap = std::mem::take(&mut self.heap);
+            let best = self.search(&mut heap, raster, &weight, &step, starts, &h_at);
+            self.heap = heap;
+            best
+        } else {
+            let mut radix = std::mem::take(&mut self.radix);
+            let best = self.search(&mut radix, raster, &weight, &step, starts, &h_at);
+            self.radix = radix;
+            best
+        };
         let (cost, end) = best?;
         let mut cells = vec![end];
         let mut at = end;
@@ -247,6 +226,132 @@ impl CellSearch {
         cells.reverse();
         Some(CellPath { cells, cost })
     }
+
+    /// The search proper, on `open` (empty): the cheapest `(cost, target cell)`.
+    #[inline(always)]
+    fn search<Q: OpenList>(
+        &mut self,
+        open: &mut Q,
+        raster: Raster,
+        weight: &impl Fn(usize) -> f64,
+        step: &impl Fn(usize, usize) -> bool,
+        starts: &[(usize, f64)],
+        h_at: &impl Fn(usize, usize) -> f64,
+    ) -> Option<(f64, usize)> {
+        let Raster { cols, rows, cell } = raster;
+        for &(s, cost) in starts {
+            if !self.touch(s, weight).is_finite() {
+                continue;
+            }
+            if cost < self.nodes[s].g {
+                self.nodes[s].g = cost;
+                open.push(key(cost + h_at(s % cols, s / cols), s));
+            }
+        }
+        // Neighbour index offsets in `STEPS` order, for cells off the raster's rim.
+        let offsets = STEPS.map(|(dc, dr)| dr * cols as isize + dc);
+        let (side, diagonal) = (cell * 0.5, std::f64::consts::SQRT_2 * cell * 0.5);
+        let generation = self.generation;
+        let done_state = generation + 1;
+        let mut best: Option<(f64, usize)> = None;
+        while let Some(entry) = open.pop() {
+            let (f, i) = (f64::from_bits((entry >> 32) as u64), entry as u32);
+            if best.is_some_and(|(b, _)| f >= b) {
+                break;
+            }
+            let i = i as usize;
+            // Every entry but the one of a cell's current cost has a higher key, so it
+            // comes out after the cell was expanded.
+            let here = &mut self.nodes[i];
+            if here.state == done_state {
+                continue; // a stale entry
+            }
+            here.state = done_state;
+            let (gi, wi) = (here.g, here.w);
+            self.expanded += 1;
+            let done = gi + self.exit(i);
+            if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
+                best = Some((done, i));
+            }
+            let (c, r) = (i % cols, i / cols);
+            let inner = c > 0 && r > 0 && c + 1 < cols && r + 1 < rows;
+            let nodes = &mut self.nodes;
+            // Weights of the neighbours seen so far (infinite off the raster), in `STEPS`
+            // order: the four sides come first, so a diagonal finds both of its sides.
+            let mut around = [f64::INFINITY; 8];
+            // One step, `STEPS[k]` with `k` a literal: written out eight times, so the
+            // offsets, the side cells of a diagonal and the step length are constants.
+            macro_rules! relax {
+                ($k:literal) => {
+                    'step: {
+                        let (dc, dr) = STEPS[$k];
+                        let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+                        let j = if inner {
+                            i.wrapping_add_signed(offsets[$k])
+                        } else {
+                            // Off the raster on either side, the wrapped index is past the end.
+                            if nc >= cols || nr >= rows {
+                                break 'step;
+                            }
+                            nr * cols + nc
+                        };
+                        let node = &mut nodes[j];
+                        // Neither touched (`generation`) nor expanded (`generation + 1`) yet.
+                        if node.state.wrapping_sub(generation) > 1 {
+                            *node = Node {
+                                g: f64::INFINITY,
+                                w: weight(j),
+                                state: generation,
+                                parent: NO_PARENT,
+                                target: false,
+                            };
+                        }
+                        let wj = node.w;
+                        around[$k] = wj;
+                        if !wj.is_finite() || node.state == done_state {
+                            break 'step;
+                        }
+                        // A diagonal step needs both side cells passable: it must not cut a
+                        // corner. Side cells of diagonal k (4..8): the steps (dc, 0) and (0, dr).
+                        if $k >= 4 {
+                            let side_c = if dc < 0 { 0 } else { 1 };
+                            let side_r = if dr < 0 { 2 } else { 3 };
+                            if !around[side_c].is_finite() || !around[side_r].is_finite() {
+                                break 'step;
+                            }
+                        }
+                        if !step(i, j) {
+                            break 'step;
+                        }
+                        let half = if $k >= 4 { diagonal } else { side };
+                        let gj = gi + half * (wi + wj);
+                        if gj < node.g {
+                            node.g = gj;
+                            node.parent = $k;
+                            open.push(key(gj + h_at(nc, nr), j));
+                        }
+                    }
+                };
+            }
+            relax!(0);
+            relax!(1);
+            relax!(2);
+            relax!(3);
+            relax!(4);
+            relax!(5);
+            relax!(6);
+            relax!(7);
+        }
+        best
+    }
+}
+
+/// A raster's shape and cell size.
+#[derive(Clone, Copy)]
+struct Raster {
+    cols: usize,
+    rows: usize,
+    cell: f64,
 }
 
 #[cfg(test)]
@@ -337,6 +442,48 @@ mod tests {
                     prop_assert!((cost - p.cost).abs() < 1e-9);
                 }
                 (got, want) => prop_assert!(false, "A* {got:?} vs brute force {want:?}"),
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// On larger rasters with walls, ties and several ends, the radix queue pops as
+        /// the binary heap does: the same path, cost (to the bit) and expanded count.
+        #[test]
+        fn the_radix_queue_searches_as_the_binary_heap_does(
+            cols in 8usize..80, rows in 8usize..80, seed in any::<u64>(), density in 0.0f64..0.35, ties in any::<bool>()
+        ) {
+            use rand::{RngExt, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let n = cols * rows;
+            // With `ties`, weights 1 and 2 only: many equal keys, broken by cell index.
+            let w: Vec<f64> = (0..n)
+                .map(|_| {
+                    if rng.random::<f64>() < density {
+                        f64::INFINITY
+                    } else if ties {
+                        1.0 + f64::from(rng.random::<bool>())
+                    } else {
+                        1.0 + 3.0 * rng.random::<f64>()
+                    }
+                })
+                .collect();
+            let starts: Vec<(usize, f64)> = (0..3).map(|_| (rng.random_range(0..n), rng.random::<f64>())).collect();
+            let goal = rng.random_range(0..n);
+            let targets = vec![(goal, 0.0), (rng.random_range(0..n), rng.random::<f64>())];
+            let reach = targets.iter().map(|&(t, _)| octile((t % cols).abs_diff(goal % cols), (t / cols).abs_diff(goal / cols))).fold(0.0, f64::max);
+            let cell = 0.5;
+            let (mut radix, mut heap) = (CellSearch::default(), CellSearch::default());
+            let a = radix.run_on(false, cols, rows, cell, |i| w[i], |_, _| true, &starts, &targets, goal, reach);
+            let b = heap.run_on(true, cols, rows, cell, |i| w[i], |_, _| true, &starts, &targets, goal, reach);
+            prop_assert_eq!(radix.expanded(), heap.expanded());
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    prop_assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+                    prop_assert_eq!(a.cells, b.cells);
+                }
+                (a, b) => prop_assert!(a.is_none() && b.is_none(), "{a:?} vs {b:?}"),
             }
         }
     }

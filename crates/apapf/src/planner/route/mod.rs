@@ -346,12 +346,13 @@ pub fn find_route(
     let ends: Vec<usize> = block_starts.iter().chain(&block_targets).map(|&(b, _)| b).collect();
     let block_side = map.block() as f64 * s;
     let rings = CORRIDOR_CELLS.div_ceil(map.block());
-    let run_fine = |fine: &mut CellSearch, inside: &dyn Fn(usize) -> bool| {
+    // The corridor's cells carry its stamp; `None`: the whole map.
+    let run_fine = |fine: &mut CellSearch, corridor: Option<(&[u32], u32)>| {
         fine.run(
             map.cols(),
             map.rows(),
             s,
-            |i| if inside(i) { cell_weight(i) } else { f64::INFINITY },
+            |i| if corridor.is_none_or(|(cells, stamp)| cells[i] == stamp) { cell_weight(i) } else { f64::INFINITY },
             &starts,
             &targets,
             goal_index,
@@ -390,8 +391,7 @@ pub fn find_route(
             break;
         };
         let stamp = search.mark_corridor(map, &blocks.cells, &ends, rings);
-        let corridor = &search.corridor_cells;
-        path = run_fine(&mut search.fine, &|i| corridor[i] == stamp);
+        path = run_fine(&mut search.fine, Some((&search.corridor_cells, stamp)));
         search.expanded.1 += search.fine.expanded();
         if path.is_some() {
             break;
@@ -412,7 +412,7 @@ pub fn find_route(
     }
     if path.is_none() {
         search.fell_back = true;
-        path = run_fine(&mut search.fine, &|_| true);
+        path = run_fine(&mut search.fine, None);
         search.expanded.1 += search.fine.expanded();
     }
     let path = path?;
