@@ -76,6 +76,11 @@ fn key(f: f64, i: usize) -> u128 {
     (u128::from(f.to_bits()) << 32) | i as u128
 }
 
+/// The final cost of cell `i` in `exits` (sorted by cell), infinite if it is not there.
+fn exit_cost(exits: &[(usize, f64)], i: usize) -> f64 {
+    exits.binary_search_by(|e| e.0.cmp(&i)).map_or(f64::INFINITY, |k| exits[k].1)
+}
+
 /// Octile distance in cells.
 fn octile(dx: usize, dy: usize) -> f64 {
     let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
@@ -125,14 +130,6 @@ impl CellSearch {
     /// Cells popped from the queue by the last search.
     pub fn expanded(&self) -> usize {
         self.expanded
-    }
-
-    /// The final cost of target cell `i`, infinite for other cells.
-    fn exit(&self, i: usize) -> f64 {
-        if !self.nodes[i].target {
-            return f64::INFINITY;
-        }
-        self.exits.binary_search_by(|e| e.0.cmp(&i)).map_or(f64::INFINITY, |k| self.exits[k].1)
     }
 
     /// The cheapest path on a `cols x rows` raster with cell side `cell` (the unit of
@@ -254,6 +251,9 @@ impl CellSearch {
         let generation = self.generation;
         let done_state = generation + 1;
         let mut best: Option<(f64, usize)> = None;
+        // Plain slices and a local count, which stay in registers across the loop.
+        let (nodes, exits) = (&mut self.nodes[..], &self.exits[..]);
+        let mut expanded = 0;
         while let Some(entry) = open.pop() {
             let (f, i) = (f64::from_bits((entry >> 32) as u64), entry as u32);
             if best.is_some_and(|(b, _)| f >= b) {
@@ -262,20 +262,21 @@ impl CellSearch {
             let i = i as usize;
             // Every entry but the one of a cell's current cost has a higher key, so it
             // comes out after the cell was expanded.
-            let here = &mut self.nodes[i];
+            let here = &mut nodes[i];
             if here.state == done_state {
                 continue; // a stale entry
             }
             here.state = done_state;
             let (gi, wi) = (here.g, here.w);
-            self.expanded += 1;
-            let done = gi + self.exit(i);
-            if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
-                best = Some((done, i));
+            expanded += 1;
+            if here.target {
+                let done = gi + exit_cost(exits, i);
+                if done.is_finite() && best.is_none_or(|(b, _)| done < b) {
+                    best = Some((done, i));
+                }
             }
             let (c, r) = (i % cols, i / cols);
             let inner = c > 0 && r > 0 && c + 1 < cols && r + 1 < rows;
-            let nodes = &mut self.nodes;
             // Weights of the neighbours seen so far (infinite off the raster), in `STEPS`
             // order: the four sides come first, so a diagonal finds both of its sides.
             let mut around = [f64::INFINITY; 8];
@@ -342,6 +343,7 @@ impl CellSearch {
             relax!(6);
             relax!(7);
         }
+        self.expanded += expanded;
         best
     }
 }
