@@ -28,6 +28,19 @@ fn f_bits(key: u128) -> u64 {
     (key >> 32) as u64
 }
 
+/// Keys a bucket keeps room for once emptied.
+const KEPT: usize = 1024;
+
+/// `keys` emptied, with room for at most [`KEPT`] keys: each bucket would otherwise
+/// keep the room of its own peak, and those peaks can add up to several times the
+/// most keys held at once, where a binary heap keeps just that. Big buckets are
+/// drained rarely, so giving their room back costs little.
+fn spare(mut keys: Vec<u128>) -> Vec<u128> {
+    keys.clear();
+    keys.shrink_to(KEPT);
+    keys
+}
+
 /// A radix heap on the `f` bits, for searches whose keys are (nearly) monotone:
 /// a push costs a leading-zero count and a `Vec` push, and a key moves between
 /// buckets only a few times on its way out, where a binary heap sifts it through
@@ -64,7 +77,7 @@ impl RadixQueue {
         self.low.clear();
         while self.filled != 0 {
             let b = self.filled.trailing_zeros() as usize;
-            self.buckets[b].clear();
+            self.buckets[b] = spare(std::mem::take(&mut self.buckets[b]));
             self.filled &= self.filled - 1;
         }
     }
@@ -100,7 +113,7 @@ impl OpenList for RadixQueue {
         // which sends each key of the bucket to `low` or to a lower bucket.
         let b = self.filled.trailing_zeros() as usize;
         self.filled &= !(1 << b);
-        let mut keys = std::mem::take(&mut self.buckets[b]);
+        let keys = std::mem::take(&mut self.buckets[b]);
         self.last = keys.iter().map(|&k| f_bits(k)).min().expect("a filled bucket");
         for &k in &keys {
             let f = f_bits(k);
@@ -112,8 +125,7 @@ impl OpenList for RadixQueue {
                 self.filled |= 1 << to;
             }
         }
-        keys.clear();
-        self.buckets[b] = keys;
+        self.buckets[b] = spare(keys);
         self.low.pop().map(|Reverse(k)| k)
     }
 }
