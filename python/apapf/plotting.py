@@ -226,6 +226,24 @@ def draw_priors(ax: Axes, priors: Sequence[np.ndarray], *, label: str | None = "
         )
 
 
+def emptiest_corner(bounds: Sequence[float], marks: Sequence[Sequence[float]]) -> tuple[float, float, str, str]:
+    """The corner of the axes (as axes fractions and text alignment) farthest from the
+    ``marks`` (start, goal, where a run stopped), so a box of text there hides none of
+    them; the lower left when all are equally far."""
+    x0, y0, x1, y1 = bounds
+    w, h = max(x1 - x0, 1e-9), max(y1 - y0, 1e-9)
+    fractions = [((mx - x0) / w, (my - y0) / h) for mx, my in marks]
+    corners = [
+        (0.01, 0.01, "left", "bottom"),
+        (0.99, 0.01, "right", "bottom"),
+        (0.01, 0.99, "left", "top"),
+        (0.99, 0.99, "right", "top"),
+    ]
+    if not fractions:
+        return corners[0]
+    return max(corners, key=lambda c: min((c[0] - fx) ** 2 + (c[1] - fy) ** 2 for fx, fy in fractions))
+
+
 def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: bool = True) -> None:
     """The plan (unless ``poses`` is False: drawn by the caller); for a run that did not
     reach its goal also what it tried (the search tree, the prior paths of the bank),
@@ -246,14 +264,18 @@ def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: boo
     # than the status's generic reason.
     reason = getattr(result, "status_detail", None) or STATUS_REASONS.get(result.status)
     if failed and reason:
+        marks = [scenario.start[:2], (scenario.goal["x"], scenario.goal["y"])]
+        if result.status_location is not None:
+            marks.append(tuple(result.status_location))
+        x, y, ha, va = emptiest_corner(scenario.bounds, marks)
         ax.text(
-            0.01,
-            0.01,
+            x,
+            y,
             f"{result.status.replace('_', ' ')}: {reason}",
             transform=ax.transAxes,
             fontsize=8,
-            va="bottom",
-            ha="left",
+            va=va,
+            ha=ha,
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85, "edgecolor": "#999999"},
             zorder=7,
         )

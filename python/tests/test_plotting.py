@@ -39,6 +39,18 @@ def test_failed_run_shows_where_it_stopped_and_why(trap):
     plotting.plt.close(fig)
 
 
+def test_the_reason_box_covers_neither_start_nor_goal():
+    bounds = (0.0, 0.0, 100.0, 50.0)
+    # Start in the lower left (where the box used to sit), goal in the upper right.
+    x, y, ha, va = plotting.emptiest_corner(bounds, [(2.0, 3.0), (95.0, 48.0)])
+    assert (ha, va) in {("right", "bottom"), ("left", "top")}
+    assert plotting.emptiest_corner(bounds, [(2.0, 3.0), (95.0, 2.0), (50.0, 49.0)])[2:] in {
+        ("left", "top"),
+        ("right", "top"),
+    }
+    assert plotting.emptiest_corner(bounds, [(90.0, 45.0)])[2:] == ("left", "bottom")
+
+
 def test_a_plan_blocked_in_time_says_so_and_draws_the_traffic():
     """A path the traffic blocks is not an obstacle touched: the picture gives the
     planner's reason and shows the car that blocks it."""
