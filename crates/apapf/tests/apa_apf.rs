@@ -52,6 +52,27 @@ fn reaches_the_goal_on_several_paper_city_seeds() {
 }
 
 #[test]
+fn only_plans_cheaper_than_the_best_keep_their_poses_and_the_best_plan_is_whole() {
+    let spec = "paper-city:seed=2";
+    let s = builtin::load(spec).unwrap();
+    let mut p = ApaApf::new(&s, 5, small_config(1)).unwrap();
+    assert_eq!(p.solve(&Termination::Iterations(4)), Status::Reached);
+    let best = p.best().unwrap();
+    check_valid(spec, &best);
+    let best_cost = evaluate(&s, &best.poses).cost;
+    // The population's memory is its genes and scores, not one plan per individual.
+    let population = p.ga().population();
+    assert!(population.iter().all(|i| i.eval.payload.poses.is_empty() && i.eval.payload.clearances.is_empty()));
+    assert!(population
+        .iter()
+        .any(|i| i.eval.valid && i.eval.cost.is_finite() && i.eval.cost >= best_cost * (1.0 - 1e-9)));
+    // The next generation still finds and keeps improvements.
+    p.solve(&Termination::Iterations(3));
+    check_valid(spec, &p.best().unwrap());
+    assert!(evaluate(&s, &p.best().unwrap().poses).cost <= best_cost);
+}
+
+#[test]
 fn anytime_best_cost_never_increases_and_solve_resumes() {
     let s = builtin::load("paper-city:seed=2").unwrap();
     let mut p = ApaApf::new(&s, 5, small_config(2)).unwrap();

@@ -302,6 +302,14 @@ impl<P: Clone + Send + Sync> GeneticAlgorithm<P> {
         self.generation = 1;
     }
 
+    /// Lets the caller shrink what the evaluations hold (a planner drops the plans it
+    /// has taken what it needs from); genes and scores stay as they are.
+    pub fn for_each_payload(&mut self, mut f: impl FnMut(&mut P)) {
+        for ind in Arc::make_mut(&mut self.population) {
+            f(&mut ind.eval.payload);
+        }
+    }
+
     /// Adds one gene with `value` to every individual (a new obstacle's weight); the
     /// evaluations are stale afterwards, so call [`GeneticAlgorithm::reevaluate`].
     pub fn append_gene(&mut self, value: f64) {

@@ -82,6 +82,7 @@ pub(super) fn unevaluated(status: Status) -> Evaluation<Candidate> {
 /// Rolls out `weights` on `prior` and scores the plan; where plans need timing, a
 /// valid plan cheaper than `time_below` gets its speed profile (a dearer one cannot
 /// become the best plan, and timing is the dear part of an evaluation among traffic).
+/// A plan not cheaper than `time_below` keeps its scores but not its poses.
 pub(super) fn evaluate_weights(
     world: &World,
     problem: &Problem,
@@ -181,11 +182,20 @@ pub(super) fn evaluate_weights_after(
     }
     let valid = metrics.as_ref().is_some_and(|m| m.valid);
     let objectives = metrics.as_ref().map(|m| m.objectives).unwrap_or([f64::INFINITY; 3]);
+    let cost = metrics.as_ref().map_or(f64::INFINITY, |m| m.cost);
+    let shortfall = shortfall(&r.poses, goal);
+    // A plan not cheaper than the best so far can never become the best plan (only a
+    // cheaper one is taken), so its poses are not kept: a population of long rollouts
+    // would otherwise hold every one of them, twice while a generation runs.
+    if cost >= time_below {
+        r.poses = Vec::new();
+        r.clearances = Vec::new();
+    }
     Evaluation {
         valid,
         objectives,
-        cost: metrics.as_ref().map_or(f64::INFINITY, |m| m.cost),
-        shortfall: shortfall(&r.poses, goal),
+        cost,
+        shortfall,
         payload: Candidate {
             poses: r.poses,
             status,

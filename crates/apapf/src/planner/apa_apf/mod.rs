@@ -389,6 +389,14 @@ impl ApaApf {
         }
         self.checks += self.population_checks();
         self.offer_with_prior(best, started);
+        // With a best plan (which holds its own poses), no individual's poses can be
+        // taken any more: only a cheaper plan is, and that would be a new child.
+        if self.best.is_some() {
+            self.ga.for_each_payload(|c| {
+                c.poses = Vec::new();
+                c.clearances = Vec::new();
+            });
+        }
     }
 
     /// Collision checks spent on the current population's evaluations.
@@ -472,6 +480,8 @@ impl ApaApf {
             self.offer_with_prior(partial, started);
             return if interrupted { Evolved::Interrupted } else { Evolved::Deadline };
         }
+        // The snapshot shares the population: let it go before the population is changed.
+        drop(backup);
         self.population_stale = false;
         self.absorb_population(started);
         Evolved::Done
