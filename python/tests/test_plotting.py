@@ -41,7 +41,7 @@ def test_failed_run_shows_where_it_stopped_and_why(trap):
 
 def test_the_reason_box_covers_neither_start_nor_goal():
     bounds = (0.0, 0.0, 100.0, 50.0)
-    # Start in the lower left (where the box used to sit), goal in the upper right.
+    # Start in the lower left corner, goal in the upper right one.
     x, y, ha, va = plotting.emptiest_corner(bounds, [(2.0, 3.0), (95.0, 48.0)])
     assert (ha, va) in {("right", "bottom"), ("left", "top")}
     assert plotting.emptiest_corner(bounds, [(2.0, 3.0), (95.0, 2.0), (50.0, 49.0)])[2:] in {
