@@ -137,9 +137,7 @@ def test_loading_bay_goal_is_off_the_lanelets():
 def test_plan_passes_the_drivability_checker(name, tmp_path):
     path = _file(name)
     scn, info = cr.load(path)
-    # The first plan on one thread: the same plan on any machine, however fast. (Plans
-    # optimised for longer can fail KS feasibility: to_trajectory's steering angles
-    # do not follow a quick S-curve at motorway speed, DEU_A9 after 2 s.)
+    # The first plan on one thread: the same plan on any machine, however fast.
     result = apapf.plan(scn, "apa-apf", seed=0, time=3.0, threads=1, stop_at_first=True)
     assert result.reached, result.status
     traj = cr.to_trajectory(result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scn.vehicle)
@@ -158,6 +156,40 @@ def test_plan_passes_the_drivability_checker(name, tmp_path):
     states = sol.planning_problem_solutions[0].trajectory.state_list
     assert len(states) == len(traj.state_list)
     assert np.allclose(states[-1].position, traj.state_list[-1].position)
+
+
+def _friction_load(traj, vehicle: dict, dt: float) -> float:
+    """Largest ``sqrt(a_long^2 + (v^2 tan(delta) / L)^2)`` over the states of a KS
+    trajectory (CommonRoad's friction circle, with each state's acceleration to the next)."""
+    states = traj.state_list
+    load = 0.0
+    for s0, s1 in zip(states, states[1:]):
+        lateral = s0.velocity**2 * math.tan(s0.steering_angle) / vehicle["wheelbase"]
+        load = max(load, math.hypot((s1.velocity - s0.velocity) / dt, lateral))
+    return load
+
+
+@needs_data
+def test_regression_a_plan_that_speeds_up_stays_inside_the_friction_circle():
+    """DEU_A9's plans speed up from 28 to over 30 m/s to arrive in time; optimised for
+    a few seconds, the GA once found an S-curve that was only drivable at the start
+    speed, and the drivability checker rejected the state where the car took it faster.
+    The speed profile now keeps the lateral acceleration within the friction circle."""
+    from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+
+    path = _file("DEU_A9-3_1_T-1.xml")
+    scn, info = cr.load(path)
+    assert scn.vehicle["max_speed"] > scn.vehicle["speed"]
+    # One thread and a target cost: the GA's 20-odd generations to that cost give the
+    # same plan on any machine (the budget is only an upper bound).
+    result = apapf.plan(scn, "apa-apf", seed=0, time=60.0, threads=1, target_cost=1.6238)
+    assert result.reached and result.metrics["cost"] <= 1.6238, (result.status, result.metrics["cost"])
+    assert result.progress["generations"] > 10
+    assert max(result.speeds) > scn.vehicle["speed"] + 1.0, "the plan drives faster than it starts"
+    traj = cr.to_trajectory(result, info["dt"], initial_time_step=info["initial_time_step"], vehicle=scn.vehicle)
+    assert _friction_load(traj, scn.vehicle, info["dt"]) <= parameters_vehicle2().longitudinal.a_max
+    verdict = cr.check(path, traj)
+    assert verdict["collision_free"] and verdict["feasible"], verdict["details"]
 
 
 @needs_data

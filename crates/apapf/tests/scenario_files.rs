@@ -83,6 +83,7 @@ fn a_custom_vehicle_and_a_grid_world_round_trip() {
         width: 0.4,
         wheelbase: 0.4,
         rear_overhang: 0.1,
+        max_lateral_accel: Some(1.5),
         ..Vehicle::small_robot()
     };
     let task = Task {

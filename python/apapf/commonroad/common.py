@@ -47,11 +47,23 @@ def shapely_of(shape: Any):
     return shape.shapely_object
 
 
+#: Speed profiles' acceleration and braking (m/s^2): apapf's comfortable defaults.
+PROFILE_ACCEL, PROFILE_BRAKE = 2.0, 4.0
+
+
+def _lateral_accel_limit(p) -> float:
+    """Largest lateral acceleration a plan may use: CommonRoad's friction circle
+    ``a_long^2 + (v^2 tan(delta) / L)^2 <= a_max^2`` checked at every state, with the
+    profile's hardest acceleration or braking as ``a_long``, and a 5 % margin."""
+    a_max = p.longitudinal.a_max
+    return 0.95 * math.sqrt(a_max**2 - max(PROFILE_ACCEL, PROFILE_BRAKE) ** 2)
+
+
 def _friction_steer_limit(p, speed: float) -> float:
     """Largest steering angle whose lateral acceleration ``v^2 tan(delta) / L`` stays
-    inside the friction circle ``a_max`` at constant speed (the drivability checker
-    rejects sharper KS transitions), with a 5 % margin."""
-    return 0.95 * math.atan((p.a + p.b) * p.longitudinal.a_max / max(speed, 1e-9) ** 2)
+    within :func:`_lateral_accel_limit` at ``speed`` (the drivability checker rejects
+    states outside the friction circle)."""
+    return math.atan((p.a + p.b) * _lateral_accel_limit(p) / max(speed, 1e-9) ** 2)
 
 
 #: The most a speed profile drives, as a multiple of the planning (start) speed.
@@ -62,7 +74,9 @@ def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
     """The ego vehicle as an apapf vehicle dict: CommonRoad vehicle type 2 (BMW 320i)
     from commonroad-vehicle-models. Wheelbase is ``a + b``; the rear axle sits ``b``
     behind the centre, so the rear overhang is ``l / 2 - b``; the steering limit is the
-    smaller of the mechanical one and the friction-circle one at ``speed``."""
+    smaller of the mechanical one and the friction-circle one at ``speed``, and speed
+    profiles (which may drive up to :data:`PROFILE_SPEED_FACTOR` times faster) keep
+    the same lateral acceleration, slowing for the curves."""
     from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
 
     p = parameters_vehicle2()
@@ -76,9 +90,10 @@ def vehicle_parameters(speed: float, dt: float) -> dict[str, Any]:
         "max_steer_rate": float(min(p.steering.v_max, -p.steering.v_min)),
         "speed": float(speed),
         "dt": float(dt),
-        # Speed profiles may drive a little faster than the start (a goal window
-        # earlier than the cruise arrival); the steering limit stays the start speed's.
         "max_speed": float(speed * PROFILE_SPEED_FACTOR),
+        "max_accel": PROFILE_ACCEL,
+        "max_brake": PROFILE_BRAKE,
+        "max_lateral_accel": float(_lateral_accel_limit(p)),
     }
 
 

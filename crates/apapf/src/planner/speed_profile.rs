@@ -86,11 +86,54 @@ impl<'a> ArcLength<'a> {
         self.s.last().copied().unwrap_or(0.0)
     }
 
+    /// The index `j >= 1` of the pose that ends the segment holding distance `d`.
+    fn segment_end(&self, d: f64) -> usize {
+        self.s.partition_point(|&x| x < d).clamp(1, self.poses.len() - 1)
+    }
+
+    /// For each pose, the largest curvature `|heading change| / length` of the path's
+    /// segments within `reach` metres of it: a bound on the curvature of any chord of
+    /// up to `reach` metres on either side (the steering a trajectory exporter reads
+    /// from the steps around a state).
+    fn curvature_near(&self, reach: f64) -> Vec<f64> {
+        let n = self.poses.len();
+        // Segment i runs from pose i - 1 to pose i (segment 0 is empty).
+        let kappa: Vec<f64> = (0..n)
+            .map(|i| {
+                let len = if i == 0 { 0.0 } else { self.s[i] - self.s[i - 1] };
+                if len > 1e-12 {
+                    angle_diff(self.poses[i].theta, self.poses[i - 1].theta).abs() / len
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        // A sliding window maximum: the segments overlapping [s_j - reach, s_j + reach]
+        // move forward with j, so a deque of decreasing curvatures holds the answer.
+        let mut near = Vec::with_capacity(n);
+        let mut window = std::collections::VecDeque::new();
+        let mut next = 1;
+        for j in 0..n {
+            while next < n && self.s[next - 1] < self.s[j] + reach {
+                while window.back().is_some_and(|&b: &usize| kappa[b] <= kappa[next]) {
+                    window.pop_back();
+                }
+                window.push_back(next);
+                next += 1;
+            }
+            while window.front().is_some_and(|&f| self.s[f] <= self.s[j] - reach) {
+                window.pop_front();
+            }
+            near.push(window.front().map_or(0.0, |&f| kappa[f]));
+        }
+        near
+    }
+
     fn pose_at(&self, d: f64) -> Pose {
         if self.poses.len() < 2 {
             return self.poses[0];
         }
-        let j = self.s.partition_point(|&x| x < d).clamp(1, self.poses.len() - 1);
+        let j = self.segment_end(d);
         let (a, b) = (self.poses[j - 1], self.poses[j]);
         let span = self.s[j] - self.s[j - 1];
         let u = if span > 0.0 { ((d - self.s[j - 1]) / span).clamp(0.0, 1.0) } else { 1.0 };
@@ -194,6 +237,18 @@ pub fn speed_profile(
             !m.overlaps(&fp, &pose, t, margin)
         })
     };
+    // The friction circle: a state may drive no faster than the lateral-acceleration
+    // limit allows on the path's curvature about it (one step at top speed each way).
+    let curvature = vehicle.max_lateral_accel.map(|_| arc.curvature_near(v_max * dt + 1e-9));
+    let grips = |s: f64, v: f64| -> bool {
+        match (vehicle.max_lateral_accel, &curvature) {
+            (Some(limit), Some(near)) => {
+                let j = arc.segment_end(s);
+                v * v * near[j - 1].max(near[j]) <= limit * (1.0 + 1e-9)
+            }
+            _ => true,
+        }
+    };
     let is_goal =
         |n: &Node| n.s >= total - 1e-9 && n.v >= v_lo - 1e-9 && n.v <= v_hi + 1e-9 && n.k as f64 * dt >= t_lo - 1e-9;
 
@@ -251,7 +306,7 @@ pub fn speed_profile(
             if v > v_hi && (v * v - v_hi * v_hi) / (2.0 * b_max) > total - s + 1e-9 {
                 continue;
             }
-            if !free(s, v, n.k + 1) {
+            if !grips(s, v) || !free(s, v, n.k + 1) {
                 continue;
             }
             let child = Node { k: n.k + 1, s, v, parent: node };
@@ -414,6 +469,79 @@ mod tests {
         // Where the crossing car is at x = 40 (t = 6 s) our car is not yet there.
         let at_6 = path.times.iter().position(|&t| t >= 6.0).unwrap();
         assert!(path.poses[at_6].x + 4.0 < 40.0 - 1.0, "x = {} at 6 s", path.poses[at_6].x);
+    }
+
+    /// 60 m straight, a left arc of radius 50 m through 90 degrees, 60 m straight;
+    /// poses every 0.5 m. Returns the poses and the arc's distance interval.
+    fn straight_arc_straight() -> (Vec<Pose>, [f64; 2]) {
+        let (r, ds) = (50.0, 0.5);
+        let mut poses: Vec<Pose> = (0..=120).map(|i| Pose::new(10.0 + ds * i as f64, 10.0, 0.0)).collect();
+        let arc_len = r * std::f64::consts::FRAC_PI_2;
+        let steps = (arc_len / ds).round() as usize;
+        for i in 1..=steps {
+            let phi = std::f64::consts::FRAC_PI_2 * i as f64 / steps as f64;
+            poses.push(Pose::new(70.0 + r * phi.sin(), 10.0 + r * (1.0 - phi.cos()), phi));
+        }
+        for i in 1..=120 {
+            poses.push(Pose::new(120.0, 60.0 + ds * i as f64, std::f64::consts::FRAC_PI_2));
+        }
+        (poses, [60.0, 60.0 + arc_len])
+    }
+
+    #[test]
+    fn a_profile_faster_than_the_cruise_slows_for_a_curve_within_the_lateral_limit() {
+        let (path, [arc_from, arc_to]) = straight_arc_straight();
+        let w = World::new(Bounds::new(0.0, 0.0, 200.0, 200.0), vec![]).unwrap();
+        let limit = 2.0;
+        let quick = Vehicle { speed: 8.0, max_speed: Some(16.0), ..Vehicle::paper_car() };
+        // Arrive well before the 8 m/s cruise would (24.6 s): the straights must be driven fast.
+        let goal = GoalTiming { time: Some([0.0, 20.0]), speed: None };
+        let curvature = 1.0 / 50.0;
+        let peak_on_arc = |v: &Vehicle| -> f64 {
+            let p = timed(speed_profile(&w, v, &path, v.speed, &goal, 60.0, MAX_EXPANSIONS));
+            let arc = ArcLength::new(&path);
+            // Distance along the path of each timed pose: the poses are on the path, so
+            // the nearest path pose gives it to within half a pose spacing.
+            p.poses
+                .iter()
+                .zip(&p.speeds)
+                .filter_map(|(q, &v)| {
+                    let (j, _) = path
+                        .iter()
+                        .enumerate()
+                        .map(|(j, r)| (j, (r.x - q.x).hypot(r.y - q.y)))
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .unwrap();
+                    (arc.s[j] > arc_from + 1.0 && arc.s[j] < arc_to - 1.0).then_some(v)
+                })
+                .fold(0.0, f64::max)
+        };
+        // Without the limit the profile takes the curve at speed (the test can fail).
+        let unlimited = peak_on_arc(&quick);
+        assert!(unlimited * unlimited * curvature > 1.2 * limit, "{unlimited} m/s on the arc");
+        let gripping = Vehicle { max_lateral_accel: Some(limit), ..quick.clone() };
+        let p = timed(speed_profile(&w, &gripping, &path, gripping.speed, &goal, 60.0, MAX_EXPANSIONS));
+        assert!(*p.times.last().unwrap() <= 20.0 + 1e-9);
+        assert!(p.speeds.iter().any(|&v| v > 12.0), "it still speeds up on the straights");
+        let on_arc = peak_on_arc(&gripping);
+        assert!(on_arc * on_arc * curvature <= limit * (1.0 + 1e-6), "{on_arc} m/s on the arc");
+    }
+
+    #[test]
+    fn the_curvature_near_a_pose_is_the_largest_of_the_segments_within_reach() {
+        let (path, _) = straight_arc_straight();
+        let arc = ArcLength::new(&path);
+        for reach in [0.3, 1.0, 7.7] {
+            let near = arc.curvature_near(reach);
+            for (j, got) in near.iter().enumerate() {
+                // Brute force over every segment overlapping [s_j - reach, s_j + reach].
+                let want = (1..path.len())
+                    .filter(|&i| arc.s[i] > arc.s[j] - reach && arc.s[i - 1] < arc.s[j] + reach)
+                    .map(|i| angle_diff(path[i].theta, path[i - 1].theta).abs() / (arc.s[i] - arc.s[i - 1]))
+                    .fold(0.0, f64::max);
+                assert_eq!(got.to_bits(), want.to_bits(), "pose {j}, reach {reach}");
+            }
+        }
     }
 
     #[test]

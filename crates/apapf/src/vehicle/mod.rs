@@ -41,6 +41,11 @@ pub struct Vehicle {
     /// Largest braking deceleration of a speed profile (m/s^2, positive).
     #[serde(default = "default_max_brake")]
     pub max_brake: f64,
+    /// Largest lateral acceleration `v^2 * curvature` a speed profile drives (m/s^2;
+    /// default none): a car's tyres hold only so much (the friction circle), so a
+    /// profile faster than the planning speed slows for the curves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_lateral_accel: Option<f64>,
 }
 
 fn default_name() -> String {
@@ -85,6 +90,7 @@ impl Vehicle {
             max_speed: None,
             max_accel: DEFAULT_MAX_ACCEL,
             max_brake: DEFAULT_MAX_BRAKE,
+            max_lateral_accel: None,
         }
     }
 
@@ -103,6 +109,7 @@ impl Vehicle {
             max_speed: None,
             max_accel: 0.5,
             max_brake: 1.0,
+            max_lateral_accel: None,
         }
     }
 
@@ -148,6 +155,9 @@ impl Vehicle {
         }
         require_positive("max_accel", self.max_accel)?;
         require_positive("max_brake", self.max_brake)?;
+        if let Some(a) = self.max_lateral_accel {
+            require_positive("max_lateral_accel", a)?;
+        }
         Ok(())
     }
 

@@ -38,13 +38,14 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
                 max_speed: None,
                 max_accel: DEFAULT_MAX_ACCEL,
                 max_brake: DEFAULT_MAX_BRAKE,
+                max_lateral_accel: None,
             }
         }
     };
     let overridden =
         [doc.length, doc.width, doc.wheelbase, doc.rear_overhang, doc.max_steer, doc.max_steer_rate, doc.speed, doc.dt]
             .iter()
-            .chain(&[doc.max_speed, doc.max_accel, doc.max_brake])
+            .chain(&[doc.max_speed, doc.max_accel, doc.max_brake, doc.max_lateral_accel])
             .any(Option::is_some);
     if let Some(x) = doc.length {
         v.length = x;
@@ -78,6 +79,9 @@ pub(super) fn vehicle_from_doc(doc: Option<VehicleDoc>) -> Result<Vehicle> {
     }
     if let Some(x) = doc.max_brake {
         v.max_brake = x;
+    }
+    if doc.max_lateral_accel.is_some() {
+        v.max_lateral_accel = doc.max_lateral_accel;
     }
     match doc.name {
         Some(n) => v.name = n,

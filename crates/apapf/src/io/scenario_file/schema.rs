@@ -86,6 +86,8 @@ pub(super) struct VehicleDoc {
     pub(super) max_accel: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) max_brake: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) max_lateral_accel: Option<f64>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Copy, PartialEq, Eq, Debug)]

@@ -27,6 +27,7 @@ pub(super) fn vehicle_doc(v: &Vehicle) -> Option<VehicleDoc> {
         max_speed: v.max_speed,
         max_accel: Some(v.max_accel),
         max_brake: Some(v.max_brake),
+        max_lateral_accel: v.max_lateral_accel,
     })
 }
 
