@@ -145,6 +145,33 @@ fn a_fully_blocked_street_stops_the_vehicle_and_says_why() {
     assert_eq!(collisions(&log), Vec::<String>::new());
     let last = log.trajectory.last().unwrap();
     assert!(last[1] < 59.0 - 0.0, "the vehicle stays before the wall: x = {}", last[1]);
+    assert_braking_within(&log, s.scenario.problem.vehicle.max_brake);
+}
+
+/// No logged speed falls faster than the vehicle's braking limit.
+fn assert_braking_within(log: &SimLog, max_brake: f64) {
+    for w in log.speeds.windows(2) {
+        let (dt, dv) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
+        assert!(dv >= -max_brake * dt - 1e-9, "{} -> {} m/s in {dt} s at t = {}", w[0][1], w[1][1], w[1][0]);
+    }
+}
+
+#[test]
+fn regression_a_fast_car_left_without_a_plan_brakes_instead_of_stopping_dead() {
+    // Once a wall closed the street, the car stood still in the next step whatever its
+    // speed (10 m/s to 0 in 0.1 s), which also let traffic run into it from behind.
+    let mut s = street_drive().unwrap();
+    s.scenario.problem.vehicle.speed = 10.0;
+    let wall = Obstacle::new(300, Shape::aabb_rect(vec2(59.0, 0.0), vec2(61.0, 40.0)));
+    let events = vec![Event { time: 1.0, action: WorldUpdate::Add(wall) }];
+    let log = simulate(&s.scenario, &events, &[], &config(), 5).unwrap();
+    assert_eq!(log.status, SimStatus::Stopped, "{}", log.reason);
+    assert_eq!(collisions(&log), Vec::<String>::new());
+    assert_braking_within(&log, s.scenario.problem.vehicle.max_brake);
+    let slowing = log.speeds.iter().filter(|v| v[1] > 0.5 && v[1] < 9.5).count();
+    assert!(slowing >= 15, "10 m/s to 0 at 4 m/s^2 takes 25 steps of 0.1 s: {slowing} between");
+    let last = log.trajectory.last().unwrap();
+    assert!(last[1] + 4.0 < 59.0, "it stops before the wall: x = {}", last[1]);
 }
 
 #[test]

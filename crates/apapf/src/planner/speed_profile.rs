@@ -64,13 +64,13 @@ pub enum ProfileOutcome {
 }
 
 /// Distances along a polyline of poses, and the pose at any distance.
-struct ArcLength<'a> {
+pub(crate) struct ArcLength<'a> {
     poses: &'a [Pose],
     s: Vec<f64>,
 }
 
 impl<'a> ArcLength<'a> {
-    fn new(poses: &'a [Pose]) -> Self {
+    pub(crate) fn new(poses: &'a [Pose]) -> Self {
         let mut s = Vec::with_capacity(poses.len());
         let mut total = 0.0;
         for (i, p) in poses.iter().enumerate() {
@@ -82,12 +82,12 @@ impl<'a> ArcLength<'a> {
         ArcLength { poses, s }
     }
 
-    fn length(&self) -> f64 {
+    pub(crate) fn length(&self) -> f64 {
         self.s.last().copied().unwrap_or(0.0)
     }
 
     /// The index `j >= 1` of the pose that ends the segment holding distance `d`.
-    fn segment_end(&self, d: f64) -> usize {
+    pub(crate) fn segment_end(&self, d: f64) -> usize {
         self.s.partition_point(|&x| x < d).clamp(1, self.poses.len() - 1)
     }
 
@@ -129,7 +129,7 @@ impl<'a> ArcLength<'a> {
         near
     }
 
-    fn pose_at(&self, d: f64) -> Pose {
+    pub(crate) fn pose_at(&self, d: f64) -> Pose {
         if self.poses.len() < 2 {
             return self.poses[0];
         }

@@ -23,10 +23,13 @@
 //! 4. **Driving.** The vehicle follows the current best plan for one cycle, pose by
 //!    pose (perfect tracking of the plan's single-track states, `round(cycle_s / dt)`
 //!    plan steps per cycle). Before each step the next pose is checked against the
-//!    planner's world (a known obstacle: stop there) and the true world (an unseen
-//!    obstacle, or a moving one where it truly is then: status `collision`). The
-//!    vehicle drives the plan's speed profile (a waiting car repeats its pose). Without a valid plan the vehicle stands still
-//!    for the cycle and the log says why.
+//!    planner's world (a known obstacle: the plan ends there) and the true world (an
+//!    unseen obstacle, or a moving one where it truly is then: status `collision`).
+//!    The vehicle drives the plan's speed profile (a waiting car repeats its pose).
+//!    With no step of a valid plan to take, a moving vehicle brakes at `max_brake`
+//!    along the path it is on (the plan, or the rest of the last one driven; straight
+//!    on past its end), checked against the true world as it goes; a vehicle at rest
+//!    stands still for the cycle, and the log says why.
 //! 5. **Re-rooting.** The planner's start moves to the vehicle's pose
 //!    ([`ApaApf::set_start`]): the best plan keeps its undriven suffix if still
 //!    valid, the bank paths are re-anchored ahead of the vehicle, the population

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{Pose, Vec2};
 use crate::io::Event;
 use crate::planner::apa_apf::{ApaApf, ReplanMethod, ReplanRecord};
+use crate::planner::speed_profile::ArcLength;
 use crate::planner::{Planner, Termination};
 use crate::scenario::Scenario;
 use crate::world::{MoveTarget, MovingObstacle, Obstacle, Trajectory, World, WorldUpdate};
@@ -118,6 +119,9 @@ pub fn simulate(
     let mut tracks: BTreeMap<u64, SimSighting> = BTreeMap::new();
     let mut next_event = 0;
     let mut still = 0usize;
+    // The rest of the path the vehicle is on, from its pose: where it brakes when it
+    // has no plan to follow (at the start, straight ahead).
+    let mut last_path = vec![pose];
     let budget = match config.budget {
         PlanningBudget::Generations(n) => Termination::Iterations(n),
         PlanningBudget::WallClock(s) => Termination::time_secs(s),
@@ -221,9 +225,9 @@ pub fn simulate(
                 log.plans.push(SimPlan { time: t, points: thin(&p.positions(), config.plan_point_spacing_m) });
             }
         }
-        // 5. Drive one cycle along the plan.
-        let mut driven = 0usize;
+        // 5. Drive one cycle along the plan, up to a pose that would touch a known obstacle.
         let mut blocked: Option<String> = None;
+        let mut course: Vec<(Pose, f64)> = Vec::new();
         match &plan {
             None => blocked = Some(format!("no valid plan (planner status: {})", planned.as_str())),
             Some(p) => {
@@ -233,32 +237,52 @@ pub fn simulate(
                             Some(format!("the next pose ({:.2}, {:.2}) would touch a known obstacle", next.x, next.y));
                         break;
                     }
-                    let hit = truth.moving().iter().find(|m| m.overlaps(&fp, next, t + vehicle.dt, 0.0));
-                    if truth.collides(&fp, next) || hit.is_some() {
-                        pose = *next;
-                        t += vehicle.dt;
-                        log.trajectory.push(row(t, &pose));
-                        let what = match hit {
-                            Some(m) => format!("moving obstacle {}", m.id),
-                            None => "an obstacle the planner did not know".into(),
-                        };
-                        break 'run (
-                            SimStatus::Collision,
-                            format!("hit {what} at ({:.2}, {:.2}), t = {t:.2} s", next.x, next.y),
-                        );
-                    }
-                    log.distance_m += (next.position() - pose.position()).length();
-                    pose = *next;
-                    speed = p.speeds.get(i).copied().unwrap_or(vehicle.speed);
-                    t += vehicle.dt;
-                    driven += 1;
-                    log.trajectory.push(row(t, &pose));
-                    log.speeds.push([t, speed]);
-                    if scenario.problem.task.goal.contains(&pose) {
-                        break;
-                    }
+                    course.push((*next, p.speeds.get(i).copied().unwrap_or(vehicle.speed)));
                 }
             }
+        }
+        // With no step of a plan to take, a moving car cannot stand still at once: it
+        // brakes as hard as it may along the path it is on (the plan it cannot follow, or
+        // the rest of the last one it drove), and meets whatever is on that path.
+        let mut braked_rest = None;
+        if course.is_empty() && speed > 0.0 {
+            let path = plan.as_ref().map_or(&last_path[..], |p| &p.poses[..]);
+            let (steps, rest) = braking_course(path, speed, vehicle.max_brake, vehicle.dt, steps_per_cycle);
+            course = steps;
+            braked_rest = Some(rest);
+        }
+        let mut driven = 0usize;
+        for &(next, next_speed) in &course {
+            let hit = truth.moving().iter().find(|m| m.overlaps(&fp, &next, t + vehicle.dt, 0.0));
+            if truth.collides(&fp, &next) || hit.is_some() {
+                pose = next;
+                t += vehicle.dt;
+                log.trajectory.push(row(t, &pose));
+                let what = match hit {
+                    Some(m) => format!("moving obstacle {}", m.id),
+                    None if braked_rest.is_some() => "an obstacle it could not stop before".into(),
+                    None => "an obstacle the planner did not know".into(),
+                };
+                break 'run (
+                    SimStatus::Collision,
+                    format!("hit {what} at ({:.2}, {:.2}), t = {t:.2} s", next.x, next.y),
+                );
+            }
+            log.distance_m += (next.position() - pose.position()).length();
+            pose = next;
+            speed = next_speed;
+            t += vehicle.dt;
+            driven += 1;
+            log.trajectory.push(row(t, &pose));
+            log.speeds.push([t, speed]);
+            if scenario.problem.task.goal.contains(&pose) {
+                break;
+            }
+        }
+        match (braked_rest, &plan) {
+            (Some(rest), _) => last_path = rest,
+            (None, Some(p)) if driven > 0 => last_path = p.poses[driven..].to_vec(),
+            _ => {}
         }
         if driven == 0 {
             // Standing still for the cycle.
@@ -293,6 +317,34 @@ pub fn simulate(
     log.planner_progress =
         planner.progress().into_iter().filter(|(k, v)| !k.contains("time") && v.is_finite()).collect();
     Ok(log)
+}
+
+/// An emergency stop: up to `steps` steps of `dt` braking at `max_brake` from `speed`
+/// along `path` (from its first pose; straight on past its end, as far as the stop
+/// needs). Returns each step's pose and speed, and the rest of the path from the last
+/// pose on.
+fn braking_course(path: &[Pose], speed: f64, max_brake: f64, dt: f64, steps: usize) -> (Vec<(Pose, f64)>, Vec<Pose>) {
+    let Some(&last) = path.last() else { return (Vec::new(), Vec::new()) };
+    let reach = speed * speed / (2.0 * max_brake) + speed * dt;
+    let mut line = path.to_vec();
+    line.push(Pose::new(last.x + reach * last.theta.cos(), last.y + reach * last.theta.sin(), last.theta));
+    let arc = ArcLength::new(&line);
+    let (mut v, mut s) = (speed, 0.0);
+    let mut course = Vec::new();
+    for _ in 0..steps {
+        if v <= 0.0 {
+            break;
+        }
+        let next = (v - max_brake * dt).max(0.0);
+        // Constant deceleration: a stop within the step covers v^2 / (2 b) only.
+        s += if next > 0.0 { 0.5 * (v + next) * dt } else { v * v / (2.0 * max_brake) };
+        v = next;
+        course.push((arc.pose_at(s), v));
+    }
+    let here = arc.pose_at(s);
+    let mut rest = vec![here];
+    rest.extend_from_slice(&line[arc.segment_end(s)..]);
+    (course, rest)
 }
 
 /// Sensing of the moving obstacles at time `t`: each one the sensor sees from `pose`
