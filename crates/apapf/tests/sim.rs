@@ -157,6 +157,26 @@ fn assert_braking_within(log: &SimLog, max_brake: f64) {
 }
 
 #[test]
+fn regression_a_goal_time_window_counts_from_the_start_of_the_drive_not_from_each_replan() {
+    // The planner's clock restarts at every cycle; the goal's window stayed "12-16 s
+    // from now", so the arrival kept moving away and the car crawled or stopped short.
+    use apapf::geometry::Pose;
+    use apapf::scenario::{GoalRegion, Scenario, Task};
+    use apapf::vehicle::Vehicle;
+    use apapf::world::{Bounds, World};
+    let world = World::new(Bounds::new(0.0, 0.0, 120.0, 40.0), vec![]).unwrap();
+    let vehicle = Vehicle { max_speed: Some(7.5), ..Vehicle::paper_car() };
+    // 90 m: 18 s at the cruise's 5 m/s, so arriving in time means speeding up.
+    let goal = GoalRegion { time: Some([12.0, 16.0]), ..GoalRegion::point(100.0, 20.0, 2.0) };
+    let task = Task { start: Pose::new(10.0, 20.0, 0.0), goal };
+    let scenario = Scenario::new("timed road", world, vehicle, task).unwrap();
+    let log = simulate(&scenario, &[], &[], &config(), 2).unwrap();
+    assert_eq!(log.status, SimStatus::Reached, "{}", log.reason);
+    let cycle = log.settings.cycle_s;
+    assert!((12.0 - cycle..=16.0 + cycle).contains(&log.time_s), "arrived at {} s", log.time_s);
+}
+
+#[test]
 fn regression_a_fast_car_left_without_a_plan_brakes_instead_of_stopping_dead() {
     // Once a wall closed the street, the car stood still in the next step whatever its
     // speed (10 m/s to 0 in 0.1 s), which also let traffic run into it from behind.

@@ -17,7 +17,7 @@
 //!    gives a pose and a velocity estimated from the sighting one cycle before, and
 //!    the planner gets every tracked car predicted at constant velocity from its last
 //!    sighting, in the plan's clock that starts now ([`ApaApf::set_traffic`]), with
-//!    the vehicle's own speed.
+//!    the vehicle's own speed and the goal's arrival window less the time driven.
 //! 3. **Planning** for the cycle budget ([`PlanningBudget`]): whole GA generations
 //!    (deterministic) or wall-clock seconds.
 //! 4. **Driving.** The vehicle follows the current best plan for one cycle, pose by

@@ -122,6 +122,7 @@ pub fn simulate(
     // The rest of the path the vehicle is on, from its pose: where it brakes when it
     // has no plan to follow (at the start, straight ahead).
     let mut last_path = vec![pose];
+    let goal = scenario.problem.task.goal.clone();
     let budget = match config.budget {
         PlanningBudget::Generations(n) => Termination::Iterations(n),
         PlanningBudget::WallClock(s) => Termination::time_secs(s),
@@ -177,9 +178,12 @@ pub fn simulate(
                 }
             }
         }
-        if !truth.moving().is_empty() {
+        if !truth.moving().is_empty() || goal.time.is_some() || goal.speed.is_some() {
             track(&truth, &config.sensor, vehicle, &pose, t, cycle, &mut tracks, &mut log.sightings);
-            planner.set_traffic(speed, predictions(&truth, &tracks, t)?)?;
+            // The goal's window in the plan's clock, whose 0 is now (a window already
+            // over leaves no valid plan: the drive is late).
+            let window = goal.time.map(|[lo, hi]| [(lo - t).max(0.0), (hi - t).max(0.0)]);
+            planner.set_traffic(speed, predictions(&truth, &tracks, t)?, window)?;
         }
         // 3. Ends.
         if let Some(m) = truth.moving().iter().find(|m| m.overlaps(&fp, &pose, t, 0.0)) {

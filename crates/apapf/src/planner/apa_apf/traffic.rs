@@ -56,8 +56,10 @@ pub fn detours_for_traffic(
 
 impl ApaApf {
     /// What the vehicle knows of the traffic now, for closed-loop driving
-    /// ([`crate::sim`]): its own `speed` (m/s, where the next speed profile starts) and
-    /// the moving obstacles predicted from now on (their time 0 is now, like the plan's).
+    /// ([`crate::sim`]): its own `speed` (m/s, where the next speed profile starts),
+    /// the moving obstacles predicted from now on (their time 0 is now, like the plan's)
+    /// and the goal's arrival window in that clock (the task's window less the time
+    /// driven so far).
     /// Call it after [`ApaApf::set_start`]. A moving obstacle seen for the first time
     /// gets its own repulsive gene; the best plan is timed again among the new
     /// predictions and dropped if no profile clears them; the population is re-scored
@@ -66,10 +68,18 @@ impl ApaApf {
     /// # Errors
     /// A speed that is not finite and non-negative, or two obstacles with one id;
     /// nothing changes then.
-    pub fn set_traffic(&mut self, speed: f64, moving: Vec<MovingObstacle>) -> Result<()> {
+    pub fn set_traffic(&mut self, speed: f64, moving: Vec<MovingObstacle>, goal_time: Option<[f64; 2]>) -> Result<()> {
         require_finite("speed", speed)?;
         if speed < 0.0 {
             return Err(crate::Error::argument("speed", format!("must be >= 0, got {speed}")));
+        }
+        if let Some([lo, hi]) = goal_time {
+            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+                return Err(crate::Error::argument(
+                    "goal_time",
+                    format!("need 0 <= earliest <= latest, got [{lo}, {hi}]"),
+                ));
+            }
         }
         // `set_moving` checks the ids before it changes anything, so a refused set
         // leaves the world as it was without a copy of it (this runs every sim cycle).
@@ -85,6 +95,7 @@ impl ApaApf {
             }
         }
         self.problem.start_speed = Some(speed);
+        self.problem.task.goal.time = goal_time;
         self.gene_of_index = super::chromosome::gene_of_index(&self.world, &self.gene_ids);
         self.population_stale = true;
         self.traffic_detours = 0;
