@@ -599,7 +599,9 @@ impl ClearanceMap {
         if !(l.x >= 0.0 && l.y >= 0.0) {
             return None;
         }
-        let (c, r) = (l.x.floor() as usize, l.y.floor() as usize);
+        // Truncation is the floor of a non-negative number, and inline where `floor`
+        // is a library call on the baseline x86-64 target.
+        let (c, r) = (l.x as usize, l.y as usize);
         (c < self.cols && r < self.rows).then_some((c, r))
     }
 

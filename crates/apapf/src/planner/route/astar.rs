@@ -10,10 +10,16 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 mod queue;
-use queue::{OpenList, RadixQueue};
+use queue::{BucketQueue, OpenList};
 
 /// Neighbour offsets `(dc, dr)`: four sides, then four diagonals.
 const STEPS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
+
+/// Buckets of the exact search's queue per cell side of `f`: the keys held at once
+/// span at most one step's cost plus the heuristic's change over it (about
+/// `sqrt(2) (w + 1)` cells), so the ring of the queue covers them unless the
+/// weights are far above 1, and a bucket holds a few keys.
+const BUCKETS_PER_CELL: f64 = 32.0;
 
 /// Parent step of a cell with none (a start cell).
 const NO_PARENT: u8 = 8;
@@ -53,8 +59,8 @@ pub struct CellSearch {
     heap: BinaryHeap<Reverse<u128>>,
     /// The same keys for exact A*: with the consistent octile heuristic every key
     /// pushed is at least the last one popped (to rounding, which the queue
-    /// absorbs), so a radix queue gives the same pops at a fraction of the cost.
-    radix: RadixQueue,
+    /// absorbs), so a bucket queue gives the same pops at a fraction of the cost.
+    buckets: BucketQueue,
     expanded: usize,
     /// Factor on the heuristic (1: exact A*; `w > 1`: weighted A*, whose path costs at
     /// most `w` times the cheapest and which expands far fewer cells when the cell
@@ -99,7 +105,6 @@ impl CellSearch {
             self.generation = 2;
         }
         self.heap.clear();
-        self.radix.clear();
         self.exits.clear();
         self.expanded = 0;
     }
@@ -171,7 +176,7 @@ impl CellSearch {
         self.run_on(heap, cols, rows, cell, weight, step, starts, targets, goal, target_reach)
     }
 
-    /// As [`Self::run_with_steps`], on the binary heap if `heap`, else on the radix
+    /// As [`Self::run_with_steps`], on the binary heap if `heap`, else on the bucket
     /// queue (which needs the monotone keys of exact A*).
     #[allow(clippy::too_many_arguments)]
     fn run_on(
@@ -207,9 +212,10 @@ impl CellSearch {
             self.heap = heap;
             best
         } else {
-            let mut radix = std::mem::take(&mut self.radix);
-            let best = self.search(&mut radix, raster, &weight, &step, starts, &h_at);
-            self.radix = radix;
+            let mut buckets = std::mem::take(&mut self.buckets);
+            buckets.clear(cell / BUCKETS_PER_CELL);
+            let best = self.search(&mut buckets, raster, &weight, &step, starts, &h_at);
+            self.buckets = buckets;
             best
         };
         let (cost, end) = best?;
@@ -450,10 +456,10 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
-        /// On larger rasters with walls, ties and several ends, the radix queue pops as
+        /// On larger rasters with walls, ties and several ends, the bucket queue pops as
         /// the binary heap does: the same path, cost (to the bit) and expanded count.
         #[test]
-        fn the_radix_queue_searches_as_the_binary_heap_does(
+        fn the_bucket_queue_searches_as_the_binary_heap_does(
             cols in 8usize..80, rows in 8usize..80, seed in any::<u64>(), density in 0.0f64..0.35, ties in any::<bool>()
         ) {
             use rand::{RngExt, SeedableRng};
@@ -476,10 +482,10 @@ mod tests {
             let targets = vec![(goal, 0.0), (rng.random_range(0..n), rng.random::<f64>())];
             let reach = targets.iter().map(|&(t, _)| octile((t % cols).abs_diff(goal % cols), (t / cols).abs_diff(goal / cols))).fold(0.0, f64::max);
             let cell = 0.5;
-            let (mut radix, mut heap) = (CellSearch::default(), CellSearch::default());
-            let a = radix.run_on(false, cols, rows, cell, |i| w[i], |_, _| true, &starts, &targets, goal, reach);
+            let (mut buckets, mut heap) = (CellSearch::default(), CellSearch::default());
+            let a = buckets.run_on(false, cols, rows, cell, |i| w[i], |_, _| true, &starts, &targets, goal, reach);
             let b = heap.run_on(true, cols, rows, cell, |i| w[i], |_, _| true, &starts, &targets, goal, reach);
-            prop_assert_eq!(radix.expanded(), heap.expanded());
+            prop_assert_eq!(buckets.expanded(), heap.expanded());
             match (a, b) {
                 (Some(a), Some(b)) => {
                     prop_assert_eq!(a.cost.to_bits(), b.cost.to_bits());

@@ -157,23 +157,39 @@ impl RouteSearch {
             self.corridor_cells.fill(0);
             self.stamp = 1;
         }
-        let (bcols, brows, side, cols) = (map.block_cols(), map.block_rows(), map.block(), map.cols());
+        let (bcols, brows, side, cols, rows) =
+            (map.block_cols(), map.block_rows(), map.block(), map.cols(), map.rows());
+        let stamp = self.stamp;
+        let (corridor, cells) = (&mut self.corridor, &mut self.corridor_cells);
+        let mut mark = |nr: usize, nc: usize| {
+            let block = &mut corridor[nr * bcols + nc];
+            if *block == stamp {
+                return;
+            }
+            *block = stamp;
+            for row in nr * side..((nr + 1) * side).min(rows) {
+                let from = row * cols + nc * side;
+                let to = row * cols + ((nc + 1) * side).min(cols);
+                cells[from..to].fill(stamp);
+            }
+        };
+        // The square of the block before: all marked, so a route's next block (a
+        // neighbour) visits only the rim its own square adds.
+        let mut before: Option<[usize; 4]> = None;
         for &b in path.iter().chain(extra) {
             let (c, r) = (b % bcols, b / bcols);
-            for nr in r.saturating_sub(k)..=(r + k).min(brows - 1) {
-                for nc in c.saturating_sub(k)..=(c + k).min(bcols - 1) {
-                    let block = &mut self.corridor[nr * bcols + nc];
-                    if *block == self.stamp {
-                        continue;
+            let square = [r.saturating_sub(k), (r + k).min(brows - 1), c.saturating_sub(k), (c + k).min(bcols - 1)];
+            let [r0, r1, c0, c1] = square;
+            for nr in r0..=r1 {
+                match before {
+                    Some([pr0, pr1, pc0, pc1]) if (pr0..=pr1).contains(&nr) => {
+                        (c0..pc0.min(c1 + 1)).for_each(|nc| mark(nr, nc));
+                        (c0.max(pc1 + 1)..=c1).for_each(|nc| mark(nr, nc));
                     }
-                    *block = self.stamp;
-                    for row in nr * side..((nr + 1) * side).min(map.rows()) {
-                        let from = row * cols + nc * side;
-                        let to = row * cols + ((nc + 1) * side).min(cols);
-                        self.corridor_cells[from..to].fill(self.stamp);
-                    }
+                    _ => (c0..=c1).for_each(|nc| mark(nr, nc)),
                 }
             }
+            before = Some(square);
         }
         self.stamp
     }
@@ -604,6 +620,36 @@ mod tests {
             })
             .collect();
         World::new(Bounds::new(0.0, 0.0, 40.0, 30.0), obstacles).unwrap()
+    }
+
+    proptest::proptest! {
+        /// The corridor holds exactly the cells of the blocks within `k` rings of a
+        /// listed block, however the blocks follow each other, search after search.
+        #[test]
+        fn the_corridor_is_every_block_within_its_rings(
+            side in 2.0f64..30.0, block in 1usize..5, k in 0usize..4,
+            lists in proptest::collection::vec(proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0), 1..30), 1..4),
+        ) {
+            let w = World::new(Bounds::new(0.0, 0.0, side, 0.7 * side), vec![]).unwrap();
+            let map = ClearanceMap::with_block(&w, 1.0, 4.0, block).unwrap();
+            let (bcols, brows) = (map.block_cols(), map.block_rows());
+            let mut search = RouteSearch::default();
+            for list in lists {
+                // A walk of neighbouring blocks with jumps, as routes and their ends give.
+                let blocks: Vec<usize> = list
+                    .iter()
+                    .map(|&(x, y)| ((y * brows as f64) as usize).min(brows - 1) * bcols + ((x * bcols as f64) as usize).min(bcols - 1))
+                    .collect();
+                let (path, extra) = blocks.split_at(blocks.len() / 2);
+                let stamp = search.mark_corridor(&map, path, extra, k);
+                for i in 0..map.values().len() {
+                    let b = map.block_of(i);
+                    let near = blocks.iter().any(|&p| (p % bcols).abs_diff(b % bcols) <= k && (p / bcols).abs_diff(b / bcols) <= k);
+                    proptest::prop_assert_eq!(search.corridor_cells[i] == stamp, near, "cell {}", i);
+                    proptest::prop_assert_eq!(search.corridor[b] == stamp, near);
+                }
+            }
+        }
     }
 
     proptest::proptest! {
