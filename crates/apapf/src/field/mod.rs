@@ -180,11 +180,11 @@ impl<'a> ForceField<'a> {
         let unit = self.config.length_scale;
         let weights = self.weights;
         let mut hood = self.hood.borrow_mut();
-        self.world.for_each_near_box(&mut hood, &rect, self.config.cutoff, |p| {
-            clearance = clearance.min(p.distance);
-            let d = p.distance.max(min_d) / unit;
+        self.world.for_each_separation_box(&mut hood, &rect, self.config.cutoff, |index, distance, away| {
+            clearance = clearance.min(distance);
+            let d = distance.max(min_d) / unit;
             // eq. 2: (s - s_ob) / |s - s_ob|^4 = unit * d^-3
-            rep += p.away * (weights.repulsive(p.index) / (d * d * d));
+            rep += away * (weights.repulsive(index) / (d * d * d));
         });
         for c in rect.corners() {
             clearance = clearance.min(self.world.bounds().inner_distance(c));

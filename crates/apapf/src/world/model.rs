@@ -351,6 +351,41 @@ impl World {
         radius: f64,
         mut f: impl FnMut(Proximity),
     ) {
+        self.for_each_candidate(hood, rect, radius, |i| {
+            if let Some(p) = self.proximity(i, rect, radius) {
+                f(p);
+            }
+        });
+    }
+
+    /// As [`World::for_each_near_box`] with each obstacle's index, signed distance and
+    /// unit direction away from it only ([`Solid::separation`]): the repulsive force
+    /// (eq. 2) needs no witness points. The same obstacles, distances within rounding
+    /// of [`World::for_each_near_box`]'s (`separations_are_the_proximities`).
+    pub fn for_each_separation_box(
+        &self,
+        hood: &mut Neighbourhood,
+        rect: &OrientedBox,
+        radius: f64,
+        mut f: impl FnMut(usize, f64, Vec2),
+    ) {
+        self.for_each_candidate(hood, rect, radius, |i| match &self.colliders[i].solid {
+            Some(solid) => {
+                if let Some(p) = solid.separation(rect, radius) {
+                    f(i, p.distance, p.away);
+                }
+            }
+            None => {
+                if let Some(p) = self.proximity(i, rect, radius) {
+                    f(i, p.distance, p.away);
+                }
+            }
+        });
+    }
+
+    /// The obstacles [`World::for_each_near_box`] measures, in index order.
+    #[inline(always)]
+    fn for_each_candidate(&self, hood: &mut Neighbourhood, rect: &OrientedBox, radius: f64, mut f: impl FnMut(usize)) {
         let c = rect.center;
         // The footprint's bounding radius, as `Footprint::bounding_radius` computes it.
         let need = rect.half.length() + radius.max(0.0);
@@ -382,9 +417,7 @@ impl World {
             if gap.length_squared() > reach2 {
                 continue;
             }
-            if let Some(p) = self.proximity(i as usize, rect, radius) {
-                f(p);
-            }
+            f(i as usize);
         }
     }
 
@@ -611,6 +644,49 @@ mod tests {
                 assert_eq!(shared, fresh, "at {pose:?}, radius {radius}");
             }
         }
+    }
+
+    /// The field's lean query against the full one, over boxes (the lean closed form),
+    /// discs and polygons (the full one, reduced), on a walk that touches some of them.
+    #[test]
+    fn separations_are_the_proximities() {
+        let obstacles = (0..60)
+            .map(|i| {
+                let (x, y) = (4.0 + (i % 10) as f64 * 9.5, 4.0 + (i / 10) as f64 * 15.0);
+                let shape = match i % 4 {
+                    0 => Shape::Circle { center: [x, y], radius: 2.0 },
+                    1 => Shape::Polygon { points: vec![[x - 2.0, y - 1.0], [x + 3.0, y], [x, y + 2.5]] },
+                    _ => Shape::Rectangle { center: [x, y], size: [5.0, 3.0], angle: 0.2 * i as f64 },
+                };
+                Obstacle::new(i, shape)
+            })
+            .collect();
+        let w = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), obstacles).unwrap();
+        let fp = Footprint::new(4.5, 2.0, 1.2);
+        let (mut hood, mut lean_hood) = (Neighbourhood::default(), Neighbourhood::default());
+        let (mut x, mut y, mut th) = (10.0f64, 10.0f64, 0.0f64);
+        let mut overlaps = 0;
+        for k in 0..4000 {
+            th += ((k * 7919) % 13) as f64 * 0.05 - 0.3;
+            x = (x + 0.5 * th.cos()).rem_euclid(100.0);
+            y = (y + 0.5 * th.sin()).rem_euclid(100.0);
+            let pose = Pose::new(x, y, th);
+            let rect = fp.oriented_box(&pose);
+            let mut full = vec![];
+            w.for_each_near_box(&mut hood, &rect, 10.0, |p| full.push((p.index, p.distance, p.away)));
+            let mut lean = vec![];
+            w.for_each_separation_box(&mut lean_hood, &rect, 10.0, |i, d, away| lean.push((i, d, away)));
+            assert_eq!(lean.len(), full.len(), "at {pose:?}");
+            for (&(i, d, away), &(j, e, toward)) in lean.iter().zip(&full) {
+                assert_eq!(i, j);
+                assert!((d - e).abs() <= 1e-12 * (1.0 + e.abs()), "{d} vs {e} at {pose:?}");
+                if e.abs() > 1e-6 {
+                    assert!((away - toward).length() <= 1e-9, "{away:?} vs {toward:?} at {pose:?}");
+                }
+                overlaps += usize::from(e < 0.0);
+            }
+        }
+        assert!(overlaps > 0, "the walk meets some obstacles");
     }
 
     #[test]

@@ -153,6 +153,15 @@ pub struct Contact {
     pub away: Vec2,
 }
 
+/// A [`Contact`]'s distance and direction alone (see [`Solid::separation`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Separation {
+    /// Signed distance: negative when overlapping, by the penetration depth.
+    pub distance: f64,
+    /// Unit vector from the solid towards the footprint.
+    pub away: Vec2,
+}
+
 impl Solid {
     /// The solid of a parry shape placed at `pose`: a ball, a cuboid, a convex polygon
     /// or a compound of those. `None` for any other shape.
@@ -228,6 +237,21 @@ impl Solid {
                 }
                 best
             }
+        }
+    }
+}
+
+impl Solid {
+    /// [`Solid::contact`]'s distance and direction, without the witness points: the
+    /// repulsive force needs no more. Boxes (most obstacles) have a leaner closed form
+    /// that skips the world points and, where a corner lies across a face, the square
+    /// roots: the same distance and the direction within rounding
+    /// (`cuboid_cuboid::tests::separation_is_the_contacts`).
+    #[inline]
+    pub fn separation(&self, fp: &OrientedBox, prediction: f64) -> Option<Separation> {
+        match self {
+            Solid::Box(b) => cuboid_cuboid::separation(fp, b, prediction),
+            _ => self.contact(fp, prediction).map(|c| Separation { distance: c.distance, away: c.away }),
         }
     }
 }
