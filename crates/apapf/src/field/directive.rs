@@ -137,6 +137,7 @@ impl DirectiveForce {
     }
 
     /// Elliptic distance of eq. 3 from `s` to segment `i`.
+    #[inline]
     pub fn elliptic_distance(&self, s: Vec2, i: usize) -> f64 {
         ((s - self.starts[i]).length() + (s - self.ends[i]).length()) * self.inv_len[i]
     }
@@ -280,6 +281,11 @@ impl DirectiveForce {
             let cells = &g.segments[g.cell_start[row + x0] as usize..g.cell_start[row + x1 + 1] as usize];
             for &i in cells {
                 let i = i as usize;
+                // The guess and its successor are measured already; the result is the
+                // least (distance, later index) pair, whatever the order of the visits.
+                if i.wrapping_sub(hint) < 2 {
+                    continue;
+                }
                 let d = self.elliptic_distance(s, i);
                 // The linear scan's tie rule: the later segment wins.
                 if d < best_d || (d == best_d && i > best) {
@@ -328,18 +334,22 @@ impl DirectiveForce {
         (self.converging_to(s, lateral_length, i), i)
     }
 
+    /// The offset `e` back to the segment is the part of `start - s` across the
+    /// segment's direction `t` (whatever the nearest point, it differs from the start
+    /// by a multiple of `t`), so with `w = e.(t_perp) / lateral_length` the vector
+    /// `t + e / lateral_length` is `t + w t_perp`, of length `sqrt(1 + w^2)`: one square
+    /// root and one division. Within rounding of normalising the projection's offset
+    /// (`converging_is_the_projections`).
     fn converging_to(&self, s: Vec2, lateral_length: f64, i: usize) -> Vec2 {
         let t = self.units[i];
         if !(lateral_length > 0.0 && lateral_length.is_finite()) {
             return t;
         }
-        let (_, q) = crate::geometry::point_segment_distance(s, self.starts[i], self.ends[i]);
-        let d = q - s;
-        let e = d - t * d.dot(t);
-        let v = t + e / lateral_length;
-        let n = v.length();
-        if n > 1e-12 && n.is_finite() {
-            v / n
+        let across = t.perp();
+        let w = (self.starts[i] - s).dot(across) / lateral_length;
+        let v = (t + across * w) * (1.0 / (1.0 + w * w).sqrt());
+        if v.is_finite() {
+            v
         } else {
             t
         }
@@ -417,7 +427,40 @@ mod tests {
         Ok(())
     }
 
+    /// Eq. 4 with the lateral pull as [`DirectiveForce::converging_to`] states it: the
+    /// offset to the segment's nearest point, added and normalised.
+    fn converging_by_projection(f: &DirectiveForce, s: Vec2, lateral_length: f64, i: usize) -> Vec2 {
+        let t = f.units[i];
+        let (_, q) = crate::geometry::point_segment_distance(s, f.starts[i], f.ends[i]);
+        let d = q - s;
+        let v = t + (d - t * d.dot(t)) / lateral_length;
+        v / v.length()
+    }
+
     proptest! {
+        /// Points near and far (up to 400 m) from random paths, lateral lengths from
+        /// centimetres to the default's: the closed form is the projection's within
+        /// rounding: both round the coordinates of the point and of the pieces (whose
+        /// ends lie on the path's segment within its rounding), over the lateral length.
+        #[test]
+        fn converging_is_the_projections(
+            path in real_path(),
+            max_segment in prop_oneof![Just(f64::INFINITY), 0.5..20.0f64],
+            points in prop::collection::vec((-400.0..400.0f64, -400.0..400.0f64), 1..20),
+            lateral_length in prop_oneof![Just(3.0), 0.01..10.0f64],
+        ) {
+            let Some(f) = DirectiveForce::subdivided(&path, max_segment) else { return Ok(()) };
+            let scale = path.iter().fold(0.0f64, |m, v| m.max(v.abs().max_element()));
+            for p in points.into_iter().map(|(x, y)| vec2(x, y)).chain(f.starts.iter().map(|&a| a + vec2(0.3, -0.2))) {
+                let i = f.nearest_segment(p);
+                let (ours, reference) = (f.converging_to(p, lateral_length, i), converging_by_projection(&f, p, lateral_length, i));
+                let size = p.abs().max_element() + 2.0 * scale;
+                let tolerance = 1e-15 * (4.0 + size / lateral_length);
+                prop_assert!((ours - reference).length() <= tolerance, "{:?} vs {:?} at {:?}", ours, reference, p);
+                prop_assert!((ours.length() - 1.0).abs() <= 1e-15);
+            }
+        }
+
         #[test]
         fn hinted_search_is_the_linear_scan_on_lattices(
             path in lattice_path(),
