@@ -90,7 +90,7 @@ impl Motion {
 /// Below this turning angle (rad) the arc functions use their Taylor series; above,
 /// the library's `sin`/`cos`. At 0.25 rad the first dropped terms are below 1e-17
 /// relative (`phi^12 / 13!` and `phi^13 / 14!`).
-const ARC_SERIES_MAX_TURN: f64 = 0.25;
+pub(crate) const ARC_SERIES_MAX_TURN: f64 = 0.25;
 
 /// Displacement after `u` metres along an arc of curvature `kappa` that leaves along
 /// the unit vector `heading`: `u (S h + C h_perp)` with `S = sin(phi) / phi` and
@@ -111,7 +111,7 @@ pub fn arc_offset(heading: Vec2, kappa: f64, u: f64) -> Vec2 {
 /// `(sin(phi) / phi, (1 - cos(phi)) / phi)` (`(1, 0)` at 0): by their Taylor series
 /// up to [`ARC_SERIES_MAX_TURN`], else by `sin_cos`.
 #[inline]
-fn turn_factors(phi: f64) -> (f64, f64) {
+pub(crate) fn turn_factors(phi: f64) -> (f64, f64) {
     // Coefficients of sin(phi) / phi and (1 - cos(phi)) / phi in phi^2: 1 / (2n + 1)!
     // and 1 / (2n + 2)! with alternating signs (multiplications, not divisions).
     const S: [f64; 5] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0];

@@ -7,7 +7,7 @@ use crate::field::{DirectiveForce, FieldConfig, ForceField, Weights};
 use crate::geometry::{Pose, Vec2};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
-use crate::vehicle::{TransferFunction, VehicleState};
+use crate::vehicle::{TransferFunction, VehicleState, HEADING_RESYNC};
 use crate::world::World;
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -316,7 +316,9 @@ pub fn rollout_after(
             return Rollout { poses, status, min_clearance, clearances, checks };
         }
         state = next;
-        heading = next_heading;
+        // The carried heading drifts by a few ulp a step: take the pose's own again
+        // now and then (`TransferFunction::step_heading`).
+        heading = if k % HEADING_RESYNC == 0 { state.pose.heading() } else { next_heading };
         force = f2;
         clearance = c2;
         min_clearance = min_clearance.min(clearance);

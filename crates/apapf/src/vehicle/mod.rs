@@ -6,6 +6,8 @@
 
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::geometry::{wrap_angle, Footprint, Pose, Vec2};
+use crate::optimize::sweep::{turn_factors, ARC_SERIES_MAX_TURN};
+pub use crate::optimize::sweep::{HEADING_DRIFT, HEADING_RESYNC};
 use serde::{Deserialize, Serialize};
 
 /// Vehicle parameters (SI units: metres, radians, seconds).
@@ -214,6 +216,13 @@ impl TransferFunction {
         }
     }
 
+    /// The desired steering angle's tangent `wheelbase * 2 sin(err) / lookahead` with
+    /// `sin(err) = cross / |force|`, in one division.
+    #[inline]
+    fn steer_tangent(&self, cross: f64, force_length: f64) -> f64 {
+        (2.0 * self.wheelbase * cross) / (force_length * self.lookahead)
+    }
+
     /// Next state given the force `force` at the current state. A zero or non-finite
     /// force keeps the current heading.
     pub fn step(&self, s: &VehicleState, force: Vec2) -> VehicleState {
@@ -221,9 +230,13 @@ impl TransferFunction {
     }
 
     /// As [`TransferFunction::step`], given the current heading's unit vector
-    /// `heading` (`s.pose.heading()`), and returning the new one with the state: a
-    /// rollout carries it from step to step instead of taking the sine and cosine of
-    /// the same angle again (the values are the same, bit for bit).
+    /// `heading` (`s.pose.heading()`, or one carried within [`HEADING_DRIFT`] of it),
+    /// and returning the new one with the state: a rollout carries it from step to step
+    /// instead of taking the sine and cosine of a heading every step. The arc is
+    /// [`drive_arc_turning`]'s, whose new heading vector is the old one rotated (a few
+    /// ulp off the exact one per step): a caller that carries it over many steps takes
+    /// `pose.heading()` again every [`HEADING_RESYNC`] steps, which keeps it within
+    /// [`HEADING_DRIFT`] (`carried_headings_stay_within_the_drift`).
     ///
     /// The heading error enters the pure-pursuit curvature `2 sin(err) / lookahead`
     /// through its sine only, which is the cross product of the heading with the
@@ -231,32 +244,51 @@ impl TransferFunction {
     /// least 90 degrees exactly when their dot product is at most 0.
     pub fn step_heading(&self, s: &VehicleState, heading: Vec2, force: Vec2) -> (VehicleState, Vec2) {
         let f2 = force.length_squared();
-        let kappa_des = if force.is_finite() && f2 > 1e-300 {
+        // The desired steering angle's tangent: wheelbase times the desired curvature.
+        let tangent = if force.is_finite() && f2 > 1e-300 {
             let cross = heading.x * force.y - heading.y * force.x;
             if heading.dot(force) <= 0.0 {
                 // Behind or beside: full turn toward the force's side.
-                if cross < 0.0 {
-                    -1e9
-                } else {
-                    1e9
-                }
+                self.wheelbase * if cross < 0.0 { -1e9 } else { 1e9 }
             } else {
-                2.0 * (cross / f2.sqrt()) / self.lookahead
+                self.steer_tangent(cross, f2.sqrt())
             }
         } else {
             0.0
         };
-        let unlimited = (self.wheelbase * kappa_des).atan();
+        let unlimited = tangent.atan();
         let steer = unlimited
             .clamp(-self.max_steer, self.max_steer)
             .clamp(s.steer - self.max_steer_step, s.steer + self.max_steer_step)
             .clamp(-self.max_steer, self.max_steer);
         // Where no limit applied, the curvature is the one asked for: tan(atan(x)) is x
         // up to rounding, so the round trip through the angle is skipped.
-        let kappa = if steer == unlimited { kappa_des } else { steer.tan() / self.wheelbase };
-        let (pose, heading) = drive_arc_heading(&s.pose, heading, kappa, self.step);
+        let kappa = if steer == unlimited { tangent } else { steer.tan() } / self.wheelbase;
+        let (pose, heading) = drive_arc_turning(&s.pose, heading, kappa, self.step);
         (VehicleState { pose, steer }, heading)
     }
+}
+
+/// As [`drive_arc_heading`], with the arc placed from the heading vector by
+/// [`crate::optimize::sweep::arc_offset`]'s factors and the new heading vector the old
+/// one rotated by the turn `phi = kappa distance`, `(cos, sin)(phi) = (1 - phi C, phi S)`,
+/// for turns up to [`ARC_SERIES_MAX_TURN`] (every step of a car whose step is shorter
+/// than its smallest turning radius / 4): no `sin`/`cos` and no division by `kappa`.
+/// The pose's angle is the same as [`drive_arc_heading`]'s; the position is the exact
+/// arc's within rounding (more exact than `drive_arc_heading`'s, which loses digits to
+/// cancellation at small curvatures) and the returned heading vector the rotation of
+/// the given one (`the_turning_arc_is_the_exact_arc`).
+#[inline]
+pub fn drive_arc_turning(pose: &Pose, heading: Vec2, kappa: f64, distance: f64) -> (Pose, Vec2) {
+    let phi = kappa * distance;
+    if kappa.abs() < 1e-9 || phi.is_nan() || phi.abs() > ARC_SERIES_MAX_TURN {
+        return drive_arc_heading(pose, heading, kappa, distance);
+    }
+    let (s, c) = turn_factors(phi);
+    let across = heading.perp();
+    let offset = distance * (s * heading + c * across);
+    let turned = heading + phi * (s * across - c * heading);
+    (Pose::new(pose.x + offset.x, pose.y + offset.y, wrap_angle(pose.theta + phi)), turned)
 }
 
 /// Drives `distance` metres from `pose` along a constant curvature `kappa` (exact).
@@ -342,8 +374,50 @@ mod tests {
             let (next, heading) = tf.step_heading(&s, s.pose.heading(), force);
             let reference = step_by_angles(&tf, &s, force);
             proptest::prop_assert!((next.steer - reference).abs() <= 1e-12, "{} vs {}", next.steer, reference);
-            proptest::prop_assert_eq!(heading, next.pose.heading(), "the carried heading is the pose's, bit for bit");
+            proptest::prop_assert!((heading - next.pose.heading()).length() <= 1e-15, "one step off the pose's heading");
             proptest::prop_assert_eq!(next, tf.step(&s, force));
+        }
+
+        /// One arc from anywhere, of any curvature the transfer function can ask for
+        /// (and some it cannot, past the series), or below the straight-on 1e-9 and
+        /// around it: the position is the exact arc's
+        /// `p + 2 sin(phi / 2) / kappa (cos, sin)(theta + phi / 2)` within rounding of the
+        /// coordinates, the angle `drive_arc_heading`'s bit for bit, and the heading
+        /// vector the exact one within a few ulp.
+        #[test]
+        fn the_turning_arc_is_the_exact_arc(
+            x in -2000.0f64..2000.0, y in -2000.0f64..2000.0, th in -7.0f64..7.0,
+            kappa in proptest::prop_oneof![-0.6f64..0.6, -1e-6f64..1e-6, proptest::strategy::Just(0.0), -2e-9f64..2e-9],
+            distance in proptest::prop_oneof![proptest::strategy::Just(0.5), 0.01f64..2.0],
+        ) {
+            let pose = Pose::new(x, y, th);
+            let (p, h) = drive_arc_turning(&pose, pose.heading(), kappa, distance);
+            let (q, _) = drive_arc_heading(&pose, pose.heading(), kappa, distance);
+            proptest::prop_assert_eq!(p.theta, q.theta);
+            // Below a curvature of 1e-9 both drive straight on, as `drive_arc` does.
+            let phi = if kappa.abs() < 1e-9 { 0.0 } else { kappa * distance };
+            let chord = if phi == 0.0 { distance } else { 2.0 * (0.5 * phi).sin() / kappa };
+            let mid = th + 0.5 * phi;
+            let exact = pose.position() + chord * Vec2::new(mid.cos(), mid.sin());
+            let tolerance = 4e-16 * (1.0 + x.abs().max(y.abs())) + 2e-15 * distance;
+            proptest::prop_assert!((p.position() - exact).length() <= tolerance, "{:?} vs {:?}", p.position(), exact);
+            proptest::prop_assert!((h - p.heading()).length() <= 1e-15, "{:?} vs {:?}", h, p.heading());
+        }
+
+        /// A rollout's heading carried through [`HEADING_RESYNC`] steps of random forces
+        /// (full turns included) stays within [`HEADING_DRIFT`] of the pose's.
+        #[test]
+        fn carried_headings_stay_within_the_drift(
+            th in -7.0f64..7.0,
+            forces in proptest::collection::vec((-3.2f64..3.2, 0.1f64..100.0), HEADING_RESYNC..=HEADING_RESYNC),
+        ) {
+            let tf = TransferFunction::new(&Vehicle::paper_car());
+            let mut s = VehicleState::new(Pose::new(10.0, -20.0, th));
+            let mut heading = s.pose.heading();
+            for (a, m) in forces {
+                (s, heading) = tf.step_heading(&s, heading, Vec2::new(a.cos(), a.sin()) * m);
+                proptest::prop_assert!((heading - s.pose.heading()).length() <= HEADING_DRIFT);
+            }
         }
     }
 
