@@ -243,6 +243,11 @@ def _story(results: dict[str, Any]) -> list[str]:
             f"RRT found a geometric prior path of {format_value(rrt['length'])} m in "
             f"{format_value(rrt['solve_s'])} s (a polyline; drivable: {format_value(rrt['drivable'])})."
         )
+    elif rrt["status"] == "not_drivable" and rrt.get("length") is not None:
+        lines.append(
+            f"RRT found a geometric path of {format_value(rrt['length'])} m in {format_value(rrt['solve_s'])} s "
+            "that the car cannot drive (status `not_drivable`): its corners are sharper than the car can steer."
+        )
     else:
         lines.append(f"RRT did not find a prior path in {format_value(rrt['budget_s'])} s (status `{rrt['status']}`).")
     fv = apa.get("first_valid_plan_s")

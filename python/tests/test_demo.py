@@ -81,6 +81,19 @@ def test_demo_story_is_the_papers(demo_out):
     assert drive["replans"] and all(r["valid"] for r in drive["replans"]), "the car that appears is answered"
 
 
+def test_regression_a_path_rrt_found_but_the_car_cannot_drive_is_not_called_no_path(demo_out):
+    # The story said "RRT did not find a prior path" when RRT's path was only undrivable.
+    from apapf import demo
+
+    results = json.loads((demo_out / "results.json").read_text())
+    results["runs"]["rrt"].update(status="not_drivable", length=636.75, solve_s=0.2, drivable=False)
+    story = " ".join(demo._story(results))
+    assert "RRT found a geometric path of 636.8 m in 0.2 s that the car cannot drive" in story
+    assert "did not find" not in story
+    results["runs"]["rrt"].update(status="timeout", length=None)
+    assert "RRT did not find a prior path" in " ".join(demo._story(results))
+
+
 def test_demo_bad_input_exits_1(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
