@@ -44,7 +44,7 @@ STATUS_REASONS: dict[str, str] = {
     "collision": "the rollout touched an obstacle here",
     "step_limit": "the rollout used up its steps before the goal",
     "timeout": "no valid plan within the time budget",
-    "no_prior_path": "the RRT found no prior path (for the directive force) in the budget",
+    "no_prior_path": "no prior path (for the directive force) was found in the budget",
     "not_drivable": "the plan turns tighter than the vehicle can",
     "unreachable": "the goal cannot be reached by this vehicle",
     "blocked_start": "the vehicle cannot drive forward out of its start",

@@ -121,6 +121,8 @@ fn benches(c: &mut Criterion) {
             weight: 1.0,
             turning_radius: s.problem.vehicle.min_turning_radius(),
             goal_reach: 0.0,
+            // The grid source's first try: half a cell diagonal of room.
+            room: 0.5 * std::f64::consts::SQRT_2 * map.cell(),
         };
         let (a, g) = (s.problem.task.start.position(), s.problem.task.goal.position());
         let mut search = RouteSearch::default();

@@ -278,3 +278,45 @@ fn real_dao_rooms_den312d() {
 fn real_maze512_32_9() {
     real_map_routes_and_plans("maze512-32-9.map", &[30, 45], &[([502, 498], [395, 440])]);
 }
+
+#[test]
+fn regression_a_goal_in_a_corridor_a_hair_wider_than_the_car_gets_a_route() {
+    // Paris_1_256 at 3 m/cell, task 1050: the goal is in a one-cell (3 m) pocket on the
+    // map's edge, 0.25 m wider than the paper car on each side. The route search once
+    // demanded half a cell diagonal more and found nothing, so APA-APF ran its whole
+    // budget on the straight seed and said `no_prior_path`.
+    let Some(dir) = data_dir() else { return };
+    let dir = dir.join("movingai");
+    let g = load_movingai_map(&dir.join("Paris_1_256.map"), 3.0).unwrap();
+    let world = grid_world(&g, &GridConversion::default()).unwrap();
+    let tasks = load_movingai_scen(&dir.join("Paris_1_256.map.scen")).unwrap();
+    let car = Vehicle::paper_car();
+    let s = movingai_task_scenario("Paris_1_256 task 1050", &g, &world, &tasks[1050], &car).unwrap();
+    assert_eq!(s.problem.task.goal.position(), Vec2::new(766.5, 103.5), "the task of the bug");
+    let mut src = GridRouteSource::for_scenario(&s, GridRouteConfig::default()).unwrap();
+    let (a, b) = (s.problem.task.start.position(), s.problem.task.goal.position());
+    let path = src.next_path(&s.world, a, b).expect("a route into the pocket");
+    assert_eq!((path[0], *path.last().unwrap()), (a, b));
+    let radius = src.radius().unwrap();
+    assert!(radius >= 0.5 * car.width, "{radius}");
+    assert_keeps_clearance(&s.world, &path, radius, "into the pocket");
+}
+
+#[test]
+fn a_gap_narrower_than_the_car_is_no_prior_path_in_the_words_of_the_grid_search() {
+    // A 2.4 m gap for the 2.5 m wide car: too narrow, but the diagnosis (which allows
+    // for the map's rounding) cannot prove it, so the planner runs and finds no route.
+    let wall = |y0: f64, y1: f64| apapf::geometry::Shape::aabb_rect(Vec2::new(29.9, y0), Vec2::new(30.7, y1));
+    let world = World::new(
+        apapf::world::Bounds::new(0.0, 0.0, 60.0, 40.0),
+        vec![Obstacle::new(0, wall(0.0, 18.8)), Obstacle::new(1, wall(21.2, 40.0))],
+    )
+    .unwrap();
+    let task = Task { start: Pose::new(10.0, 20.0, 0.0), goal: GoalRegion::point(50.0, 20.0, 3.0) };
+    let s = Scenario::new("narrow gap", world, Vehicle::paper_car(), task).unwrap();
+    assert_eq!(diagnose(&s).unwrap(), None, "not provably unreachable");
+    let mut p = ApaApf::new(&s, 11, ApaApfConfig { prior: PriorKind::Grid, ..config() }).unwrap();
+    assert_eq!(p.solve(&Termination::Iterations(3)), Status::NoPriorPath);
+    let detail = p.status_detail().expect("a reason");
+    assert!(detail.contains("grid route search") && !detail.contains("RRT"), "{detail}");
+}

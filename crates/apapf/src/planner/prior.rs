@@ -23,7 +23,8 @@ pub enum PriorKind {
 }
 
 /// Coarsest clearance-map cell (in vehicle widths) for which `auto` picks `grid`:
-/// beyond it the map's conservative bound (a cell diagonal) closes doors the car fits.
+/// beyond it, off the grid, the map's rasterisation (conservative by up to a cell
+/// diagonal) closes doors the car fits.
 pub const MAX_GRID_CELL_PER_WIDTH: f64 = 0.5;
 
 impl PriorKind {

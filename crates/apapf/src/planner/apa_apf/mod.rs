@@ -48,7 +48,7 @@ use crate::optimize::bank::{PathId, PriorPathBank, PriorPathSource};
 use crate::optimize::evaluate_in;
 use crate::optimize::ga::{Evaluation, GeneticAlgorithm};
 use crate::planner::diagnosis::{blocked_start, diagnose, estimated_proof_s, Diagnosis};
-use crate::planner::prior::prior_source;
+use crate::planner::prior::{prior_source, PriorKind};
 use crate::planner::rrt::prior_path_radius;
 use crate::problem::validity::needs_timing;
 use crate::problem::{precheck, Precheck, Problem};
@@ -80,6 +80,8 @@ pub struct ApaApf {
     seed: u64,
     bank: PriorPathBank,
     source: Box<dyn PriorPathSource>,
+    /// The generator behind `source` (`auto` resolved), named when it finds nothing.
+    prior_kind: PriorKind,
     ga: GeneticAlgorithm<Candidate>,
     pool: Option<rayon::ThreadPool>,
     best: Option<BestPlan>,
@@ -134,6 +136,7 @@ impl ApaApf {
             None
         };
         let rrt_limit = config.max_rrt_iterations;
+        let prior_kind = config.prior.resolve(scenario);
         Ok(ApaApf {
             name: scenario.name.clone(),
             problem: scenario.problem.clone(),
@@ -143,6 +146,7 @@ impl ApaApf {
             seed,
             bank,
             source,
+            prior_kind,
             pool,
             best: None,
             history: Vec::new(),
@@ -164,6 +168,11 @@ impl ApaApf {
             start_checked: false,
             traffic_detours: 0,
         })
+    }
+
+    /// The generator was asked and the bank holds only the straight seeds.
+    fn found_no_prior_path(&self) -> bool {
+        self.bank.paths().iter().all(|p| p.is_seed) && self.rrt_iterations > 0
     }
 
     /// A handle to send world updates from other threads (also during `solve`).
@@ -574,7 +583,7 @@ impl Planner for ApaApf {
                 let [x, y] = self.blocked_in_time.expect("checked");
                 Status::Collision { x, y }
             }
-            None if self.bank.paths().iter().all(|p| p.is_seed) && self.rrt_iterations > 0 => Status::NoPriorPath,
+            None if self.found_no_prior_path() => Status::NoPriorPath,
             None => Status::Timeout,
         }
     }
@@ -637,7 +646,21 @@ impl Planner for ApaApf {
                 ));
             }
         }
-        self.diagnosis.clone().flatten().map(|d| d.message())
+        if let Some(d) = self.diagnosis.clone().flatten() {
+            return Some(d.message());
+        }
+        (self.best.is_none() && self.found_no_prior_path()).then(|| {
+            let tries = self.rrt_iterations;
+            match self.prior_kind {
+                PriorKind::Grid | PriorKind::Auto => format!(
+                    "the grid route search found no corridor as wide as the car from the start to the goal ({tries} tries)"
+                ),
+                PriorKind::Rrt => format!("the RRT found no prior path for the directive force in {tries} iterations"),
+                PriorKind::RrtConnect => {
+                    format!("RRT-Connect found no prior path for the directive force in {tries} iterations")
+                }
+            }
+        })
     }
 
     fn prior_paths(&self) -> Vec<Vec<Vec2>> {

@@ -19,11 +19,27 @@
 //! - [`GridRouteSource`]: the [`crate::optimize::bank::PriorPathSource`] that gives the
 //!   best route, then alternatives of other homotopy.
 //!
-//! Soundness: a cell is passable when its value is at least `radius + s sqrt(2) / 2`
-//! (`s` the cell size), so the disc is free along every step between passable
-//! neighbours (each point of a step is within half a diagonal of its ends). The
-//! pieces from the start and to the goal are checked exactly with
-//! `World::segment_collides`; shortcuts by the map's proven bound.
+//! Soundness: a cell is passable when its value is at least `radius`, and the disc
+//! is then free along every step the search takes. A value is the distance from the
+//! cell's centre to the nearest blocked square or bound edge (or the cap), and every
+//! obstacle lies in the blocked squares ([`ClearanceMap`]); so it suffices that every
+//! point of a step is at least as far from each blocked square as one of the
+//! passable cells the step needs:
+//! - a side step between centres `a` and `b`: a blocked square in the columns (rows)
+//!   of `a` or `b` is as near to the end in its column as to any point of the step;
+//!   one beyond them is nearest to the end on its side; a bound edge is a line, so
+//!   its distance is least at an end;
+//! - a diagonal step, which the search takes only when both side cells are passable
+//!   too: a blocked square beyond the 2 x 2 cells is nearest to an end unless the
+//!   step's nearest point to it is inside the step, and then (it lies toward a side
+//!   cell, the offsets `u, w >= 1/2` cells of that side cell's centre to it differing
+//!   by at most 1, so `(u - w)^2 <= 2 (u + w) + 1`) that side cell's centre is at
+//!   least as near to it.
+//!
+//! So a corridor admits the disc when it is only a hair wider than it, as the car's
+//! fit does, rather than half a cell diagonal wider. The pieces from the start and
+//! to the goal are checked exactly with `World::segment_collides`; shortcuts by the
+//! map's proven bound.
 
 pub mod astar;
 pub mod simplify;
@@ -212,18 +228,23 @@ pub struct RouteCost {
     /// spot), the route may end at any passable cell within this distance of it: the
     /// goal region's tolerance (m; 0: only at the goal point).
     pub goal_reach: f64,
+    /// Clearance beyond `radius` that a passable cell must have (m; 0: the disc just
+    /// fits, see the module's soundness note). Some room keeps the search out of
+    /// places where a block route passes and its cells barely do, which cost repairs.
+    pub room: f64,
 }
 
 impl RouteCost {
-    /// Weight of a cell of clearance `v` (infinite when the disc does not fit).
-    pub fn cell_weight(&self, map: &ClearanceMap, v: f64) -> f64 {
-        self.weights(map)(v)
+    /// Weight of a cell of clearance `v` (infinite below `radius + room`: the disc fits
+    /// along every step between cells above it, see the module's soundness note).
+    pub fn cell_weight(&self, v: f64) -> f64 {
+        self.weights()(v)
     }
 
-    /// [`Self::cell_weight`] on `map` as a function of the value, with the terms that
-    /// depend only on the map and the cost computed once (searches call it per cell).
-    pub fn weights(&self, map: &ClearanceMap) -> impl Fn(f64) -> f64 {
-        let hard = self.radius + 0.5 * std::f64::consts::SQRT_2 * map.cell();
+    /// [`Self::cell_weight`] as a function of the value, with the terms that depend
+    /// only on the cost computed once (searches call it per cell).
+    pub fn weights(&self) -> impl Fn(f64) -> f64 {
+        let hard = self.radius + self.room;
         let span = (self.preferred - hard).max(1e-9);
         let (preferred, weight) = (self.preferred, self.weight);
         move |v| {
@@ -266,7 +287,7 @@ fn anchors(
         for c in lo.0..=hi.0 {
             let d = (map.cell_center(c, r) - p).length();
             let i = r * map.cols() + c;
-            if d <= reach && (cost.cell_weight(map, map.value(c, r)) + penalty.cell(i)).is_finite() {
+            if d <= reach && (cost.cell_weight(map.value(c, r)) + penalty.cell(i)).is_finite() {
                 near.push((i, d));
             }
         }
@@ -339,7 +360,7 @@ pub fn find_route(
         for r in lo.1..=hi.1 {
             for c in lo.0..=hi.0 {
                 let i = r * map.cols() + c;
-                let fits = (cost.cell_weight(map, map.value(c, r)) + penalty.cell(i)).is_finite();
+                let fits = (cost.cell_weight(map.value(c, r)) + penalty.cell(i)).is_finite();
                 if fits && (map.cell_center(c, r) - goal).length() <= cost.goal_reach {
                     inside.push((i, 0.0));
                 }
@@ -347,11 +368,16 @@ pub fn find_route(
         }
         inside
     };
+    // No passable cell to leave from or arrive at: no search can succeed, and one
+    // would expand the whole of the start's region to find that out.
+    if starts.is_empty() || targets.is_empty() {
+        return None;
+    }
     let reach = if goal_fits { reach } else { reach.max(cost.goal_reach + s) };
     let goal_cell = map.cell_of(goal)?;
     let goal_index = goal_cell.1 * map.cols() + goal_cell.0;
     let values = map.values();
-    let weight_of = cost.weights(map);
+    let weight_of = cost.weights();
     let cell_weight = |i: usize| weight_of(f64::from(values[i])) + penalty.cell(i);
 
     let block_max = map.block_max();
@@ -447,7 +473,10 @@ pub fn find_route(
         let kept = bound[i..=j].iter().copied().fold(f64::INFINITY, f64::min).min(cost.preferred);
         (kept - slack).max(cost.radius)
     };
-    let kept = simplify::pull_string(map, &cell_points, need);
+    // With room, every cell the route keeps is seen by the map's bound from its
+    // neighbours; without, only the world's exact check sees along a tight corridor.
+    let sight = simplify::Sight { map, world: (cost.room < 0.5 * s).then_some(world) };
+    let kept = simplify::pull_string(sight, &cell_points, need);
     let mut pulled: Vec<Vec2> = kept.iter().map(|&i| cell_points[i]).collect();
     // A vertex keeps the clearance of both segments it joins.
     let seg_need: Vec<f64> = kept.windows(2).map(|w| need(w[0], w[1])).collect();
@@ -458,10 +487,10 @@ pub fn find_route(
         })
         .collect();
     for _ in 0..3 {
-        simplify::tighten(map, &mut pulled, &vertex_need);
+        simplify::tighten(sight, &mut pulled, &vertex_need);
     }
     let points = if cost.turning_radius > 0.0 {
-        simplify::ease_corners(map, &pulled, cost.turning_radius, cost.radius)
+        simplify::ease_corners(sight, &pulled, cost.turning_radius, cost.radius)
     } else {
         pulled
     };
@@ -488,7 +517,7 @@ mod tests {
     }
 
     fn cost(radius: f64, turn: f64) -> RouteCost {
-        RouteCost { radius, preferred: radius + turn, weight: 1.0, turning_radius: turn, goal_reach: 0.0 }
+        RouteCost { radius, preferred: radius + turn, weight: 1.0, turning_radius: turn, goal_reach: 0.0, room: 0.0 }
     }
 
     #[test]
@@ -525,7 +554,8 @@ mod tests {
         let map = ClearanceMap::new(&w, 0.25, 12.0).unwrap();
         let (a, b) = (vec2(5.0, 20.0), vec2(55.0, 20.0));
         let mut search = RouteSearch::default();
-        let plain = RouteCost { radius: 1.0, preferred: 1.0, weight: 0.0, turning_radius: 0.0, goal_reach: 0.0 };
+        let plain =
+            RouteCost { radius: 1.0, preferred: 1.0, weight: 0.0, turning_radius: 0.0, goal_reach: 0.0, room: 0.0 };
         let short = find_route(&map, &w, a, b, &plain, &Penalty::default(), &mut search).unwrap();
         // Taut string around the inflated pillar: 2 * hypot(20, 11) + 10 ~ 55.65 m.
         let taut = 2.0 * 20.0f64.hypot(11.0) + 10.0;
@@ -560,6 +590,32 @@ mod tests {
         for seg in r.points.windows(2) {
             assert!(!w.segment_collides(seg[0], seg[1], 1.3), "{seg:?}");
         }
+    }
+
+    #[test]
+    fn regression_a_corridor_a_hair_wider_than_the_disc_has_a_route() {
+        // A 3 m corridor (y in [28.5, 31.5]) and a 1.251 m disc: 0.25 m to spare, less
+        // than half a cell diagonal (0.265 m), which the search once demanded on top.
+        let w = World::new(
+            Bounds::new(0.0, 0.0, 100.0, 60.0),
+            vec![
+                Obstacle::new(0, Shape::aabb_rect(vec2(40.0, 0.0), vec2(60.0, 28.5))),
+                Obstacle::new(1, Shape::aabb_rect(vec2(40.0, 31.5), vec2(60.0, 60.0))),
+            ],
+        )
+        .unwrap();
+        let map = ClearanceMap::new(&w, 0.375, 12.0).unwrap();
+        let (a, b) = (vec2(10.0, 30.0), vec2(90.0, 30.0));
+        let mut search = RouteSearch::default();
+        let r = find_route(&map, &w, a, b, &cost(1.251, 3.5), &Penalty::default(), &mut search)
+            .expect("through the corridor");
+        assert_eq!((r.points[0], *r.points.last().unwrap()), (a, b));
+        for seg in r.points.windows(2) {
+            assert!(!w.segment_collides(seg[0], seg[1], 1.251), "{seg:?}");
+        }
+        // The best cells of the corridor are 1.3125 m from a wall: a disc just wider
+        // stays out.
+        assert!(find_route(&map, &w, a, b, &cost(1.32, 3.5), &Penalty::default(), &mut search).is_none());
     }
 
     #[test]
@@ -653,6 +709,41 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// The soundness note's lemma: a disc as wide as the least value of the cells a
+        /// step needs (its two ends, and for a diagonal both side cells) is free along
+        /// the whole step, on worlds of circles and boxes off the grid.
+        #[test]
+        fn a_disc_that_fits_the_cells_of_a_step_is_free_along_it(
+            posts in proptest::collection::vec((0.0f64..40.0, 0.0f64..30.0, 0.3f64..3.0), 1..24),
+            cell in 0.15f64..0.6,
+            picks in proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0usize..8), 64),
+        ) {
+            let w = random_world(&posts);
+            let map = ClearanceMap::new(&w, cell, 4.0).unwrap();
+            let (cols, rows) = (map.cols() as isize, map.rows() as isize);
+            let steps = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)];
+            for (x, y, k) in picks {
+                let (c, r) = ((x * cols as f64) as isize, (y * rows as f64) as isize);
+                let (dc, dr) = steps[k];
+                let mut need = vec![(c, r), (c + dc, r + dr)];
+                if dc != 0 && dr != 0 {
+                    need.extend([(c + dc, r), (c, r + dr)]);
+                }
+                if need.iter().any(|&(nc, nr)| nc < 0 || nr < 0 || nc >= cols || nr >= rows) {
+                    continue;
+                }
+                let least = need.iter().map(|&(nc, nr)| map.value(nc as usize, nr as usize)).fold(f64::INFINITY, f64::min);
+                if least <= 1e-6 || least >= 3.9 {
+                    continue; // blocked, or at the cap (the true distance may be anything above)
+                }
+                let radius = least * (1.0 - 1e-9);
+                let (a, b) = (map.cell_center(c as usize, r as usize), map.cell_center((c + dc) as usize, (r + dr) as usize));
+                proptest::prop_assert!(!w.segment_collides(a, b, radius), "step {:?} -> {:?}, radius {}", a, b, radius);
+            }
+        }
+    }
+
+    proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
         /// The coarse-to-fine search finds a route exactly when the cell search over
         /// the whole map does.
@@ -679,7 +770,7 @@ mod tests {
             let values = map.values();
             let whole = CellSearch::default().run(
                 map.cols(), map.rows(), map.cell(),
-                |i| c.cell_weight(&map, f64::from(values[i])),
+                |i| c.cell_weight(f64::from(values[i])),
                 &starts, &targets, goal, reach / map.cell() + 2.0,
             );
             proptest::prop_assert_eq!(found.is_some(), whole.is_some());

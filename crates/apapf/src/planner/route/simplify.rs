@@ -5,10 +5,31 @@
 //! bound): at a point with bound `v >= need + s/8`, every point within `v - need` of
 //! it is free for a disc of radius `need` (the true clearance is 1-Lipschitz), so the
 //! walk jumps that far. In open space a jump is several metres, in a tight corridor
-//! an eighth of a cell. No world query is made.
+//! an eighth of a cell. No world query is made. Where less than about half a cell
+//! is left on each side the bound cannot see; [`Sight`] then asks the world.
 
 use crate::geometry::{point_segment_distance, Vec2};
-use crate::world::ClearanceMap;
+use crate::world::{ClearanceMap, World};
+
+/// How the simplifier tells a free segment: by the map's bound ([`visible`]), and
+/// where that cannot tell, by the world's exact check if one is given.
+#[derive(Clone, Copy)]
+pub struct Sight<'a> {
+    pub map: &'a ClearanceMap,
+    pub world: Option<&'a World>,
+}
+
+impl<'a> Sight<'a> {
+    /// By the map's bound alone.
+    pub fn map(map: &'a ClearanceMap) -> Self {
+        Sight { map, world: None }
+    }
+
+    /// True if the disc of radius `need` swept from `a` to `b` is free.
+    pub fn sees(&self, a: Vec2, b: Vec2, need: f64) -> bool {
+        visible(self.map, a, b, need) || self.world.is_some_and(|w| !w.segment_collides(a, b, need))
+    }
+}
 
 /// True if the disc of radius `need` swept from `a` to `b` is free by the map's bound.
 pub fn visible(map: &ClearanceMap, a: Vec2, b: Vec2, need: f64) -> bool {
@@ -38,12 +59,12 @@ pub fn visible(map: &ClearanceMap, a: Vec2, b: Vec2, need: f64) -> bool {
 /// logarithmic number of checks instead of one per cell; every kept shortcut was
 /// checked. The result is a subsequence of `points` with the same ends.
 /// Returns the indices of the kept vertices.
-pub fn pull_string(map: &ClearanceMap, points: &[Vec2], need: impl Fn(usize, usize) -> f64) -> Vec<usize> {
+pub fn pull_string(sight: Sight, points: &[Vec2], need: impl Fn(usize, usize) -> f64) -> Vec<usize> {
     if points.len() <= 2 {
         return (0..points.len()).collect();
     }
     let last = points.len() - 1;
-    let sees = |i: usize, j: usize| visible(map, points[i], points[j], need(i, j));
+    let sees = |i: usize, j: usize| sight.sees(points[i], points[j], need(i, j));
     let mut out = vec![0];
     let mut i = 0;
     while i < last {
@@ -83,14 +104,14 @@ pub fn pull_string(map: &ClearanceMap, points: &[Vec2], need: impl Fn(usize, usi
 /// bent, so each interior vertex slides along either neighbouring segment as far as
 /// the shortcut it opens stays visible at `need[k]` (bisection, to 1/256 of the
 /// segment), whichever is shorter. Every move shortens the polyline.
-pub fn tighten(map: &ClearanceMap, points: &mut [Vec2], need: &[f64]) {
+pub fn tighten(sight: Sight, points: &mut [Vec2], need: &[f64]) {
     for k in 1..points.len().saturating_sub(1) {
         let (prev, v, next) = (points[k - 1], points[k], points[k + 1]);
         let slide = |toward: Vec2, keep: Vec2| {
             let (mut lo, mut hi) = (0.0, 1.0);
             for _ in 0..8 {
                 let mid = 0.5 * (lo + hi);
-                if visible(map, v + (toward - v) * mid, keep, need[k]) {
+                if sight.sees(v + (toward - v) * mid, keep, need[k]) {
                     lo = mid;
                 } else {
                     hi = mid;
@@ -113,7 +134,7 @@ pub fn tighten(map: &ClearanceMap, points: &mut [Vec2], need: &[f64]) {
 /// radius `turn` (at `turn * tan(theta / 2)` along each side, at most a third of
 /// either side), joined by a chord, when the chord is visible at `need`. The
 /// directive force then turns the car before the corner, not at it.
-pub fn ease_corners(map: &ClearanceMap, points: &[Vec2], turn: f64, need: f64) -> Vec<Vec2> {
+pub fn ease_corners(sight: Sight, points: &[Vec2], turn: f64, need: f64) -> Vec<Vec2> {
     if points.len() < 3 {
         return points.to_vec();
     }
@@ -127,13 +148,13 @@ pub fn ease_corners(map: &ClearanceMap, points: &[Vec2], turn: f64, need: f64) -
         }
         let theta = (u.dot(w) / (lu * lw)).clamp(-1.0, 1.0).acos();
         let cut = (turn * (0.5 * theta).tan()).min(lu / 3.0).min(lw / 3.0);
-        if theta < 1e-3 || cut <= 0.5 * map.cell() {
+        if theta < 1e-3 || cut <= 0.5 * sight.map.cell() {
             out.push(v);
             continue;
         }
         let (p, q) = (v - u * (cut / lu), v + w * (cut / lw));
         // The pieces before p and after q lie on the input's (free) segments.
-        if visible(map, p, q, need) {
+        if sight.sees(p, q, need) {
             out.push(p);
             out.push(q);
         } else {
@@ -183,13 +204,13 @@ mod tests {
         let map = ClearanceMap::new(&w, 0.25, 8.0).unwrap();
         let mut points: Vec<Vec2> = (0..=200).map(|k| vec2(5.0, 55.0 - 0.25 * k as f64)).collect();
         points.extend((1..=200).map(|k| vec2(5.0 + 0.25 * k as f64, 5.0)));
-        let kept = pull_string(&map, &points, |_, _| 1.0);
+        let kept = pull_string(Sight::map(&map), &points, |_, _| 1.0);
         assert_eq!((kept[0], *kept.last().unwrap()), (0, points.len() - 1));
         assert!(kept.len() <= 4 && points[kept[1]].y < 12.0, "{kept:?}");
         for k in kept.windows(2) {
             assert!(visible(&map, points[k[0]], points[k[1]], 1.0), "{k:?}");
         }
-        let open = pull_string(&map, &points[..201], |_, _| 1.0);
+        let open = pull_string(Sight::map(&map), &points[..201], |_, _| 1.0);
         assert_eq!(open, vec![0, 200], "a straight free run is one segment");
     }
 }

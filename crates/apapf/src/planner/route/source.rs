@@ -73,7 +73,9 @@ impl GridRouteConfig {
 /// changed ([`ClearanceMap::update`]), which also restarts the sequence of routes.
 /// Call 1 returns the cheapest route for the preferred disc (half-width + margin),
 /// or, when that disc fits nowhere, for the bare half-width (the car fits, if
-/// narrowly). Each later call raises the cost of the cells near every earlier route
+/// narrowly); both first with half a cell diagonal of room ([`RouteCost::room`]),
+/// then the bare half-width with none, where only centimetres are left on each
+/// side. Each later call raises the cost of the cells near every earlier route
 /// by `penalty` and searches again; a near duplicate raises it once more and tries
 /// again, and after `alternatives` routes or a failed search the source answers
 /// `None` (cheaply) until the world, start or goal changes.
@@ -89,6 +91,8 @@ pub struct GridRouteSource {
     ends: Option<(Vec2, Vec2)>,
     /// The disc radius the routes keep (the preferred one or the bare half-width).
     used_radius: Option<f64>,
+    /// The room their cells keep beyond it ([`RouteCost::room`]).
+    room: f64,
     /// The goal region's radius: a route may end within it where the disc does not
     /// fit at the goal point.
     goal_tolerance: f64,
@@ -120,6 +124,7 @@ impl GridRouteSource {
             routes: Vec::new(),
             ends: None,
             used_radius: None,
+            room: 0.0,
             goal_tolerance: 0.0,
             exhausted: false,
         })
@@ -155,13 +160,14 @@ impl GridRouteSource {
         self.used_radius
     }
 
-    fn cost(&self, radius: f64) -> RouteCost {
+    fn cost(&self, radius: f64, room: f64) -> RouteCost {
         RouteCost {
             radius,
             preferred: radius + self.vehicle.min_turning_radius(),
             weight: self.config.clearance_weight,
             turning_radius: self.vehicle.min_turning_radius(),
             goal_reach: self.goal_tolerance,
+            room,
         }
     }
 
@@ -247,7 +253,7 @@ impl GridRouteSource {
 
     fn search(&mut self, world: &World, start: Vec2, goal: Vec2, radius: f64) -> Option<Route> {
         let map = self.map.as_ref()?;
-        let cost = self.cost(radius);
+        let cost = self.cost(radius, self.room);
         find_route(map, world, start, goal, &cost, &self.penalty, &mut self.search)
     }
 }
@@ -261,10 +267,15 @@ impl PriorPathSource for GridRouteSource {
         let radius = match self.used_radius {
             Some(r) => r,
             None => {
-                let bare = 0.5 * self.vehicle.width + 1e-3;
-                let found = [self.radius, bare.min(self.radius)]
-                    .into_iter()
-                    .find_map(|r| self.search(world, start, goal, r).map(|route| (r, route)));
+                let bare = (0.5 * self.vehicle.width + 1e-3).min(self.radius);
+                let cell = self.map.as_ref().map_or(0.0, |m| m.cell());
+                let slack = 0.5 * std::f64::consts::SQRT_2 * cell;
+                // Corridors with some room first (their searches take fewer detours),
+                // then those the car just fits.
+                let found = [(self.radius, slack), (bare, slack), (bare, 0.0)].into_iter().find_map(|(r, room)| {
+                    self.room = room;
+                    self.search(world, start, goal, r).map(|route| (r, route))
+                });
                 let Some((r, route)) = found else {
                     self.exhausted = true;
                     return None;
