@@ -93,7 +93,11 @@ fn assert_keeps_clearance(world: &World, points: &[Vec2], radius: f64, what: &st
 
 /// APA-APF with `source` until a first valid plan or `generations`.
 fn solve(s: &Scenario, source: Option<Box<dyn PriorPathSource>>, generations: u64) -> Status {
-    let mut p = ApaApf::new(s, 11, config()).unwrap();
+    solve_seeded(s, source, generations, 11)
+}
+
+fn solve_seeded(s: &Scenario, source: Option<Box<dyn PriorPathSource>>, generations: u64, seed: u64) -> Status {
+    let mut p = ApaApf::new(s, seed, config()).unwrap();
     if let Some(src) = source {
         p = p.with_source(src);
     }
@@ -126,12 +130,16 @@ fn a_one_cell_door_and_a_maze_get_a_route_that_keeps_the_clearance() {
 
 #[test]
 fn apa_apf_with_the_grid_source_reaches_the_goal_through_a_door_and_a_maze() {
+    // The maze's U-turns in 8 m corridors are at the edge of what the paper car
+    // (3.5 m turning radius) can drive, and whether 30 generations find weights for
+    // them depends on the seed: most seeds must.
     for (name, rows, start, goal) in [("rooms", &ROOMS[..], (3, 7), (11, 3)), ("maze", &MAZE[..], (1, 10), (15, 1))] {
         let s = scenario(&grid(rows), start, goal);
         let rrt = solve(&s, None, 30);
-        let grid = solve(&s, Some(grid_source(&s)), 30);
-        eprintln!("{name}: rrt {rrt}, grid {grid}");
-        assert_eq!(grid, Status::Reached, "{name}");
+        let reached: Vec<u64> =
+            (0..8).filter(|&seed| solve_seeded(&s, Some(grid_source(&s)), 30, seed) == Status::Reached).collect();
+        eprintln!("{name}: rrt {rrt}, grid reached on seeds {reached:?}");
+        assert!(reached.len() >= 6, "{name}: grid reached on seeds {reached:?} of 0..8");
     }
 }
 

@@ -53,7 +53,18 @@ impl Diagnosis {
 /// Forward arcs tried by the blocked-start check, evenly spread over the steering range.
 pub const START_ARCS: usize = 9;
 
-/// [`diagnose_with`] on the vehicle's clearance map ([`ClearanceMap::for_vehicle`]).
+/// Cells per vehicle width of the `unreachable` proof's map: finer than the route
+/// map's ([`crate::world::clearance::CELLS_PER_VEHICLE_WIDTH`]), since the proof
+/// loses half a cell diagonal (and, off the grid, a cell diagonal more) against the
+/// car's half-width; its values are capped low, so its transform stays cheap.
+pub const PROOF_CELLS_PER_VEHICLE_WIDTH: f64 = 8.0;
+
+/// The cell size of the proof's map for `vehicle` in `world`.
+pub fn proof_cell_size(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> f64 {
+    ClearanceMap::cell_size_with(world, vehicle, PROOF_CELLS_PER_VEHICLE_WIDTH)
+}
+
+/// [`diagnose_with`] on the proof's clearance map ([`proof_map`]).
 ///
 /// # Errors
 /// As [`ClearanceMap::for_vehicle`].
@@ -68,16 +79,16 @@ pub fn diagnose(scenario: &Scenario) -> Result<Option<Diagnosis>> {
     Ok(unreachable(scenario, &map))
 }
 
-/// The clearance map [`unreachable`] needs for `vehicle`: the cells of
-/// [`ClearanceMap::for_vehicle`], with values capped just above the proof's
-/// threshold. A cell is free for the proof on this map exactly when it is on the
-/// vehicle's full map (values up to the cap are the same, and the cap is above any
-/// threshold), and the transform is far cheaper with the lower cap.
+/// The clearance map [`unreachable`] needs for `vehicle`: cells of
+/// [`proof_cell_size`], with values capped just above the proof's threshold. A cell
+/// is free for the proof on this map exactly when it is on a full map of those cells
+/// (values up to the cap are the same, and the cap is above any threshold), and the
+/// transform is far cheaper with the lower cap.
 ///
 /// # Errors
 /// As [`ClearanceMap::for_vehicle`].
 pub fn proof_map(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> Result<ClearanceMap> {
-    let cell = ClearanceMap::cell_size_for(world, vehicle);
+    let cell = proof_cell_size(world, vehicle);
     let (r, h) = (0.5 * vehicle.length.min(vehicle.width), 0.5 * std::f64::consts::SQRT_2 * cell);
     // At least the threshold of `unreachable` (r - h less a non-negative error),
     // with a cell to spare so that f32 rounding at the cap cannot matter.
@@ -90,17 +101,17 @@ pub fn proof_map(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle)
 /// 45 ns per cell on the 2-core bench machine, docs/benchmarks.md; 60 ns assumed).
 /// Callers spend a proof only where it fits the time budget.
 pub fn estimated_proof_s(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> f64 {
-    let cell = ClearanceMap::cell_size_for(world, vehicle);
+    let cell = proof_cell_size(world, vehicle);
     let b = world.bounds();
     ((b.width() / cell).ceil() * (b.height() / cell).ceil()) * 60e-9
 }
 
-/// Whether the vehicle's clearance map has cells fine enough for [`unreachable`] to
+/// Whether the proof's map ([`proof_cell_size`]) has cells fine enough for [`unreachable`] to
 /// prove anything: its threshold `r - h` is positive only when half a cell diagonal
 /// is below half the car's smaller side. A world too large for such cells within
 /// the map's memory budget is left undiagnosed (and no map is built for it).
 pub fn map_can_prove(world: &crate::world::World, vehicle: &crate::vehicle::Vehicle) -> bool {
-    let cell = ClearanceMap::cell_size_for(world, vehicle);
+    let cell = proof_cell_size(world, vehicle);
     cell.is_finite() && 0.5 * std::f64::consts::SQRT_2 * cell < 0.5 * vehicle.length.min(vehicle.width)
 }
 
@@ -307,11 +318,12 @@ mod tests {
         assert!(matches!(slit, Some(Diagnosis::Unreachable { .. })), "{slit:?}");
     }
 
-    /// The proof by labelling every component of the vehicle's full map.
+    /// The proof by labelling every component of a full map of the proof's cells.
     fn labelled(scenario: &Scenario) -> Option<Diagnosis> {
         use crate::scenario::builtin::FreeSpaceRaster;
-        let map = ClearanceMap::for_vehicle(&scenario.world, &scenario.problem.vehicle).unwrap();
         let v = &scenario.problem.vehicle;
+        let cell = proof_cell_size(&scenario.world, v);
+        let map = ClearanceMap::new(&scenario.world, cell, ClearanceMap::max_distance_for(v)).unwrap();
         let fp = v.footprint();
         let s = map.cell();
         let h = 0.5 * std::f64::consts::SQRT_2 * s;

@@ -41,9 +41,13 @@ use std::collections::BTreeMap;
 /// 1024 x 1024 map at 2 m/cell (2048 m square) gets 1 m cells.
 pub const MAX_CLEARANCE_CELLS: usize = 1 << 22;
 
-/// Cells per vehicle width the map aims for: a car fitting a door with 1/8 of its
-/// width to spare is told apart from one that does not.
-pub const CELLS_PER_VEHICLE_WIDTH: f64 = 8.0;
+/// Cells per vehicle width the map aims for. A route's cells need a value of at
+/// least the disc's radius (`planner::route`), and the best centre of a corridor
+/// lies at most half a cell off its axis, so a corridor admits the car when it is a
+/// cell (a quarter of the car's width) wider than the car. Each halving of the cell
+/// costs four times the cells; the `unreachable` proof keeps its own, finer ones
+/// ([`crate::planner::diagnosis::PROOF_CELLS_PER_VEHICLE_WIDTH`]).
+pub const CELLS_PER_VEHICLE_WIDTH: f64 = 4.0;
 
 /// Side, in cells, of the blocks whose largest value [`ClearanceMap::new`] keeps
 /// ([`ClearanceMap::block_max`]); [`ClearanceMap::for_vehicle`] picks it from the
@@ -163,15 +167,21 @@ fn grid_pitch(world: &World) -> Option<f64> {
 }
 
 impl ClearanceMap {
-    /// The cell size the map uses for `vehicle` in `world`.
-    ///
-    /// Rule: `vehicle.width / 8` ([`CELLS_PER_VEHICLE_WIDTH`]), raised until the bounds
-    /// need at most [`MAX_CLEARANCE_CELLS`] cells; then, for a world made from an
-    /// occupancy grid of pitch `p`, lowered to `p / k` for the least whole `k` that
-    /// keeps within the budget, so the cells tile the grid's cells exactly.
+    /// The cell size the map uses for `vehicle` in `world`:
+    /// [`Self::cell_size_with`] [`CELLS_PER_VEHICLE_WIDTH`] cells per vehicle width.
     pub fn cell_size_for(world: &World, vehicle: &Vehicle) -> f64 {
+        Self::cell_size_with(world, vehicle, CELLS_PER_VEHICLE_WIDTH)
+    }
+
+    /// The cell size for `per_width` cells across `vehicle`'s width in `world`.
+    ///
+    /// Rule: `vehicle.width / per_width`, raised until the bounds need at most
+    /// [`MAX_CLEARANCE_CELLS`] cells; then, for a world made from an occupancy grid of
+    /// pitch `p`, lowered to `p / k` for the least whole `k` that keeps within the
+    /// budget, so the cells tile the grid's cells exactly.
+    pub fn cell_size_with(world: &World, vehicle: &Vehicle, per_width: f64) -> f64 {
         let b = world.bounds();
-        let target = vehicle.width / CELLS_PER_VEHICLE_WIDTH;
+        let target = vehicle.width / per_width;
         let fits = |cell: f64| ((b.width() / cell).ceil() * (b.height() / cell).ceil()) <= MAX_CLEARANCE_CELLS as f64;
         let mut budget = (b.width() * b.height() / MAX_CLEARANCE_CELLS as f64).sqrt();
         if !budget.is_finite() {
@@ -718,7 +728,10 @@ mod tests {
         let world = grid_world(&grid, &GridConversion::default()).unwrap();
         let car = Vehicle::paper_car();
         let cell = ClearanceMap::cell_size_for(&world, &car);
-        assert!((4.0 / cell - (4.0 / cell).round()).abs() < 1e-9 && cell <= car.width / 8.0, "{cell}");
+        assert!(
+            (4.0 / cell - (4.0 / cell).round()).abs() < 1e-9 && cell <= car.width / CELLS_PER_VEHICLE_WIDTH,
+            "{cell}"
+        );
         let map = ClearanceMap::for_vehicle(&world, &car).unwrap();
         assert_eq!(map.overstatement(), 0.0);
         // Every centre is exact: the blocked cells are exactly the occupied ones.
@@ -782,7 +795,8 @@ mod tests {
         let cell = ClearanceMap::cell_size_for(&w, &Vehicle::paper_car());
         assert!((cell - 1.0).abs() < 1e-6, "{cell}");
         let small = World::new(Bounds::new(0.0, 0.0, 100.0, 100.0), vec![]).unwrap();
-        assert_eq!(ClearanceMap::cell_size_for(&small, &Vehicle::paper_car()), 2.5 / 8.0);
+        assert_eq!(ClearanceMap::cell_size_for(&small, &Vehicle::paper_car()), 2.5 / 4.0);
+        assert_eq!(ClearanceMap::cell_size_with(&small, &Vehicle::paper_car(), 8.0), 2.5 / 8.0);
     }
 
     #[test]

@@ -465,17 +465,20 @@ pub fn find_route(
         cell_points.push(goal);
     }
     let end = *cell_points.last().expect("the start at least");
-    // A shortcut keeps the clearance the cell route had along the part it replaces
-    // (less a cell diagonal of quantisation), up to the preferred clearance.
+    // A shortcut keeps the clearance the cell route had along the part it replaces,
+    // up to the preferred clearance, less a diagonal of quantisation: of a cell, but
+    // of no more than a quarter of the radius, or routes on coarse maps would hug
+    // the corners they turn around (a car needs the room to swing wide).
     let bound: Vec<f64> = cell_points.iter().map(|&p| map.clearance_bound(p).unwrap_or(0.0)).collect();
-    let slack = std::f64::consts::SQRT_2 * s;
+    let slack = std::f64::consts::SQRT_2 * s.min(0.25 * cost.radius);
     let need = |i: usize, j: usize| {
         let kept = bound[i..=j].iter().copied().fold(f64::INFINITY, f64::min).min(cost.preferred);
         (kept - slack).max(cost.radius)
     };
-    // With room, every cell the route keeps is seen by the map's bound from its
-    // neighbours; without, only the world's exact check sees along a tight corridor.
-    let sight = simplify::Sight { map, world: (cost.room < 0.5 * s).then_some(world) };
+    // The map's bound loses up to half a cell diagonal between centres: where that is
+    // more than the slack a shortcut has (tight corridors, and shortcuts that keep
+    // the clearance of a coarse map's route), the world's exact check decides.
+    let sight = simplify::Sight { map, world: Some(world) };
     let kept = simplify::pull_string(sight, &cell_points, need);
     let mut pulled: Vec<Vec2> = kept.iter().map(|&i| cell_points[i]).collect();
     // A vertex keeps the clearance of both segments it joins.
