@@ -315,7 +315,9 @@ fn the_plan_listener_sees_every_new_best_plan_as_it_is_found() {
 }
 
 /// A reactive replan is readable from the snapshot at once, not when the slice (here
-/// a generation of 2000) ends: the slice count has not moved when it appears.
+/// a generation of 2000) ends: the slice count has not moved when it appears. The
+/// update is sent as a slice begins, so a first plan found late in its slice cannot
+/// let that slice end before the replan (as under a loaded machine it once did).
 #[test]
 fn a_replan_after_a_world_update_is_published_before_the_slice_ends() {
     use apapf::geometry::Shape;
@@ -328,12 +330,15 @@ fn a_replan_after_a_world_update_is_published_before_the_slice_ends() {
     let sender = planner.update_sender();
     let bg = BackgroundPlanner::spawn(Box::new(planner), Termination::time_secs(120.0)).unwrap();
     wait_for(&bg, "a first plan", Duration::from_secs(60), |bg| bg.best().is_some());
+    let before = bg.snapshot().slices;
+    wait_for(&bg, "the next slice", Duration::from_secs(60), |bg| bg.snapshot().slices > before);
+    let slices = bg.snapshot().slices;
     let plan = bg.best().unwrap();
     let mid = plan.poses[plan.poses.len() / 2];
     let mut world = s.world.clone();
     let post = Obstacle::new(77_000, Shape::Circle { center: [mid.x, mid.y], radius: 1.0 });
     WorldUpdate::Add(post.clone()).apply(&mut world).unwrap();
-    let slices = bg.snapshot().slices;
+    assert!(!evaluate_in(&world, &s.problem, &plan.poses, &Default::default()).is_valid(), "the post blocks the plan");
     sender.send(WorldUpdate::Add(post));
     wait_for(&bg, "a plan valid in the new world", Duration::from_secs(60), |bg| {
         bg.best().is_some_and(|p| evaluate_in(&world, &s.problem, &p.poses, &Default::default()).is_valid())
