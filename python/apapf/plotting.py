@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import textwrap
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -271,7 +272,8 @@ def draw_attempt(ax: Axes, scenario: Scenario, result: PlanResult, *, poses: boo
         ax.text(
             x,
             y,
-            f"{result.status.replace('_', ' ')}: {reason}",
+            # Wrapped, so a long account (component sizes, generator) stays inside the axes.
+            textwrap.fill(f"{result.status.replace('_', ' ')}: {reason}", width=70),
             transform=ax.transAxes,
             fontsize=8,
             va=va,

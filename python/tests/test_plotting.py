@@ -21,7 +21,9 @@ CR = Path(os.environ.get("APAPF_DATA") or REPO.parent / "shared" / "data") / "co
 def _texts(fig) -> str:
     ax = fig.axes[0]
     legend = ax.get_legend() or (fig.legends[0] if fig.legends else None)
-    parts = [ax.get_title(), ax.get_xlabel(), ax.get_ylabel(), *(t.get_text() for t in ax.texts)]
+    # The reason box is wrapped to the axes: its lines are read as one sentence.
+    boxes = (t.get_text().replace("\n", " ") for t in ax.texts)
+    parts = [ax.get_title(), ax.get_xlabel(), ax.get_ylabel(), *boxes]
     if legend is not None:
         parts += [t.get_text() for t in legend.get_texts()]
     return "\n".join(parts)
